@@ -1,0 +1,10 @@
+# common: data model, math, transfer functions, readers and writers, image I/O, errors, timing.
+# Depends on nothing of ours.
+add_library(tessera_common STATIC
+  error.cpp
+  mesh.cpp
+)
+target_include_directories(tessera_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(tessera_common
+  PUBLIC glm::glm nlohmann_json::nlohmann_json
+  PRIVATE tessera_warnings PNG::PNG ZLIB::ZLIB)

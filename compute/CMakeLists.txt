@@ -1,0 +1,4 @@
+# compute: the particle model (density, per-cell counts, samplers), projection, the reference ray caster.
+add_library(tessera_compute STATIC
+)
+target_link_libraries(tessera_compute PUBLIC tessera_common Threads::Threads PRIVATE tessera_warnings)
