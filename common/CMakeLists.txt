@@ -1,6 +1,7 @@
 # common: data model, math, transfer functions, readers and writers, image I/O, errors, timing.
 # Depends on nothing of ours.
 add_library(tessera_common STATIC
+  camera.cpp
   error.cpp
   mesh.cpp
 )
