@@ -1,4 +1,5 @@
 # compute: the particle model (density, per-cell counts, samplers), projection, the reference ray caster.
 add_library(tessera_compute STATIC
+  cell_geometry.cpp
 )
 target_link_libraries(tessera_compute PUBLIC tessera_common Threads::Threads PRIVATE tessera_warnings)

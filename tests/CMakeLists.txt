@@ -21,3 +21,4 @@ function(tessera_test name)
 endfunction()
 
 tessera_test(error_test common/error_test.cpp LIBS tessera_common)
+tessera_test(cell_geometry_test compute/cell_geometry_test.cpp LIBS tessera_compute)
