@@ -119,7 +119,7 @@ View::View(const Camera& camera, int canvas_width, int canvas_height, const Boun
     // Default near plane: a small fraction of the scene's size, so the camera can sit inside the volume
     // (the pixel length, and with it the particle count of eq. 6, grows as 1/depth^2 near the eye).
     const double size = scene.empty() ? 1.0 : scene.diagonal();
-    near_ = orthographic_ ? -1e300 : 1e-3 * size;
+    near_ = orthographic_ ? 0.0 : 1e-3 * size;
   }
 }
 

@@ -1,5 +1,12 @@
 # compute: the particle model (density, per-cell counts, samplers), projection, the reference ray caster.
 add_library(tessera_compute STATIC
+  cell_sampler.cpp
+  optical_depth_table.cpp
+  particle_count.cpp
+  particle_generator.cpp
+  projector.cpp
+  subpixel_buffer.cpp
+  tet_integral.cpp
   cell_geometry.cpp
 )
 target_link_libraries(tessera_compute PUBLIC tessera_common Threads::Threads PRIVATE tessera_warnings)

@@ -1,0 +1,121 @@
+#include "compute/particle_count.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <glm/glm.hpp>
+
+#include "compute/cell_geometry.h"
+#include "compute/tet_integral.h"
+
+namespace tessera {
+
+namespace {
+
+double tetVolume(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, const glm::dvec3& d) {
+  return std::abs(glm::dot(b - a, glm::cross(c - a, d - a))) / 6.0;
+}
+
+// Sub-tetrahedra of the linear cells, in local node numbers.
+constexpr int kHexTets[6][4] = {{0, 1, 2, 6}, {0, 2, 3, 6}, {0, 3, 7, 6}, {0, 7, 4, 6}, {0, 4, 5, 6}, {0, 5, 1, 6}};
+constexpr int kWedgeTets[3][4] = {{0, 1, 2, 3}, {1, 2, 3, 4}, {2, 3, 4, 5}};
+constexpr int kPyramidTets[2][4] = {{0, 1, 2, 4}, {0, 2, 3, 4}};
+
+struct TetSum {
+  double volume = 0, integral = 0;
+  void add(const glm::dvec3* x, const double* s, const int (*tets)[4], int count, const PiecewiseLinear& g,
+           double cap) {
+    for (int t = 0; t < count; ++t) {
+      const int* i = tets[t];
+      const double v = tetVolume(x[i[0]], x[i[1]], x[i[2]], x[i[3]]);
+      if (!(v > 0)) continue;
+      const double vals[4] = {s[i[0]], s[i[1]], s[i[2]], s[i[3]]};
+      volume += v;
+      integral += v * tetMean(vals, g, cap);
+    }
+  }
+};
+
+// True if min(tau, cap) is linear (within a relative 1e-6) on [lo, hi].
+bool cappedIsLinear(const OpticalDepthTable& tau, const PiecewiseLinear& g, double lo, double hi, double cap) {
+  const double glo = evaluateCapped(g, lo, cap), ghi = evaluateCapped(g, hi, cap);
+  const double scale = std::max({std::abs(glo), std::abs(ghi), 1e-300});
+  const auto ks = tau.knots();
+  for (size_t k = tau.upper(lo); k < ks.size() && ks[k] < hi; ++k) {
+    const double chord = glo + (ks[k] - lo) / (hi - lo) * (ghi - glo);
+    if (std::abs(std::min(tau.values()[k], cap) - chord) > 1e-6 * scale) return false;
+    if (k + 1 < ks.size() && ks[k + 1] == ks[k]) return false;  // a jump inside the range
+  }
+  // A cap crossing inside the range is a kink.
+  const double tlo = tau(lo), thi = tau(hi);
+  if ((tlo - cap) * (thi - cap) < 0) return false;
+  return true;
+}
+
+// Volume-weighted mean of s over the cell, by the same Gauss rule as the volume (2x2x2 / 3-point x 2).
+double meanScalar(CellType type, std::span<const glm::dvec3> nodes, std::span<const double> values) {
+  if (type == CellType::Tetra) return 0.25 * (values[0] + values[1] + values[2] + values[3]);
+  const double g = 0.5 - 0.5 / std::sqrt(3.0), h = 1.0 - g;
+  double sum = 0, wsum = 0;
+  auto acc = [&](const glm::dvec3& p, double w) {
+    const double j = std::abs(glm::determinant(geom::jacobian(type, nodes, p))) * w;
+    sum += j * geom::interpolate(type, values, p);
+    wsum += j;
+  };
+  if (type == CellType::Wedge) {
+    const double tri[3][2] = {{1.0 / 6, 1.0 / 6}, {2.0 / 3, 1.0 / 6}, {1.0 / 6, 2.0 / 3}};
+    for (const auto& q : tri)
+      for (double w : {g, h}) acc({q[0], q[1], w}, 1.0);
+  } else {
+    for (double u : {g, h})
+      for (double v : {g, h})
+        for (double w : {g, h}) acc({u, v, w}, 1.0);
+  }
+  return wsum > 0 ? sum / wsum : 0.0;
+}
+
+}  // namespace
+
+double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, std::span<const double> values,
+                             double volume, const OpticalDepthTable& tau, const DensityParams& density) {
+  const PiecewiseLinear g{tau.knots(), tau.values()};
+  const double cap = density.tau_cap;
+  const double per_depth = 1.0 / (density.cross_section * density.dt);  // particles per unit volume per unit tau
+  const int n = nodeCount(type);
+  double lo = values[0], hi = values[0];
+  for (int i = 1; i < n; ++i) {
+    lo = std::min(lo, values[i]);
+    hi = std::max(hi, values[i]);
+  }
+  if (type == CellType::Tetra) return volume * tetMean(values.data(), g, cap) * per_depth;
+  if (!(hi > lo) || cappedIsLinear(tau, g, lo, hi, cap)) {
+    // g linear on the range: E[g(s)] = g(E[s]) exactly.
+    return volume * evaluateCapped(g, meanScalar(type, nodes, values), cap) * per_depth;
+  }
+  TetSum sum;
+  if (type == CellType::Hexahedron) {
+    constexpr int k = kHexSubdivision;
+    glm::dvec3 x[8];
+    double s[8];
+    for (int a = 0; a < k; ++a)
+      for (int b = 0; b < k; ++b)
+        for (int c = 0; c < k; ++c) {
+          // Corners of the sub-hexahedron in VTK order.
+          const int corner[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+          for (int i = 0; i < 8; ++i) {
+            const glm::dvec3 p((a + corner[i][0]) / double(k), (b + corner[i][1]) / double(k), (c + corner[i][2]) / double(k));
+            x[i] = geom::toPhysical(type, nodes, p);
+            s[i] = geom::interpolate(type, values, p);
+          }
+          sum.add(x, s, kHexTets, 6, g, cap);
+        }
+  } else if (type == CellType::Wedge) {
+    sum.add(nodes.data(), values.data(), kWedgeTets, 3, g, cap);
+  } else {
+    sum.add(nodes.data(), values.data(), kPyramidTets, 2, g, cap);
+  }
+  if (!(sum.volume > 0)) return 0.0;
+  return volume * (sum.integral / sum.volume) * per_depth;
+}
+
+}  // namespace tessera

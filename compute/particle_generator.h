@@ -1,0 +1,91 @@
+// Cell-by-cell particle generation (paper sections 3.1 and 4.2 B), streaming: particles are handed to
+// a sink as they are drawn and never stored, so memory does not grow with the particle count.
+//
+// Per cell: skip cells whose scalar range maps to zero opacity, invalid (inverted, degenerate) cells
+// and cells with non-finite values, and cells outside the view; count particles with eq. 8 and round
+// with eq. 9; draw positions uniformly in space and accept them with probability rho(x) / rho_max_cell
+// (rejection, bounded). All random numbers come from CellRandom(seed, global cell id, repetition).
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include <glm/vec3.hpp>
+
+#include "common/camera.h"
+#include "common/counter_rng.h"
+#include "common/mesh.h"
+#include "common/transfer_function.h"
+#include "compute/cell_geometry.h"
+#include "compute/optical_depth_table.h"
+#include "compute/particle_count.h"
+
+namespace tessera {
+
+struct GeneratorSettings {
+  int level = 1;      // sub-pixel level L
+  double dt = 1;      // reference length of the transfer function
+  uint64_t seed = 1;  // random seed (same seed -> same image, bit for bit)
+  // Bound on the rejection loop: attempts per particle before it is given up (and counted).
+  uint32_t max_attempts_per_particle = 4096;
+};
+
+struct GenerationStats {
+  uint64_t cells = 0;             // cells visited
+  uint64_t cells_empty = 0;       // zero opacity over their scalar range (no work)
+  uint64_t cells_invalid = 0;     // inverted or degenerate
+  uint64_t cells_nonfinite = 0;   // NaN / Inf scalar at a node
+  uint64_t cells_culled = 0;      // entirely outside the view
+  uint64_t particles = 0;         // particles generated
+  uint64_t particles_given_up = 0;  // rejection loop exhausted its bound
+  uint64_t bound_exceeded = 0;    // accepted samples whose density exceeded the estimated maximum
+  double expected_particles = 0;  // sum of eq. 8 over the cells
+  void add(const GenerationStats& o);
+};
+
+struct Particle {
+  glm::dvec3 position;
+  double scalar;
+};
+
+// Everything the sampling loop needs about one cell, prepared once per cell and repetition.
+struct CellPlan {
+  CellType type = CellType::Tetra;
+  int n = 0;
+  std::array<glm::dvec3, geom::kMaxNodes> nodes{};
+  std::array<double, geom::kMaxNodes> values{};
+  uint64_t count = 0;      // particles to draw (eq. 9)
+  double accept_max = 0;   // bound on |det J| * g(s) used by the rejection test
+  double tau_cap = 0;
+};
+
+class ParticleGenerator {
+ public:
+  ParticleGenerator(const OpticalDepthTable& tau, const View& view, const GeneratorSettings& settings);
+
+  // Prepares cell `cell` of `part` for `repetition`: false if it produces no particles (counted in stats).
+  bool plan(const Partition& part, size_t cell, CellRandom& rng, CellPlan& out, GenerationStats& stats) const;
+  // Draws one particle (bounded rejection). False if the bound was exhausted.
+  bool draw(const CellPlan& plan, CellRandom& rng, Particle& out, GenerationStats& stats) const;
+
+  // Generates all particles of one cell, calling sink(const Particle&) for each.
+  template <class Sink>
+  void generate(const Partition& part, size_t cell, uint32_t repetition, GenerationStats& stats, Sink&& sink) const {
+    CellRandom rng(settings_.seed, part.cellId(cell).value, repetition);
+    CellPlan p;
+    if (!plan(part, cell, rng, p, stats)) return;
+    Particle particle;
+    for (uint64_t i = 0; i < p.count; ++i) {
+      if (draw(p, rng, particle, stats)) sink(particle);
+    }
+  }
+
+  const GeneratorSettings& settings() const { return settings_; }
+
+ private:
+  const OpticalDepthTable& tau_;
+  const View& view_;
+  GeneratorSettings settings_;
+};
+
+}  // namespace tessera

@@ -1,0 +1,45 @@
+// The single-process PBVR pipeline: every role in one process (the quick demo, `tessera render`
+// without a wall, and the oracle the distributed pipeline is compared with bit for bit).
+//
+// For each repetition: threads take chunks of cells, generate particles (particle_generator.h) and
+// project them into their own sub-pixel buffers; the buffers are merged with the order-independent
+// depth test and resolved into the pixel accumulator.
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+#include <glm/vec3.hpp>
+
+#include "common/camera.h"
+#include "common/image.h"
+#include "common/mesh.h"
+#include "common/transfer_function.h"
+#include "compute/particle_generator.h"
+
+namespace tessera {
+
+struct PbvrOptions {
+  int level = 1;       // sub-pixel level L
+  int repetitions = 1; // R
+  uint64_t seed = 1;
+  double dt = 1;
+  int threads = 0;     // 0: hardware concurrency
+};
+
+struct PbvrResult {
+  Image image;
+  GenerationStats stats;
+  uint64_t active_subpixels = 0;  // summed over repetitions
+  double seconds_generate_project = 0;
+  double seconds_resolve = 0;
+  size_t peak_buffer_bytes = 0;
+};
+
+PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& tf, const View& view,
+                      const glm::dvec3& background, const PbvrOptions& options);
+
+// The background as packed 8-bit RGB (what the resolve step uses).
+uint32_t backgroundRgb(const glm::dvec3& background);
+
+}  // namespace tessera
