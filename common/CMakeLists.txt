@@ -2,8 +2,11 @@
 # Depends on nothing of ours.
 add_library(tessera_common STATIC
   camera.cpp
+  color_space.cpp
   error.cpp
+  image.cpp
   mesh.cpp
+  transfer_function.cpp
 )
 target_include_directories(tessera_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tessera_common

@@ -8,6 +8,7 @@ target_link_libraries(tessera_display PUBLIC tessera_compute tessera_wallconfig 
                       PRIVATE tessera_warnings)
 
 add_executable(tessera
+  cli/cmd_compare.cpp
   cli/main.cpp
   cli/scene_setup.cpp
 )

@@ -21,4 +21,6 @@ function(tessera_test name)
 endfunction()
 
 tessera_test(error_test common/error_test.cpp LIBS tessera_common)
+tessera_test(transfer_function_test common/transfer_function_test.cpp LIBS tessera_common)
+tessera_test(image_test common/image_test.cpp LIBS tessera_common PNG::PNG)
 tessera_test(cell_geometry_test compute/cell_geometry_test.cpp LIBS tessera_compute)
