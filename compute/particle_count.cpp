@@ -74,6 +74,28 @@ double meanScalar(CellType type, std::span<const glm::dvec3> nodes, std::span<co
   return wsum > 0 ? sum / wsum : 0.0;
 }
 
+// Mean of min(g(s), cap) over a hexahedron from the 6-tetrahedron split of k^3 parametric sub-cells
+// (trilinear positions and values at the sub-cell corners).
+double hexMean(std::span<const glm::dvec3> nodes, std::span<const double> values, int k, const PiecewiseLinear& g,
+               double cap) {
+  constexpr int corner[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+  TetSum sum;
+  glm::dvec3 x[8];
+  double s[8];
+  for (int a = 0; a < k; ++a)
+    for (int b = 0; b < k; ++b)
+      for (int c = 0; c < k; ++c) {
+        for (int i = 0; i < 8; ++i) {
+          const glm::dvec3 p((a + corner[i][0]) / double(k), (b + corner[i][1]) / double(k),
+                             (c + corner[i][2]) / double(k));
+          x[i] = geom::toPhysical(CellType::Hexahedron, nodes, p);
+          s[i] = geom::interpolate(CellType::Hexahedron, values, p);
+        }
+        sum.add(x, s, kHexTets, 6, g, cap);
+      }
+  return sum.volume > 0 ? sum.integral / sum.volume : 0.0;
+}
+
 }  // namespace
 
 double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, std::span<const double> values,
@@ -92,24 +114,22 @@ double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, s
     // g linear on the range: E[g(s)] = g(E[s]) exactly.
     return volume * evaluateCapped(g, meanScalar(type, nodes, values), cap) * per_depth;
   }
-  TetSum sum;
   if (type == CellType::Hexahedron) {
-    constexpr int k = kHexSubdivision;
-    glm::dvec3 x[8];
-    double s[8];
-    for (int a = 0; a < k; ++a)
-      for (int b = 0; b < k; ++b)
-        for (int c = 0; c < k; ++c) {
-          // Corners of the sub-hexahedron in VTK order.
-          const int corner[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
-          for (int i = 0; i < 8; ++i) {
-            const glm::dvec3 p((a + corner[i][0]) / double(k), (b + corner[i][1]) / double(k), (c + corner[i][2]) / double(k));
-            x[i] = geom::toPhysical(type, nodes, p);
-            s[i] = geom::interpolate(type, values, p);
-          }
-          sum.add(x, s, kHexTets, 6, g, cap);
-        }
-  } else if (type == CellType::Wedge) {
+    // Piecewise-linear approximations on k^3 sub-hexahedra converge as 1/k^2: refine k = 1, 2, 4, 8
+    // until two levels agree, then extrapolate (Richardson). Smooth data stops at k = 2.
+    double prev = hexMean(nodes, values, 1, g, cap);
+    double mean = prev;
+    for (int k = 2; k <= kMaxHexSubdivision; k *= 2) {
+      mean = hexMean(nodes, values, k, g, cap);
+      const double extrapolated = (4.0 * mean - prev) / 3.0;
+      if (std::abs(mean - prev) <= kSubdivisionTolerance * std::abs(mean)) return volume * mean * per_depth;
+      prev = mean;
+      mean = extrapolated;
+    }
+    return volume * std::max(mean, 0.0) * per_depth;
+  }
+  TetSum sum;
+  if (type == CellType::Wedge) {
     sum.add(nodes.data(), values.data(), kWedgeTets, 3, g, cap);
   } else {
     sum.add(nodes.data(), values.data(), kPyramidTets, 2, g, cap);

@@ -4,7 +4,8 @@
 // density.h), tau_max = A dt rho_max. The integral is exact for tetrahedra (s linear, tau piecewise
 // linear: tet_integral.h). Other cells use the exact form when min(tau, tau_max) is linear over the
 // cell's scalar range (then E[g(s)] = g(E[s]) with E[s] by Gauss quadrature), and otherwise a
-// decomposition into tetrahedra of a parametric subdivision, rescaled to the cell's exact volume.
+// decomposition into tetrahedra of an adaptive parametric subdivision (hexahedra) or of the cell
+// itself (wedges, pyramids), rescaled to the cell's exact volume.
 #pragma once
 
 #include <cstdint>
@@ -23,8 +24,10 @@ struct DensityParams {
   double tau_cap = 1;        // A dt rho_max: optical depth per dt where the hard-core clamp starts
 };
 
-// Parametric subdivision per axis used for non-tetrahedral cells whose density is not linear in s.
-inline constexpr int kHexSubdivision = 2;
+// Hexahedra whose density is not linear in s are split into k^3 sub-cells of 6 tetrahedra each, k
+// doubling up to this bound until two levels agree within kSubdivisionTolerance (relative).
+inline constexpr int kMaxHexSubdivision = 8;
+inline constexpr double kSubdivisionTolerance = 2e-3;
 
 // Expected particle count of one cell (eq. 8). `volume` is the cell's physical volume (> 0).
 double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, std::span<const double> values,
