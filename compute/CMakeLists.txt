@@ -8,5 +8,7 @@ add_library(tessera_compute STATIC
   subpixel_buffer.cpp
   tet_integral.cpp
   cell_geometry.cpp
+  point_locator.cpp
+  reference_raycaster.cpp
 )
 target_link_libraries(tessera_compute PUBLIC tessera_common Threads::Threads PRIVATE tessera_warnings)
