@@ -436,12 +436,17 @@ TransferFunction parseParaViewEntry(const json& entry, const std::string& prefix
   return tf;
 }
 
+// The entry's "Name" if it is a string (a wrongly typed one is reported when the entry is parsed).
+std::string entryName(const json& entry) {
+  auto it = entry.find("Name");
+  return it != entry.end() && it->is_string() ? it->get<std::string>() : std::string();
+}
+
 TransferFunction parseParaView(const json& root, const Source& src, const std::string& wanted) {
   if (root.is_object()) {
-    if (!wanted.empty() && root.value("Name", std::string()) != wanted)
+    if (!wanted.empty() && entryName(root) != wanted)
       fail(src, "Name",
-           "no colour map named \"" + wanted + "\"; the file holds one named \"" +
-               root.value("Name", std::string()) + "\"");
+           "no colour map named \"" + wanted + "\"; the file holds one named \"" + entryName(root) + "\"");
     return parseParaViewEntry(root, "", src);
   }
   if (root.empty())
@@ -449,11 +454,10 @@ TransferFunction parseParaView(const json& root, const Source& src, const std::s
   std::string names;
   for (size_t i = 0; i < root.size(); ++i) {
     const json& e = root[i];
-    const std::string prefix = "[" + std::to_string(i) + "].";
     if (!e.is_object())
       fail(src, "[" + std::to_string(i) + "]", "expected a ParaView colour-map object, found " + describe(e));
-    const std::string name = e.contains("Name") && e["Name"].is_string() ? e["Name"].get<std::string>() : "";
-    if (wanted.empty() || name == wanted) return parseParaViewEntry(e, prefix, src);
+    const std::string name = entryName(e);
+    if (wanted.empty() || name == wanted) return parseParaViewEntry(e, "[" + std::to_string(i) + "].", src);
     names += (names.empty() ? "\"" : ", \"") + name + "\"";
   }
   fail(src, "", "no colour map named \"" + wanted + "\"; the file holds " + names);

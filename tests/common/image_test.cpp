@@ -101,6 +101,23 @@ TEST_CASE("An RGBA PNG is read as RGB with the alpha channel dropped", "[image][
     for (int c = 0; c < 3; ++c) CHECK(img.rgb[p * 3 + c] == rgba[p * 4 + c]);
 }
 
+TEST_CASE("A 16-bit PNG is read as 8-bit RGB keeping the high byte", "[image][png]") {
+  const int w = 3, h = 1;
+  const std::vector<png_uint_16> gray16 = {0x0000, 0x12ff, 0xff01};
+  png_image image{};
+  image.version = PNG_IMAGE_VERSION;
+  image.width = w;
+  image.height = h;
+  image.format = PNG_FORMAT_LINEAR_Y;  // 16-bit gray, written without conversion
+  const std::string path = outPath("gray16.png");
+  REQUIRE(png_image_write_to_file(&image, path.c_str(), 0, gray16.data(), 0, nullptr) != 0);
+  const Image img = tessera::readPng(path);
+  REQUIRE(img.width == w);
+  CHECK(img.pixel(0, 0)[0] == 0x00);
+  CHECK(img.pixel(1, 0)[1] == 0x12);
+  CHECK(img.pixel(2, 0)[2] == 0xff);
+}
+
 TEST_CASE("A palette PNG is read as RGB", "[image][png]") {
   // The simplified API writes a colour-mapped PNG from an index image plus a colour map.
   const int w = 3, h = 2;

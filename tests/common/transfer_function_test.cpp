@@ -309,6 +309,14 @@ TEST_CASE("A ParaView colour map spanning [0, 1] is read as a relative map", "[t
   CHECK(tf.alphaAt(1.0) == 1.0);
 }
 
+TEST_CASE("A single ParaView preset object is read like a one-entry array", "[tf][paraview]") {
+  const TransferFunction tf = TransferFunction::fromJson(
+      R"({"Name": "One", "RGBPoints": [0, 0, 0, 0,  1, 1, 1, 1]})", "one.json#One");
+  CHECK(tf.name == "One");
+  CHECK(tf.relative);
+  CHECK(tf.colorAt(0.5) == glm::dvec3(0.5));
+}
+
 TEST_CASE("A ParaView map in data units without opacity gets a usable ramp", "[tf][paraview]") {
   const TransferFunction tf = TransferFunction::fromJson(kParaView, "maps.json#Pressure Pa");
   CHECK(tf.name == "Pressure Pa");
@@ -417,6 +425,10 @@ TEST_CASE("ParaView validation errors name the entry and the element", "[tf][par
   SECTION("entry that is not an object") {
     const std::string e = errorFor(R"([{"Name": "x", "RGBPoints": [0, 0, 0, 0]}, 5])", "pv.json#y");
     CHECK_THAT(e, Contains("key '[1]'") && Contains("a number 5"));
+  }
+  SECTION("a single preset object whose name has the wrong type") {
+    const std::string e = errorFor(R"({"Name": 7, "RGBPoints": [0, 0, 0, 0]})", "pv.json");
+    CHECK_THAT(e, Contains("key 'Name'") && Contains("a string") && Contains("a number 7"));
   }
   SECTION("empty array") {
     const std::string e = errorFor("[]", "pv.json");
