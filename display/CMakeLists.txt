@@ -11,5 +11,6 @@ add_executable(tessera
   cli/cmd_compare.cpp
   cli/main.cpp
   cli/scene_setup.cpp
+  cli/cmd_reference.cpp
 )
 target_link_libraries(tessera PRIVATE tessera_display tessera_warnings)
