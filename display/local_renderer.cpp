@@ -51,7 +51,7 @@ PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& 
   for (int rep = 0; rep < options.repetitions; ++rep) {
     const auto t0 = Clock::now();
     std::atomic<size_t> next{0};
-    std::vector<GenerationStats> stats(size_t(threads));
+    std::vector<GenerationStats> stats(static_cast<size_t>(threads));
     std::exception_ptr failure;
     std::mutex failure_mutex;
     auto work = [&](int t) {
