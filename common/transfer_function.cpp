@@ -19,9 +19,32 @@ namespace {
 using nlohmann::json;
 
 // Segments of a ParaView map drawn in a non-RGB colour space, or of an opacity curve with a non-default
-// sharpness, are approximated by this many linear pieces: at 16 the largest deviation of the
-// cool-to-warm map from its exact Msh path is below 1/255.
-constexpr int kSegmentPieces = 16;
+// sharpness, are approximated by linear pieces, bisected until the curve at each piece's middle is
+// within kSegmentTolerance of the chord (at least 2^kMinDepth, at most 2^kMaxDepth pieces). Fixed
+// sampling is not enough: the diverging map turns sharply at its white midpoint.
+constexpr double kSegmentTolerance = 0.25 / 255.0;
+constexpr int kMinDepth = 2;
+constexpr int kMaxDepth = 10;
+
+double maxDeviation(double a, double b) {
+  return std::fabs(a - b);
+}
+double maxDeviation(const glm::dvec3& a, const glm::dvec3& b) {
+  return std::max({std::fabs(a.x - b.x), std::fabs(a.y - b.y), std::fabs(a.z - b.z)});
+}
+
+// Appends (t, f(t)) for the piece ends in (t0, t1], t1 included; f(t0) = v0 and f(t1) = v1.
+template <typename V, typename F, typename Emit>
+void sampleSegment(const F& f, double t0, const V& v0, double t1, const V& v1, int depth, const Emit& emit) {
+  const double tm = 0.5 * (t0 + t1);
+  const V vm = f(tm);
+  if (depth < kMaxDepth && (depth < kMinDepth || maxDeviation(vm, (v0 + v1) * 0.5) > kSegmentTolerance)) {
+    sampleSegment(f, t0, v0, tm, vm, depth + 1, emit);
+    sampleSegment(f, tm, vm, t1, v1, depth + 1, emit);
+  } else {
+    emit(t1, v1);
+  }
+}
 
 // The opacity ramp given to ParaView maps that carry no "Points": ParaView's own default ramps to 1,
 // which with our dt convention makes every segment of length dt opaque and hides the interior.
@@ -343,10 +366,11 @@ std::vector<TfOpacityPoint> paraviewOpacity(const Source& src, const std::vector
     } else if (width > 0.0 && a.sharpness < 0.01 && mid != 0.5) {  // two linear pieces meeting halfway
       out.push_back({a.x + mid * width, 0.5 * (a.y + b.y)});
     } else if (width > 0.0 && a.sharpness >= 0.01) {
-      for (int k = 1; k < kSegmentPieces; ++k) {
-        const double t = double(k) / kSegmentPieces;
-        out.push_back({a.x + t * width, paraviewOpacityShape(a.y, b.y, mid, a.sharpness, t)});
-      }
+      const auto shape = [&](double t) { return paraviewOpacityShape(a.y, b.y, mid, a.sharpness, t); };
+      // The last piece ends at t = 1 exactly; b itself is appended below.
+      sampleSegment(shape, 0.0, a.y, 1.0, b.y, 0, [&](double t, double y) {
+        if (t < 1.0) out.push_back({a.x + t * width, y});
+      });
     }
     out.push_back({b.x, b.y});
   }
@@ -405,10 +429,10 @@ TransferFunction parseParaViewEntry(const json& entry, const std::string& prefix
       continue;
     }
     if (space != ColorSpace::Rgb && b.s > a.s) {
-      for (int k = 1; k < kSegmentPieces; ++k) {
-        const double t = double(k) / kSegmentPieces;
-        tf.color.push_back({a.s + t * (b.s - a.s), interpolateColor(space, a.rgb, b.rgb, t, hsv_wrap)});
-      }
+      const auto path = [&](double t) { return interpolateColor(space, a.rgb, b.rgb, t, hsv_wrap); };
+      sampleSegment(path, 0.0, a.rgb, 1.0, b.rgb, 0, [&](double t, const glm::dvec3& c) {
+        if (t < 1.0) tf.color.push_back({a.s + t * (b.s - a.s), c});
+      });
     }
     tf.color.push_back(b);
   }
@@ -483,12 +507,9 @@ TransferFunction parseText(const std::string& text, const std::string& file, con
 // Moreland's cool-to-warm endpoints, sampled along the diverging (Msh) path.
 std::vector<TfColorPoint> coolToWarm() {
   const glm::dvec3 cool(0.230, 0.299, 0.754), warm(0.706, 0.016, 0.150);
-  std::vector<TfColorPoint> pts;
-  constexpr int kSamples = 32;
-  for (int i = 0; i <= kSamples; ++i) {
-    const double t = double(i) / kSamples;
-    pts.push_back({t, interpolateColor(ColorSpace::Diverging, cool, warm, t)});
-  }
+  const auto path = [&](double t) { return interpolateColor(ColorSpace::Diverging, cool, warm, t); };
+  std::vector<TfColorPoint> pts{{0.0, cool}};
+  sampleSegment(path, 0.0, cool, 1.0, warm, 0, [&](double t, const glm::dvec3& c) { pts.push_back({t, c}); });
   return pts;
 }
 

@@ -4,6 +4,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -352,6 +353,16 @@ TEST_CASE("ParaView's diverging colour space is followed, not blended in RGB", "
   CHECK(mid.b == Approx(0.865).margin(0.02));
   // End points survive exactly.
   CHECK(tf.colorAt(0.0) == glm::dvec3(0.231373, 0.298039, 0.752941));
+  // The piecewise-linear approximation stays within a quarter of an 8-bit step of the exact path
+  // everywhere, including the sharp turn at the white midpoint.
+  const glm::dvec3 cool(0.231373, 0.298039, 0.752941), warm(0.705882, 0.0156863, 0.14902);
+  double worst = 0.0;
+  for (int i = 0; i <= 2000; ++i) {
+    const double s = i / 2000.0;
+    const glm::dvec3 exact = tessera::interpolateColor(tessera::ColorSpace::Diverging, cool, warm, s);
+    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::fabs(tf.colorAt(s)[c] - exact[c]));
+  }
+  CHECK(worst < 0.5 / 255.0);
 }
 
 TEST_CASE("ParaView's Step colour space gives each interval its right-hand colour", "[tf][paraview]") {
@@ -447,6 +458,9 @@ TEST_CASE("The example transfer functions in examples/tf all load", "[tf][exampl
   const TransferFunction def = TransferFunction::load(tessera::test::sourcePath("examples/tf/default.json"));
   const TransferFunction preset = TransferFunction::preset("default");
   CHECK(def.alphaAt(0.5) == Approx(preset.alphaAt(0.5)));
+  for (double s : {0.1, 0.3, 0.5, 0.77}) {
+    for (int c = 0; c < 3; ++c) CHECK(def.colorAt(s)[c] == Approx(preset.colorAt(s)[c]).margin(1e-5));
+  }
   const TransferFunction pv =
       TransferFunction::load(tessera::test::sourcePath("examples/tf/paraview-coolwarm.json"));
   CHECK(pv.name == "Cool to Warm");
