@@ -1,12 +1,14 @@
 # common: data model, math, transfer functions, readers and writers, image I/O, errors, timing.
 # Depends on nothing of ours.
 add_library(tessera_common STATIC
+  airflow.cpp
   camera.cpp
   color_space.cpp
   error.cpp
   image.cpp
   mesh.cpp
   transfer_function.cpp
+  vtu_writer.cpp
 )
 target_include_directories(tessera_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tessera_common

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 
 #include "common/mesh.h"
@@ -22,6 +23,9 @@ struct AirflowParams {
 
 // Partition `part` (0-based) with `field` loaded: "pressure", "velocity" (as magnitude) or "" (none).
 Partition makeAirflowPartition(const AirflowParams& params, int part, const std::string& field);
+
+// Cells of each type the dataset has in total (computed from the layout, without generating it).
+std::map<CellType, uint64_t> airflowCellCounts(const AirflowParams& params);
 
 // Writes <out_dir>/airflow.pvtu and <out_dir>/airflow_<part>.vtu (binary appended, zlib-compressed),
 // with point fields "pressure" and "velocity". Creates out_dir. Returns the .pvtu path.
