@@ -5,7 +5,6 @@ add_library(tessera_compute STATIC
   particle_count.cpp
   particle_generator.cpp
   projector.cpp
-  subpixel_buffer.cpp
   tet_integral.cpp
   cell_geometry.cpp
   point_locator.cpp

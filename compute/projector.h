@@ -11,7 +11,7 @@
 #include "common/camera.h"
 #include "common/transfer_function.h"
 #include "compute/particle_generator.h"
-#include "compute/subpixel_buffer.h"
+#include "common/subpixel_buffer.h"
 
 namespace tessera {
 

@@ -11,7 +11,7 @@
 #include "common/error.h"
 #include "compute/optical_depth_table.h"
 #include "compute/projector.h"
-#include "compute/subpixel_buffer.h"
+#include "common/subpixel_buffer.h"
 #include "display/pixel_accumulator.h"
 
 namespace tessera {

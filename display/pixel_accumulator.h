@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "common/image.h"
-#include "compute/subpixel_buffer.h"
+#include "common/subpixel_buffer.h"
 
 namespace tessera {
 

@@ -13,7 +13,7 @@
 
 #include "compute/cell_sampler.h"
 #include "compute/projector.h"
-#include "compute/subpixel_buffer.h"
+#include "common/subpixel_buffer.h"
 #include "mesh_builders.h"
 
 using namespace tessera;

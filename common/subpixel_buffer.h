@@ -64,6 +64,31 @@ class SubpixelBuffer {
         }
       }
   }
+  // Calls f(local_x, local_y, const Subpixel&) for every active sub-pixel in row-major order of the
+  // whole rectangle (index y * width + x increasing), the order the run-length encoder needs. Only
+  // allocated blocks are visited: per row of blocks, the allocated ones are listed once, so an empty
+  // region costs one pointer test per block, not one per sub-pixel.
+  template <class F>
+  void forEachActiveRowMajor(F&& f) const {
+    std::vector<int64_t> allocated_bx;
+    allocated_bx.reserve(size_t(blocks_x_));
+    for (int64_t by = 0; by < blocks_y_; ++by) {
+      allocated_bx.clear();
+      for (int64_t bx = 0; bx < blocks_x_; ++bx)
+        if (blocks_[size_t(by * blocks_x_ + bx)]) allocated_bx.push_back(bx);
+      if (allocated_bx.empty()) continue;
+      const int64_t rows = std::min<int64_t>(kBlock, height_ - by * kBlock);
+      for (int64_t ry = 0; ry < rows; ++ry) {
+        const int64_t y = by * kBlock + ry;
+        for (const int64_t bx : allocated_bx) {
+          const Subpixel* row = blocks_[size_t(by * blocks_x_ + bx)].get() + (ry << kBlockShift);
+          const int64_t cols = std::min<int64_t>(kBlock, width_ - bx * kBlock);
+          for (int64_t rx = 0; rx < cols; ++rx)
+            if (row[rx].depth != kEmpty) f(bx * kBlock + rx, y, row[rx]);
+        }
+      }
+    }
+  }
   void clear();  // releases all blocks
   uint64_t activeCount() const;
   size_t allocatedBlocks() const { return allocated_; }

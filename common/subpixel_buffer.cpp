@@ -1,4 +1,4 @@
-#include "compute/subpixel_buffer.h"
+#include "common/subpixel_buffer.h"
 
 #include "common/error.h"
 
