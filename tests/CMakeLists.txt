@@ -28,3 +28,7 @@ tessera_test(point_locator_test compute/point_locator_test.cpp LIBS tessera_comp
 tessera_test(reference_raycaster_test compute/reference_raycaster_test.cpp LIBS tessera_compute)
 tessera_test(vtu_writer_test common/vtu_writer_test.cpp LIBS tessera_common ZLIB::ZLIB)
 tessera_test(airflow_test common/airflow_test.cpp LIBS tessera_common tessera_compute)
+tessera_test(wall_config_test wallconfig/wall_config_test.cpp LIBS tessera_wallconfig)
+tessera_test(tile_layout_test wallconfig/tile_layout_test.cpp LIBS tessera_wallconfig)
+tessera_test(rank_assignment_test wallconfig/rank_assignment_test.cpp LIBS tessera_wallconfig)
+tessera_test(window_layout_test wallconfig/window_layout_test.cpp LIBS tessera_wallconfig)
