@@ -13,7 +13,7 @@
 
 namespace tessera::reader {
 
-MappedFile::MappedFile(const std::string& path) : path_(path) {
+MappedFile::MappedFile(const std::string& path, bool prefault) : path_(path) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) throw InputError(fileLoc(path), std::string("cannot open file: ") + std::strerror(errno));
   struct stat st {};
@@ -23,7 +23,7 @@ MappedFile::MappedFile(const std::string& path) : path_(path) {
   }
   size_ = size_t(st.st_size);
   if (size_ > 0) {
-    mapping_ = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
+    mapping_ = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE | (prefault ? MAP_POPULATE : 0), fd, 0);
     if (mapping_ == MAP_FAILED) {
       mapping_ = nullptr;
       ::close(fd);

@@ -23,7 +23,9 @@ namespace tessera::reader {
 // per-character stream reads or a second copy of the file.
 class MappedFile {
  public:
-  explicit MappedFile(const std::string& path);  // InputError if it cannot be opened or is a directory
+  // InputError if it cannot be opened or is not a regular file. `prefault`: map all pages up front
+  // (one bulk operation instead of a page fault per 4 KiB) when most of the file will be read.
+  explicit MappedFile(const std::string& path, bool prefault = false);
   ~MappedFile();
   MappedFile(const MappedFile&) = delete;
   MappedFile& operator=(const MappedFile&) = delete;

@@ -63,7 +63,11 @@ std::string decodeName(std::string_view tok) {
 class LegacyReader {
  public:
   LegacyReader(const std::string& path, const ReadOptions& options, bool describe)
-      : file_(path), p_(file_.data()), end_(file_.end()), describe_(describe), fields_(options) {}
+      : file_(path, /*prefault=*/!describe),
+        p_(file_.data()),
+        end_(file_.end()),
+        describe_(describe),
+        fields_(options) {}
 
   void run();
   Partition part;
@@ -205,6 +209,8 @@ class LegacyReader {
           fail(b, "expected a number in " + what + ", found '" + printable(tok) + "'");
         // Out-of-range values saturate to infinity, which the finiteness checks then report.
         if (r.ec == std::errc::result_out_of_range) v = (*b == '-' ? -1.0 : 1.0) * HUGE_VAL;
+        // Values declared float are floats, whether written as text or as bytes.
+        if (t == ValueType::Float32) v = double(float(v));
         f(i, v, b);
       } else {
         int64_t v = 0;
@@ -288,14 +294,16 @@ void LegacyReader::readPoints() {
   info.points = npoints_;
   if (describe_) return skipValues(3 * npoints_, t, "POINTS");
   ensureFits(3 * npoints_, t, "POINTS");
-  part.points.resize(npoints_);
+  part.points.reserve(npoints_);
+  glm::dvec3 point(0.0);
   readValues(3 * npoints_, t, "POINTS", [&](size_t i, auto v, const char* pos) {
     if constexpr (std::is_floating_point_v<decltype(v)>) {
       if (!std::isfinite(v))
         fail(pos,
              "point " + std::to_string(i / 3) + " has a non-finite coordinate (" + std::to_string(v) + ")");
     }
-    part.points[i / 3][int(i % 3)] = double(v);
+    point[int(i % 3)] = double(v);
+    if (i % 3 == 2) part.points.push_back(point);
   });
 }
 
@@ -362,18 +370,19 @@ void LegacyReader::readOffsetCells(uint64_t noffsets, uint64_t nconn) {
     skipValues(noffsets, ot, "OFFSETS");
   } else {
     ensureFits(noffsets, ot, "OFFSETS");
-    part.offsets.resize(std::max<uint64_t>(noffsets, 1));
-    part.offsets[0] = 0;
+    part.offsets.clear();
+    part.offsets.reserve(std::max<uint64_t>(noffsets, 1));
     readValues(noffsets, ot, "OFFSETS", [&](size_t i, auto value, const char* pos) {
       const auto v = int64_t(value);
-      const uint64_t prev = i == 0 ? 0 : part.offsets[i - 1];
+      const uint64_t prev = i == 0 ? 0 : part.offsets.back();
       if (i == 0 && v != 0) fail(pos, "OFFSETS must start with 0, found " + std::to_string(v));
       if (v < 0 || uint64_t(v) < prev || uint64_t(v) > nconn)
         fail(pos, "cell " + std::to_string(i - 1) + ": offset " + std::to_string(v) +
                       " is not between the previous offset " + std::to_string(prev) +
                       " and the connectivity size " + std::to_string(nconn));
-      part.offsets[i] = uint64_t(v);
+      part.offsets.push_back(uint64_t(v));
     });
+    if (part.offsets.empty()) part.offsets.push_back(0);  // no cells: `CELLS 0 0`
     if (part.offsets.back() != nconn)
       fail(p_, "CELLS " + std::to_string(noffsets) + " " + std::to_string(nconn) + ": the last offset is " +
                    std::to_string(part.offsets.back()) + ", expected the connectivity size " +
@@ -387,7 +396,7 @@ void LegacyReader::readOffsetCells(uint64_t noffsets, uint64_t nconn) {
   endHeaderLine();
   if (describe_) return skipValues(nconn, ct, "CONNECTIVITY");
   ensureFits(nconn, ct, "CONNECTIVITY");
-  part.connectivity.resize(nconn);
+  part.connectivity.reserve(nconn);
   readValues(nconn, ct, "CONNECTIVITY", [&](size_t i, auto value, const char* pos) {
     const auto v = int64_t(value);
     if (v < 0 || uint64_t(v) >= npoints_) {
@@ -396,7 +405,7 @@ void LegacyReader::readOffsetCells(uint64_t noffsets, uint64_t nconn) {
       fail(pos, "cell " + std::to_string(cell) + ": node index " + std::to_string(v) +
                     " out of range, the file has " + std::to_string(npoints_) + " points");
     }
-    part.connectivity[i] = uint32_t(v);
+    part.connectivity.push_back(uint32_t(v));
   });
 }
 
@@ -411,7 +420,7 @@ void LegacyReader::readCellTypes() {
   endHeaderLine();
   have_types_ = true;
   ensureFits(n, ValueType::Int32, "CELL_TYPES");
-  if (!describe_) part.types.resize(n);
+  if (!describe_) part.types.reserve(n);
   readValues(n, ValueType::Int32, "CELL_TYPES", [&](size_t c, auto value, const char* pos) {
     const auto v = int64_t(value);
     const auto t = reader::cellTypeFromVtk(v);
@@ -420,7 +429,7 @@ void LegacyReader::readCellTypes() {
     const uint64_t nodes = part.offsets[c + 1] - part.offsets[c];
     if (nodes != uint64_t(nodeCount(*t))) fail(pos, reader::nodeCountMessage(c, v, nodes));
     if (v == reader::kVtkVoxel) reader::voxelToHexahedron(part.connectivity.data() + part.offsets[c]);
-    part.types[c] = *t;
+    part.types.push_back(*t);
   });
 }
 
@@ -445,7 +454,8 @@ void LegacyReader::readArray(const FieldInfo& field, uint64_t tuples, ValueType 
   if (describe_ || !wanted) return skipValues(values, t, what);
   fields_.checkComponents(field, locAt(where));
   ensureFits(values, t, what);
-  std::vector<float> v(values);
+  std::vector<float> v;
+  v.reserve(values);
   const bool allow_nonfinite = fields_.allowNonfinite();
   readValues(values, t, what, [&](size_t i, auto x, const char* pos) {
     const float f = float(x);
@@ -453,7 +463,7 @@ void LegacyReader::readArray(const FieldInfo& field, uint64_t tuples, ValueType 
       fail(pos, (field.point_data ? "point " : "cell ") + std::to_string(i / size_t(field.components)) +
                     ": field '" + field.name + "' has the non-finite value " + std::to_string(x) +
                     " (NaN/Inf are rejected unless allowed)");
-    v[i] = f;
+    v.push_back(f);
   });
   reader::reduceToScalars(v, field.components);
   fields_.store(field, std::move(v));

@@ -109,7 +109,10 @@ std::optional<ValueType> parseValueType(std::string_view t) {
 class VtuReader {
  public:
   VtuReader(const std::string& path, const ReadOptions& options, bool describe)
-      : file_(path), xml_(file_.view(), path), describe_(describe), fields_(options) {}
+      : file_(path, /*prefault=*/!describe),
+        xml_(file_.view(), path),
+        describe_(describe),
+        fields_(options) {}
   void run();
   Partition part;
   PartitionInfo info;
@@ -474,6 +477,8 @@ void VtuReader::forEachValue(const ArrayDesc& a, uint64_t n, const std::string& 
           failValue(i, what + ": expected a number, found '" +
                            std::string(b, size_t(std::min<ptrdiff_t>(p - b, 40))) + "'");
         if (r.ec == std::errc::result_out_of_range) v = (*b == '-' ? -1.0 : 1.0) * HUGE_VAL;
+        // Values declared Float32 are floats, whether written as text or as bytes.
+        if (*a.type == ValueType::Float32) v = double(float(v));
         f(i, v);
       } else {
         int64_t v = 0;
@@ -524,7 +529,7 @@ void VtuReader::readField(const ArrayDesc& a, bool point_data, uint64_t tuples) 
   std::vector<float> values;
   const bool allow_nonfinite = fields_.allowNonfinite();
   forEachValue(
-      a, n, "DataArray '" + a.name + "'", [&] { values.resize(n); },
+      a, n, "DataArray '" + a.name + "'", [&] { values.reserve(n); },
       [&](size_t i, auto v) {
         const float f = float(v);
         if (!allow_nonfinite && !std::isfinite(f))
@@ -532,7 +537,7 @@ void VtuReader::readField(const ArrayDesc& a, bool point_data, uint64_t tuples) 
                            std::to_string(i / size_t(a.components)) + ": field '" + a.name +
                            "' has the non-finite value " + std::to_string(v) +
                            " (NaN/Inf are rejected unless allowed)");
-        values[i] = f;
+        values.push_back(f);
       });
   reader::reduceToScalars(values, a.components);
   fields_.store(field, std::move(values));
@@ -550,14 +555,15 @@ void VtuReader::readPiece(const PieceDesc& piece) {
       failAtTag(a.tag_offset,
                 "the <Points> DataArray has " + std::to_string(a.components) + " components, expected 3");
     forEachValue(
-        a, 3 * np, "DataArray 'Points'", [&] { part.points.resize(np); },
-        [&](size_t i, auto v) {
+        a, 3 * np, "DataArray 'Points'", [&] { part.points.reserve(np); },
+        [&, point = glm::dvec3()](size_t i, auto v) mutable {
           if constexpr (std::is_floating_point_v<decltype(v)>) {
             if (!std::isfinite(v))
               failValue(i, "point " + std::to_string(i / 3) + " has a non-finite coordinate (" +
                                std::to_string(v) + ")");
           }
-          part.points[i / 3][int(i % 3)] = double(v);
+          point[int(i % 3)] = double(v);
+          if (i % 3 == 2) part.points.push_back(point);
         });
   }
   if (nc > 0) {
@@ -567,19 +573,19 @@ void VtuReader::readPiece(const PieceDesc& piece) {
         off, nc, "DataArray 'offsets'",
         [&] {
           part.offsets.assign(1, 0);
-          part.offsets.resize(nc + 1);
+          part.offsets.reserve(nc + 1);
         },
         [&](size_t c, auto v) {
           const int64_t x = int64_t(v);
           if (x < 0 || uint64_t(x) < part.offsets[c] || x - int64_t(part.offsets[c]) > 1000)
             failValue(c, "cell " + std::to_string(c) + ": offset " + std::to_string(x) +
                              " does not follow the previous offset " + std::to_string(part.offsets[c]));
-          part.offsets[c + 1] = uint64_t(x);
+          part.offsets.push_back(uint64_t(x));
         });
     const uint64_t nconn = part.offsets.back();
     const ArrayDesc& conn = cellArray(piece, "connectivity");
     forEachValue(
-        conn, nconn, "DataArray 'connectivity'", [&] { part.connectivity.resize(nconn); },
+        conn, nconn, "DataArray 'connectivity'", [&] { part.connectivity.reserve(nconn); },
         [&](size_t i, auto v) {
           const int64_t x = int64_t(v);
           if (x < 0 || uint64_t(x) >= np) {
@@ -588,11 +594,11 @@ void VtuReader::readPiece(const PieceDesc& piece) {
             failValue(i, "cell " + std::to_string(c) + ": node index " + std::to_string(x) +
                              " out of range, the piece has " + std::to_string(np) + " points");
           }
-          part.connectivity[i] = uint32_t(x);
+          part.connectivity.push_back(uint32_t(x));
         });
     const ArrayDesc& types = cellArray(piece, "types");
     forEachValue(
-        types, nc, "DataArray 'types'", [&] { part.types.resize(nc); },
+        types, nc, "DataArray 'types'", [&] { part.types.reserve(nc); },
         [&](size_t c, auto v) {
           const int64_t x = int64_t(v);
           const auto t = reader::cellTypeFromVtk(x);
@@ -600,7 +606,7 @@ void VtuReader::readPiece(const PieceDesc& piece) {
           const uint64_t nodes = part.offsets[c + 1] - part.offsets[c];
           if (nodes != uint64_t(nodeCount(*t))) failValue(c, reader::nodeCountMessage(c, x, nodes));
           if (x == reader::kVtkVoxel) reader::voxelToHexahedron(part.connectivity.data() + part.offsets[c]);
-          part.types[c] = *t;
+          part.types.push_back(*t);
         });
   }
   for (const auto& a : piece.point_data)
