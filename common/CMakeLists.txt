@@ -4,11 +4,16 @@ add_library(tessera_common STATIC
   airflow.cpp
   camera.cpp
   color_space.cpp
+  dataset.cpp
   error.cpp
   image.cpp
   mesh.cpp
+  reader_support.cpp
   transfer_function.cpp
+  vtk_legacy_reader.cpp
+  vtu_reader.cpp
   vtu_writer.cpp
+  xml_tokenizer.cpp
 )
 target_include_directories(tessera_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tessera_common

@@ -10,6 +10,7 @@ target_link_libraries(tessera_display PUBLIC tessera_compute tessera_wallconfig 
 add_executable(tessera
   cli/cmd_compare.cpp
   cli/cmd_generate.cpp
+  cli/cmd_info.cpp
   cli/main.cpp
   cli/scene_setup.cpp
   cli/cmd_reference.cpp
