@@ -20,7 +20,7 @@ class OpticalDepthTable {
   static constexpr double kOpaqueDepth = 40.0;
 
   // `relative_tolerance`: bound on |tau_linear - tau| / max(tau, 1e-3) at segment midpoints.
-  explicit OpticalDepthTable(const TransferFunction& tf, double relative_tolerance = 1e-4);
+  explicit OpticalDepthTable(const TransferFunction& tf, double relative_tolerance = 1e-3);
 
   // Knots in increasing s; equal consecutive knots mean a jump (a step in the transfer function).
   std::span<const double> knots() const { return s_; }

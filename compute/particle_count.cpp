@@ -36,20 +36,37 @@ struct TetSum {
   }
 };
 
-// True if min(tau, cap) is linear (within a relative 1e-6) on [lo, hi].
-bool cappedIsLinear(const OpticalDepthTable& tau, const PiecewiseLinear& g, double lo, double hi, double cap) {
-  const double glo = evaluateCapped(g, lo, cap), ghi = evaluateCapped(g, hi, cap);
-  const double scale = std::max({std::abs(glo), std::abs(ghi), 1e-300});
+// Largest deviation of min(tau, cap) from its chord between lo and hi (at the knots and the cap
+// crossings inside: the function is piecewise linear, so that is its maximum). A jump inside counts
+// as its full height. Also returns the chord's end values.
+double chordDeviation(const OpticalDepthTable& tau, const PiecewiseLinear& g, double lo, double hi, double cap,
+                      double& glo, double& ghi) {
+  glo = evaluateCapped(g, lo, cap);
+  ghi = evaluateCapped(g, hi, cap);
+  auto chord = [&](double s) { return glo + (s - lo) / (hi - lo) * (ghi - glo); };
   const auto ks = tau.knots();
+  const auto vs = tau.values();
+  double dev = 0;
   for (size_t k = tau.upper(lo); k < ks.size() && ks[k] < hi; ++k) {
-    const double chord = glo + (ks[k] - lo) / (hi - lo) * (ghi - glo);
-    if (std::abs(std::min(tau.values()[k], cap) - chord) > 1e-6 * scale) return false;
-    if (k + 1 < ks.size() && ks[k + 1] == ks[k]) return false;  // a jump inside the range
+    dev = std::max(dev, std::abs(std::min(vs[k], cap) - chord(ks[k])));
+    if (k + 1 < ks.size() && ks[k + 1] == ks[k]) dev = std::max(dev, std::abs(std::min(vs[k + 1], cap) - std::min(vs[k], cap)));
+    // A crossing of the cap between knot k-1 (or lo) and knot k is a kink at value cap.
+    const double s0 = k > 0 ? std::max(ks[k - 1], lo) : lo;
+    const double t0 = tau(s0), t1 = vs[k];
+    if ((t0 - cap) * (t1 - cap) < 0) {
+      const double sc = s0 + (cap - t0) / (t1 - t0) * (ks[k] - s0);
+      dev = std::max(dev, std::abs(cap - chord(sc)));
+    }
   }
-  // A cap crossing inside the range is a kink.
-  const double tlo = tau(lo), thi = tau(hi);
-  if ((tlo - cap) * (thi - cap) < 0) return false;
-  return true;
+  // Crossing in the last piece (last knot inside .. hi).
+  const size_t last = tau.upper(hi);
+  const double s0 = last > 0 ? std::max(ks[last - 1], lo) : lo;
+  const double t0 = tau(s0), t1 = tau(hi);
+  if ((t0 - cap) * (t1 - cap) < 0 && t1 != t0) {
+    const double sc = s0 + (cap - t0) / (t1 - t0) * (hi - s0);
+    dev = std::max(dev, std::abs(cap - chord(sc)));
+  }
+  return dev;
 }
 
 // Volume-weighted mean of s over the cell, by the same Gauss rule as the volume (2x2x2 / 3-point x 2).
@@ -110,10 +127,16 @@ double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, s
     hi = std::max(hi, values[i]);
   }
   if (type == CellType::Tetra) return volume * tetMean(values.data(), g, cap) * per_depth;
-  if (!(hi > lo) || cappedIsLinear(tau, g, lo, hi, cap)) {
-    // g linear on the range: E[g(s)] = g(E[s]) exactly.
-    return volume * evaluateCapped(g, meanScalar(type, nodes, values), cap) * per_depth;
-  }
+  if (!(hi > lo)) return volume * evaluateCapped(g, lo, cap) * per_depth;
+  // If min(tau, cap) is within `dev` of its chord on [lo, hi], E[g(s)] is within dev of the chord at
+  // E[s] (the chord is linear, so its mean is exact): use that when the error is negligible in particles.
+  double glo, ghi;
+  const double dev = chordDeviation(tau, g, lo, hi, cap, glo, ghi);
+  const double mean_s = meanScalar(type, nodes, values);
+  const double linear = std::max(0.0, glo + (mean_s - lo) / (hi - lo) * (ghi - glo));
+  const double to_particles = volume * per_depth;
+  if (dev * to_particles <= std::max(kCountTolerance, kRelativeCountTolerance * linear * to_particles))
+    return linear * to_particles;
   if (type == CellType::Hexahedron) {
     // Piecewise-linear approximations on k^3 sub-hexahedra converge as 1/k^2: refine k = 1, 2, 4, 8
     // until two levels agree, then extrapolate (Richardson). Smooth data stops at k = 2.
@@ -121,12 +144,14 @@ double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, s
     double mean = prev;
     for (int k = 2; k <= kMaxHexSubdivision; k *= 2) {
       mean = hexMean(nodes, values, k, g, cap);
+      const double change = std::abs(mean - prev) * to_particles;
+      if (change <= std::max(kCountTolerance, kRelativeCountTolerance * mean * to_particles))
+        return mean * to_particles;
       const double extrapolated = (4.0 * mean - prev) / 3.0;
-      if (std::abs(mean - prev) <= kSubdivisionTolerance * std::abs(mean)) return volume * mean * per_depth;
       prev = mean;
       mean = extrapolated;
     }
-    return volume * std::max(mean, 0.0) * per_depth;
+    return std::max(mean, 0.0) * to_particles;
   }
   TetSum sum;
   if (type == CellType::Wedge) {
@@ -135,7 +160,7 @@ double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, s
     sum.add(nodes.data(), values.data(), kPyramidTets, 2, g, cap);
   }
   if (!(sum.volume > 0)) return 0.0;
-  return volume * (sum.integral / sum.volume) * per_depth;
+  return (sum.integral / sum.volume) * to_particles;
 }
 
 }  // namespace tessera

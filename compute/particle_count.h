@@ -24,10 +24,13 @@ struct DensityParams {
   double tau_cap = 1;        // A dt rho_max: optical depth per dt where the hard-core clamp starts
 };
 
-// Hexahedra whose density is not linear in s are split into k^3 sub-cells of 6 tetrahedra each, k
-// doubling up to this bound until two levels agree within kSubdivisionTolerance (relative).
+// Accuracy of non-tetrahedral counts: an error below kCountTolerance particles, or below
+// kRelativeCountTolerance of the count, is accepted. Hexahedra whose density is not close enough to
+// linear in s are split into k^3 sub-cells of 6 tetrahedra each, k doubling up to kMaxHexSubdivision
+// until two levels agree within that accuracy.
+inline constexpr double kCountTolerance = 0.01;
+inline constexpr double kRelativeCountTolerance = 2e-3;
 inline constexpr int kMaxHexSubdivision = 8;
-inline constexpr double kSubdivisionTolerance = 2e-3;
 
 // Expected particle count of one cell (eq. 8). `volume` is the cell's physical volume (> 0).
 double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, std::span<const double> values,
