@@ -215,7 +215,8 @@ TEST_CASE("a FIELD array in POINT_DATA is found by name") {
 TEST_CASE("describing a legacy file counts cells by type and lists fields without reading values") {
   test::ScratchDir dir;
   // A NaN in a field must not matter: describe does not decode field values.
-  std::string text = legacyFile(test::sampleGrid(), {true, false, false});
+  std::string text = legacyFile(test::sampleGrid(), {});
+  text.replace(text.find("5.5 7 8.5"), 9, "5.5 nan 8.5");
   const auto info = describeVtkLegacy(dir.write("d.vtk", text));
   CHECK(info.points == 12);
   CHECK(info.cells == 5);
