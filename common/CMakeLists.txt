@@ -7,7 +7,9 @@ add_library(tessera_common STATIC
   dataset.cpp
   error.cpp
   image.cpp
+  local_communicator.cpp
   mesh.cpp
+  mpi_communicator.cpp
   reader_support.cpp
   transfer_function.cpp
   vtk_legacy_reader.cpp
@@ -17,5 +19,5 @@ add_library(tessera_common STATIC
 )
 target_include_directories(tessera_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tessera_common
-  PUBLIC glm::glm nlohmann_json::nlohmann_json
+  PUBLIC glm::glm nlohmann_json::nlohmann_json MPI::MPI_CXX
   PRIVATE tessera_warnings PNG::PNG ZLIB::ZLIB)

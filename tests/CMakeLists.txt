@@ -35,3 +35,31 @@ tessera_test(wall_config_test wallconfig/wall_config_test.cpp LIBS tessera_wallc
 tessera_test(tile_layout_test wallconfig/tile_layout_test.cpp LIBS tessera_wallconfig)
 tessera_test(rank_assignment_test wallconfig/rank_assignment_test.cpp LIBS tessera_wallconfig)
 tessera_test(window_layout_test wallconfig/window_layout_test.cpp LIBS tessera_wallconfig)
+
+# Communicator: the in-process group (Catch, one thread per rank) and the MPI wiring (plain programs run
+# under mpirun; every rank prints what failed and exits non-zero).
+tessera_test(local_communicator_test common/local_communicator_test.cpp LIBS tessera_common Threads::Threads)
+set(TESSERA_MPI_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+add_executable(mpi_communicator_test common/mpi_communicator_test.cpp)
+target_link_libraries(mpi_communicator_test PRIVATE tessera_common tessera_warnings)
+foreach(np 3 4)
+  add_test(NAME mpi_communicator_test_np${np}
+           COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe -np ${np} $<TARGET_FILE:mpi_communicator_test> ${np})
+  set_tests_properties(mpi_communicator_test_np${np} PROPERTIES TIMEOUT 60 LABELS mpi
+                       ENVIRONMENT "${TESSERA_MPI_TEST_ENV}")
+endforeach()
+# One rank ends the job (abort, or death by SIGKILL) while the others block in receive: the whole job
+# must end within 30 s with a non-zero status (expect_job_end.sh checks both and prints the time).
+add_executable(mpi_abort_test common/mpi_abort_test.cpp)
+target_link_libraries(mpi_abort_test PRIVATE tessera_common tessera_warnings)
+# abort(3) must end the job with status 3; a SIGKILLed rank with any non-zero status.
+foreach(mode_status abort:3 kill:nonzero)
+  string(REPLACE ":" ";" mode_status ${mode_status})
+  list(GET mode_status 0 mode)
+  list(GET mode_status 1 status)
+  add_test(NAME mpi_${mode}_ends_all_ranks
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/common/expect_job_end.sh 30 ${status}
+                   ${MPIEXEC_EXECUTABLE} --oversubscribe -np 3 $<TARGET_FILE:mpi_abort_test> ${mode})
+  set_tests_properties(mpi_${mode}_ends_all_ranks PROPERTIES TIMEOUT 45 LABELS mpi
+                       ENVIRONMENT "${TESSERA_MPI_TEST_ENV}")
+endforeach()
