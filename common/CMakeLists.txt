@@ -4,13 +4,16 @@ add_library(tessera_common STATIC
   airflow.cpp
   camera.cpp
   color_space.cpp
+  control_messages.cpp
   dataset.cpp
   error.cpp
+  frame_spec.cpp
   image.cpp
   local_communicator.cpp
   mesh.cpp
   mpi_communicator.cpp
   reader_support.cpp
+  tile_runs.cpp
   transfer_function.cpp
   vtk_legacy_reader.cpp
   vtu_reader.cpp

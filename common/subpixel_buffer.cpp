@@ -5,14 +5,18 @@
 namespace tessera {
 
 SubpixelBuffer::SubpixelBuffer(int64_t x0, int64_t y0, int64_t width, int64_t height)
-    : x0_(x0), y0_(y0), width_(width), height_(height),
-      blocks_x_((width + kBlock - 1) >> kBlockShift), blocks_y_((height + kBlock - 1) >> kBlockShift),
+    : x0_(x0),
+      y0_(y0),
+      width_(width),
+      height_(height),
+      blocks_x_((width + kBlock - 1) >> kBlockShift),
+      blocks_y_((height + kBlock - 1) >> kBlockShift),
       blocks_(size_t(blocks_x_ * blocks_y_)) {
   TESSERA_CHECK(width > 0 && height > 0);
 }
 
 void SubpixelBuffer::allocate(std::unique_ptr<Subpixel[]>& b) {
-  b = std::make_unique<Subpixel[]>(kBlock * kBlock);
+  b = std::make_unique_for_overwrite<Subpixel[]>(kBlock * kBlock);  // no zeroing: filled just below
   for (int i = 0; i < kBlock * kBlock; ++i) b[i] = Subpixel{kEmpty, 0};
   ++allocated_;
 }

@@ -7,6 +7,7 @@
 // in both leaves the same content whichever particle wins).
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -46,6 +47,22 @@ class SubpixelBuffer {
     if (closer(candidate, s)) s = candidate;
   }
 
+  // Depth-tests the n sub-pixels src[0, n) against local coordinates (x, y) .. (x + n - 1, y), which the
+  // caller guarantees lie inside the rectangle (one row): the result of n splat() calls, with one block
+  // lookup per block the row segment crosses instead of one per sub-pixel (the display's merge of runs).
+  void mergeRow(int64_t x, int64_t y, const Subpixel* src, int64_t n) {
+    const int64_t row_offset = (y & (kBlock - 1)) << kBlockShift;
+    while (n > 0) {
+      const int64_t in_block = x & (kBlock - 1);
+      const int64_t m = std::min<int64_t>(n, kBlock - in_block);
+      Subpixel* dst = blockFor(x, y) + row_offset + in_block;
+      for (int64_t i = 0; i < m; ++i)
+        if (closer(src[i], dst[i])) dst[i] = src[i];
+      x += m;
+      src += m;
+      n -= m;
+    }
+  }
   // Keeps the closer of this and `other` at every sub-pixel (same rectangle required).
   void mergeFrom(const SubpixelBuffer& other);
   // The sub-pixel at local coordinates (x, y); depth kEmpty if nothing landed there.

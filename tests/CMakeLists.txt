@@ -63,3 +63,6 @@ foreach(mode_status abort:3 kill:nonzero)
   set_tests_properties(mpi_${mode}_ends_all_ranks PROPERTIES TIMEOUT 45 LABELS mpi
                        ENVIRONMENT "${TESSERA_MPI_TEST_ENV}")
 endforeach()
+tessera_test(frame_spec_test common/frame_spec_test.cpp LIBS tessera_common)
+tessera_test(tile_runs_test common/tile_runs_test.cpp LIBS tessera_common)
+tessera_test(control_messages_test common/control_messages_test.cpp LIBS tessera_common)
