@@ -168,26 +168,40 @@ FlowSample evaluateFlow(const glm::dvec3& p) {
   pressure +=
       kStagnationGain * 0.5 * bulk * bulk * facing * (std::exp(-d_lo * d_lo) + std::exp(-d_hi * d_hi));
 
+  // The spanwise phase of vortex n is 2 pi z + 1.7 n; its sine and cosine come from those of 2 pi z
+  // by the angle-sum formulas (this function runs once per node, 10^7 times for a large dataset).
+  static const auto kPhaseShift = [] {
+    std::array<std::array<double, 2>, kVortices> table{};
+    for (int n = 0; n < kVortices; ++n) table[n] = {std::sin(1.7 * n), std::cos(1.7 * n)};
+    return table;
+  }();
+  const double sin_z = std::sin(kTwoPi * z / kDepth), cos_z = std::cos(kTwoPi * z / kDepth);
   glm::dvec3 swirl{0, 0, 0};
   for (int n = 0; n < kVortices; ++n) {
     const double xn = kToothX + 0.45 + 0.42 * n;
-    const double side = n % 2 == 0 ? 1.0 : -1.0;
     const double rc = 0.05 + 0.02 * n;
-    const double phase = kTwoPi * z / kDepth + 1.7 * n;
-    const double strength = 1 + 0.3 * std::cos(phase);
-    const double yn = yc + side * (jetWidth(xn) + rc) + 0.03 * std::sin(phase);
+    const double dx = x - xn;
+    // Beyond 25 core radii the envelope is below e^-40: nothing a float field could hold.
+    if (dx * dx > 625 * rc * rc) continue;
+    const double side = n % 2 == 0 ? 1.0 : -1.0;
+    const double sin_phase = sin_z * kPhaseShift[n][1] + cos_z * kPhaseShift[n][0];
+    const double cos_phase = cos_z * kPhaseShift[n][1] - sin_z * kPhaseShift[n][0];
+    const double strength = 1 + 0.3 * cos_phase;
+    const double yn = yc + side * (jetWidth(xn) + rc) + 0.03 * sin_phase;
     const double v_peak = 0.4 * jetCentre(xn) * std::exp(-0.25 * n) * strength;
     const double circulation = side * kTwoPi * rc * v_peak / 0.638;
-    const double dx = x - xn, dy = y - yn;
+    const double dy = y - yn;
     const double r2 = dx * dx + dy * dy;
     const double q = r2 / (rc * rc);
     // (1 - exp(-q)) / r^2, with its series near the axis where the quotient loses precision.
     const double core = q < 1e-8 ? (1 - 0.5 * q) / (rc * rc) : -std::expm1(-q) / r2;
     const double envelope = std::exp(-q / 16);
+    const double e2 = envelope * envelope, e4 = e2 * e2, e8 = e4 * e4;
+    const double gauss = e8 * e8;  // exp(-q)
     const double c = circulation / kTwoPi * core * envelope;
-    swirl += glm::dvec3{-c * dy, c * dx, 0.2 * v_peak * std::sin(phase) * std::exp(-q)};
+    swirl += glm::dvec3{-c * dy, c * dx, 0.2 * v_peak * sin_phase * gauss};
     const double core_speed = circulation / (kTwoPi * rc);
-    pressure -= std::numbers::ln2 * core_speed * core_speed * std::exp(-q);
+    pressure -= std::numbers::ln2 * core_speed * core_speed * gauss;
   }
   vel += damping * swirl;
   return {pressure, vel};
@@ -553,8 +567,8 @@ std::string writeAirflow(const AirflowParams& params, const std::string& out_dir
   std::filesystem::create_directories(out_dir, ec);
   if (ec) throw RuntimeError("cannot create directory " + out_dir + ": " + ec.message());
 
-  // Level 1: zlib's fastest; on this data the higher levels cost several times the time for a few
-  // percent in size.
+  // zlib level 1: on this data level 6 takes about 4x as long for files only ~8% smaller. The .pvtu
+  // is written last, so an interrupted run leaves no index pointing at missing pieces.
   VtuWriteOptions options;
   options.compression_level = 1;
   const std::vector<VtuFieldDecl> decls{{"pressure", 1}, {"velocity", 3}};
