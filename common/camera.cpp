@@ -137,4 +137,33 @@ void View::ray(double px, double py, glm::dvec3& origin, glm::dvec3& dir) const 
 
 double View::depthOf(const glm::dvec3& p) const { return glm::dot(p - eye_, w_); }
 
+double View::pixelFootprint(const glm::dvec3& p) const {
+  if (orthographic_) return 1.0 / (scale_ * scale_);
+  glm::dvec3 d = p - eye_;
+  double z = glm::dot(d, w_);
+  if (z < near_) {  // as seen on the near plane, so the footprint is continuous there
+    d += w_ * (near_ - z);
+    z = near_;
+  }
+  const double l = z / scale_;
+  return l * l * (z / glm::length(d));
+}
+
+bool View::outsideFrustum(std::span<const glm::dvec3> corners) const {
+  // Side planes as linear functions that are >= 0 inside: px >= 0 is cx z + x s >= 0 (perspective,
+  // multiplied by z) or cx + x s >= 0 (orthographic), and likewise for the other three edges.
+  bool in_front = true, left = true, right = true, top = true, bottom = true;
+  for (const glm::dvec3& c : corners) {
+    const glm::dvec3 d = c - eye_;
+    const double z = glm::dot(d, w_), x = glm::dot(d, u_) * scale_, y = glm::dot(d, v_) * scale_;
+    const double zz = orthographic_ ? 1.0 : z;
+    in_front = in_front && z < near_;
+    left = left && cx_ * zz + x < 0;
+    right = right && (width_ - cx_) * zz - x < 0;
+    top = top && cy_ * zz - y < 0;
+    bottom = bottom && (height_ - cy_) * zz + y < 0;
+  }
+  return in_front || left || right || top || bottom;
+}
+
 }  // namespace tessera

@@ -6,6 +6,7 @@
 // its off-axis part of the one frustum.
 #pragma once
 
+#include <span>
 #include <string>
 
 #include <glm/vec3.hpp>
@@ -53,10 +54,19 @@ class View {
   }
   // Object-space length of one pixel at a given depth (the `l` of DESIGN.md section 2).
   double pixelLength(double depth) const { return orthographic_ ? 1.0 / scale_ : depth / scale_; }
+  // Area of one pixel's footprint at point p, perpendicular to the ray through p: l(z)^2 cos(theta)
+  // in perspective (theta the angle off the view axis; depths below the near plane count as the near
+  // plane), l^2 in orthographic views. A particle at p covering one sub-pixel blocks this area / L^2
+  // of the ray bundle, which is what eq. 4's cross-section must be.
+  double pixelFootprint(const glm::dvec3& p) const;
   // Primary ray through canvas point (px, py): origin on the near plane, unit direction.
   void ray(double px, double py, glm::dvec3& origin, glm::dvec3& dir) const;
   // Depth of a point along the view axis.
   double depthOf(const glm::dvec3& p) const;
+  // True if a convex set with these corners certainly misses the view frustum: all corners in front
+  // of the near plane, or all outside one of the four side planes (half-spaces through the eye, so
+  // the test is also right for points beside or behind the eye).
+  bool outsideFrustum(std::span<const glm::dvec3> corners) const;
 
   double nearDistance() const { return near_; }
   bool orthographic() const { return orthographic_; }

@@ -519,6 +519,12 @@ void TransferFunction::resolveRange(double smin, double smax) {
   TESSERA_CHECK(std::isfinite(smin) && std::isfinite(smax));
   TESSERA_CHECK_LE(smin, smax);
   if (!relative) return;
+  // A constant field would collapse every point onto one value, where interpolation noise of 1 ulp
+  // flips between the first and the last point: centre the field in a unit range instead.
+  if (smin == smax) {
+    smin -= 0.5;
+    smax += 0.5;
+  }
   // std::lerp is exact at both ends and monotonic, so sorted points stay sorted and s = 1 lands on smax.
   for (auto& p : color) p.s = std::lerp(smin, smax, p.s);
   for (auto& p : opacity) p.s = std::lerp(smin, smax, p.s);

@@ -32,7 +32,8 @@ class TransferFunction {
   std::optional<glm::dvec3> background;  // image background, if the TF sets one
 
   // Maps relative points onto [smin, smax] (no-op for data-unit TFs). Call once the field's range
-  // is known. A constant field (smin == smax) maps every point onto that value.
+  // is known. For a constant field (smin == smax) the points map onto [smin - 0.5, smin + 0.5], so the
+  // field sits at the middle of the transfer function.
   void resolveRange(double smin, double smax);
 
   // Piecewise-linear interpolation; values outside the first/last point take the end values.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <glm/glm.hpp>
 
@@ -45,6 +46,159 @@ double jacobianBound(CellType type, std::span<const glm::dvec3> nodes) {
 
 }  // namespace
 
+DensityParams ParticleGenerator::densityAt(const glm::dvec3& x) const {
+  // Eqs. 5-7 at x: the particle radius from the pixel length l at x's depth, the cross-section from
+  // the pixel's footprint across the ray (View::pixelFootprint), one sub-pixel of it.
+  const double l = view_.pixelLength(std::max(view_.depthOf(x), view_.nearDistance()));
+  DensityParams dp;
+  dp.cross_section = view_.pixelFootprint(x) / (double(settings_.level) * settings_.level);
+  dp.dt = settings_.dt;
+  dp.tau_cap = dp.cross_section * maxDensity(particleRadius(l, settings_.level)) * settings_.dt;
+  return dp;
+}
+
+namespace {
+
+constexpr int kHexTets[6][4] = {{0, 1, 2, 6}, {0, 2, 3, 6}, {0, 3, 7, 6}, {0, 7, 4, 6}, {0, 4, 5, 6}, {0, 5, 1, 6}};
+constexpr int kWedgeTets[3][4] = {{0, 1, 2, 3}, {1, 2, 3, 4}, {2, 3, 4, 5}};
+constexpr int kPyramidTets[2][4] = {{0, 1, 2, 4}, {0, 2, 3, 4}};
+constexpr int kTetSelf[1][4] = {{0, 1, 2, 3}};
+// Refinement depth bound of the near-eye split: at most 8^5 pieces per tetrahedron of the cell.
+constexpr int kMaxSplitDepth = 5;
+
+struct Tet {
+  std::array<glm::dvec3, 4> x;
+  std::array<double, 4> s;
+};
+
+// Bey's red refinement of a tetrahedron into 8 children of equal volume (edge midpoints).
+void refineTet(const Tet& t, Tet out[8]) {
+  glm::dvec3 m[4][4];
+  double ms[4][4];
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j) {
+      m[i][j] = m[j][i] = 0.5 * (t.x[i] + t.x[j]);
+      ms[i][j] = ms[j][i] = 0.5 * (t.s[i] + t.s[j]);
+    }
+  auto mk = [&](int k, std::array<int, 4> a, std::array<int, 4> b) {
+    // Vertex v is corner a[v] if b[v] < 0, otherwise the midpoint of edge (a[v], b[v]).
+    for (int v = 0; v < 4; ++v) {
+      out[k].x[v] = b[v] < 0 ? t.x[a[v]] : m[a[v]][b[v]];
+      out[k].s[v] = b[v] < 0 ? t.s[a[v]] : ms[a[v]][b[v]];
+    }
+  };
+  mk(0, {0, 0, 0, 0}, {-1, 1, 2, 3});
+  mk(1, {0, 1, 1, 1}, {1, -1, 2, 3});
+  mk(2, {0, 1, 2, 2}, {2, 2, -1, 3});
+  mk(3, {0, 1, 2, 3}, {3, 3, 3, -1});
+  // The inner octahedron, cut along its diagonal m02-m13.
+  mk(4, {0, 0, 0, 1}, {1, 2, 3, 3});
+  mk(5, {0, 0, 1, 1}, {1, 2, 2, 3});
+  mk(6, {0, 0, 1, 2}, {2, 3, 3, 3});
+  mk(7, {0, 1, 1, 2}, {2, 2, 3, 3});
+}
+
+double tetVolume(const Tet& t) {
+  return std::abs(glm::dot(t.x[1] - t.x[0], glm::cross(t.x[2] - t.x[0], t.x[3] - t.x[0]))) / 6.0;
+}
+
+}  // namespace
+
+void ParticleGenerator::planSplit(CellPlan& p, CellRandom& rng, GenerationStats& stats) const {
+  p.split = true;
+  p.pieces.clear();
+  const int(*tets)[4] = kTetSelf;
+  int count = 1;
+  switch (p.type) {
+    case CellType::Hexahedron: tets = kHexTets, count = 6; break;
+    case CellType::Wedge: tets = kWedgeTets, count = 3; break;
+    case CellType::Pyramid: tets = kPyramidTets, count = 2; break;
+    case CellType::Tetra: break;
+  }
+  const PiecewiseLinear g{tau_.knots(), tau_.values()};
+  const double near = view_.nearDistance();
+  std::vector<std::pair<Tet, int>> stack;
+  for (int t = 0; t < count; ++t) {
+    Tet tet;
+    for (int v = 0; v < 4; ++v) {
+      tet.x[size_t(v)] = p.nodes[size_t(tets[t][v])];
+      tet.s[size_t(v)] = p.values[size_t(tets[t][v])];
+    }
+    stack.push_back({tet, 0});
+  }
+  // Depth-first in a fixed order, so the pieces (and their random numbers) are always the same.
+  double expected = 0;
+  while (!stack.empty()) {
+    auto [tet, level] = stack.back();
+    stack.pop_back();
+    double zmin = INFINITY, zmax = -INFINITY;
+    for (const auto& x : tet.x) {
+      const double z = view_.depthOf(x);
+      zmin = std::min(zmin, z);
+      zmax = std::max(zmax, z);
+    }
+    // Pieces outside the view produce nothing visible: near the eye they would hold most particles.
+    if (view_.outsideFrustum(tet.x)) continue;
+    if (level < kMaxSplitDepth && zmax > kPieceDepthRatio * std::max(zmin, near)) {
+      Tet children[8];
+      refineTet(tet, children);
+      for (int c = 7; c >= 0; --c) stack.push_back({children[c], level + 1});
+      continue;
+    }
+    const double volume = tetVolume(tet);
+    if (!(volume > 0)) continue;
+    const glm::dvec3 centroid = 0.25 * (tet.x[0] + tet.x[1] + tet.x[2] + tet.x[3]);
+    const DensityParams dp = densityAt(centroid);
+    const double footprint_c = view_.pixelFootprint(centroid);
+    // Mean over the piece of the cross-section ratio A(x_c) / A(x) by the 5-point rule (exact for cubics).
+    auto weight = [&](const glm::dvec3& x) { return footprint_c / view_.pixelFootprint(x); };
+    double w_mean = -0.8 * weight(centroid);
+    for (int v = 0; v < 4; ++v) w_mean += 0.45 * weight(tet.x[size_t(v)] / 3.0 + centroid * (2.0 / 3.0));
+    w_mean = std::max(w_mean, 0.0);
+    const double n = volume * tetMean(tet.s.data(), g, dp.tau_cap) * w_mean / (dp.cross_section * dp.dt);
+    expected += n;
+    TetPiece piece;
+    piece.x = tet.x;
+    piece.s = tet.s;
+    piece.count = roundStochastically(n, rng.uniform());
+    if (piece.count == 0) continue;
+    const double lo = std::min({tet.s[0], tet.s[1], tet.s[2], tet.s[3]});
+    const double hi = std::max({tet.s[0], tet.s[1], tet.s[2], tet.s[3]});
+    piece.tau_cap = dp.tau_cap;
+    piece.footprint_center = footprint_c;
+    double w_max = 0;
+    for (const auto& x : tet.x) w_max = std::max(w_max, weight(x));
+    w_max *= kWeightMargin;
+    piece.accept_max = std::min(tau_.maxOver(lo, hi), dp.tau_cap) * w_max;
+    if (piece.accept_max > 0) p.pieces.push_back(piece);
+  }
+  stats.expected_particles += expected;
+  if (p.pieces.empty()) p.split = false;
+}
+
+bool ParticleGenerator::drawInPiece(const TetPiece& piece, CellRandom& rng, Particle& out,
+                                    GenerationStats& stats) const {
+  const PiecewiseLinear g{tau_.knots(), tau_.values()};
+  for (uint32_t attempt = 0; attempt < settings_.max_attempts_per_particle; ++attempt) {
+    const glm::dvec3 q = sampleParametric(CellType::Tetra, rng);
+    const double u = rng.uniform();
+    const double w0 = 1.0 - q.x - q.y - q.z;
+    const double s = w0 * piece.s[0] + q.x * piece.s[1] + q.y * piece.s[2] + q.z * piece.s[3];
+    const glm::dvec3 x = w0 * piece.x[0] + q.x * piece.x[1] + q.y * piece.x[2] + q.z * piece.x[3];
+    const double w = piece.footprint_center / view_.pixelFootprint(x);
+    const double weight = evaluateCapped(g, s, piece.tau_cap) * w;
+    if (u * piece.accept_max < weight) {
+      if (weight > piece.accept_max) ++stats.bound_exceeded;
+      out.position = x;
+      out.scalar = s;
+      ++stats.particles;
+      return true;
+    }
+  }
+  ++stats.particles_given_up;
+  return false;
+}
+
 bool ParticleGenerator::plan(const Partition& part, size_t cell, CellRandom& rng, CellPlan& p,
                              GenerationStats& stats) const {
   ++stats.cells;
@@ -76,25 +230,12 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, CellRandom& rng
     return false;
   }
   // View culling: every node behind the near plane, or all on one side outside the canvas.
-  bool behind = true, left = true, right = true, above = true, below = true;
-  glm::dvec3 centroid(0);
-  for (int i = 0; i < p.n; ++i) {
-    centroid += p.nodes[i];
-    double px, py, depth;
-    if (!view_.project(p.nodes[i], px, py, depth)) {
-      left = right = above = below = false;
-      continue;
-    }
-    behind = false;
-    left = left && px < 0;
-    right = right && px >= view_.width();
-    above = above && py < 0;
-    below = below && py >= view_.height();
-  }
-  if (behind || left || right || above || below) {
+  if (view_.outsideFrustum(std::span<const glm::dvec3>(p.nodes.data(), size_t(p.n)))) {
     ++stats.cells_culled;
     return false;
   }
+  glm::dvec3 centroid(0);
+  for (int i = 0; i < p.n; ++i) centroid += p.nodes[i];
   centroid /= double(p.n);
   const double volume = geom::volume(p.type, nodes);
   if (!(volume > 0)) {
@@ -102,22 +243,61 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, CellRandom& rng
     return false;
   }
 
-  // Eqs. 5-7 at this cell's depth: l is the object-space length of one pixel there.
-  const double depth = std::max(view_.depthOf(centroid), view_.nearDistance());
-  const double l = view_.pixelLength(depth);
-  const double radius = particleRadius(l, settings_.level);
-  DensityParams dp;
-  dp.cross_section = particleCrossSection(l, settings_.level);
-  dp.dt = settings_.dt;
-  dp.tau_cap = dp.cross_section * maxDensity(radius) * settings_.dt;
-  const double expected = expectedParticleCount(p.type, nodes, values, volume, tau_, dp);
+  // A cell spanning a wide range of depths (near the eye) is split into pieces with their own pixel lengths.
+  if (!view_.orthographic()) {
+    double zmin = INFINITY, zmax = -INFINITY;
+    for (int i = 0; i < p.n; ++i) {
+      const double z = view_.depthOf(p.nodes[i]);
+      zmin = std::min(zmin, z);
+      zmax = std::max(zmax, z);
+    }
+    if (zmax > kDepthRatio * std::max(zmin, view_.nearDistance())) {
+      planSplit(p, rng, stats);
+      return p.split;
+    }
+  }
+  // Eqs. 5-7 at this cell's centroid: l is the object-space length of one pixel there. Inside the
+  // cell the cross-section varies as A(x) (View::pixelFootprint): the weight A(x_c) / A(x) corrects
+  // the count (by its volume mean) and the sampling (in the rejection test).
+  const DensityParams dp = densityAt(centroid);
+  p.footprint_center = view_.pixelFootprint(centroid);
+  double w_mean = 1.0, w_max = 1.0;
+  p.weighted = !view_.orthographic();
+  if (p.weighted) {
+    double sum = 0, wsum = 0;
+    w_max = 0;
+    // Quadrature points: 2x2x2 Gauss (hexahedron, pyramid), 3-point triangle x 2 Gauss (wedge), the
+    // 4-point degree-2 rule (tetrahedron); weighted by |det J|.
+    const double g = 0.5 - 0.5 / std::sqrt(3.0), h = 1.0 - g;
+    std::vector<glm::dvec3> points;
+    if (p.type == CellType::Tetra) {
+      const double a = 0.5854101966249685, b = 0.1381966011250105;
+      points = {{b, b, b}, {a, b, b}, {b, a, b}, {b, b, a}};
+    } else if (p.type == CellType::Wedge) {
+      for (const auto& t : {glm::dvec2(1.0 / 6, 1.0 / 6), glm::dvec2(2.0 / 3, 1.0 / 6), glm::dvec2(1.0 / 6, 2.0 / 3)})
+        for (double c : {g, h}) points.push_back({t.x, t.y, c});
+    } else {
+      for (double a : {g, h})
+        for (double b : {g, h})
+          for (double c : {g, h}) points.push_back({a, b, c});
+    }
+    for (const glm::dvec3& q : points) {
+      const double j = hasConstantJacobian(p.type) ? 1.0 : std::abs(glm::determinant(geom::jacobian(p.type, nodes, q)));
+      sum += j * p.footprint_center / view_.pixelFootprint(geom::toPhysical(p.type, nodes, q));
+      wsum += j;
+    }
+    w_mean = wsum > 0 ? sum / wsum : 1.0;
+    for (int i = 0; i < p.n; ++i) w_max = std::max(w_max, p.footprint_center / view_.pixelFootprint(p.nodes[i]));
+    w_max *= kWeightMargin;
+  }
+  const double expected = expectedParticleCount(p.type, nodes, values, volume, tau_, dp) * w_mean;
   stats.expected_particles += expected;
   p.count = roundStochastically(expected, rng.uniform());  // eq. 9: the cell's first random number
   if (p.count == 0) return false;
   p.tau_cap = dp.tau_cap;
   const double g_max = std::min(tau_.maxOver(lo, hi), dp.tau_cap);
   const double j_max = hasConstantJacobian(p.type) ? 1.0 : jacobianBound(p.type, nodes);
-  p.accept_max = g_max * j_max;
+  p.accept_max = g_max * j_max * w_max;
   return p.accept_max > 0;
 }
 
@@ -132,9 +312,11 @@ bool ParticleGenerator::draw(const CellPlan& p, CellRandom& rng, Particle& out, 
     const double s = geom::interpolate(p.type, values, q);
     double weight = evaluateCapped(g, s, p.tau_cap);
     if (!constant_j) weight *= std::abs(glm::determinant(geom::jacobian(p.type, nodes, q)));
+    const glm::dvec3 x = geom::toPhysical(p.type, nodes, q);
+    if (p.weighted) weight *= p.footprint_center / view_.pixelFootprint(x);
     if (u * p.accept_max < weight) {
       if (weight > p.accept_max) ++stats.bound_exceeded;
-      out.position = geom::toPhysical(p.type, nodes, q);
+      out.position = x;
       out.scalar = s;
       ++stats.particles;
       return true;

@@ -9,6 +9,7 @@
 
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include <glm/vec3.hpp>
 
@@ -48,6 +49,16 @@ struct Particle {
   double scalar;
 };
 
+// A tetrahedron with its own pixel length, for cells that span a wide range of depths (near the eye).
+struct TetPiece {
+  std::array<glm::dvec3, 4> x;
+  std::array<double, 4> s;
+  uint64_t count = 0;
+  double accept_max = 0;  // bound on min(tau, cap) * A(x_c) / A(x) over the piece
+  double tau_cap = 0;
+  double footprint_center = 0;  // View::pixelFootprint at the piece's centroid
+};
+
 // Everything the sampling loop needs about one cell, prepared once per cell and repetition.
 struct CellPlan {
   CellType type = CellType::Tetra;
@@ -57,7 +68,22 @@ struct CellPlan {
   uint64_t count = 0;      // particles to draw (eq. 9)
   double accept_max = 0;   // bound on |det J| * g(s) used by the rejection test
   double tau_cap = 0;
+  bool weighted = false;        // perspective: the cross-section weight A(x_c) / A(x) applies
+  double footprint_center = 0;  // View::pixelFootprint at the centroid
+  // Cells whose far side is more than kDepthRatio times deeper than their near side are split into
+  // tetrahedra, each with the pixel length at its own depth (a particle covers one sub-pixel at its
+  // depth: eq. 4's cross-section grows as depth^2). `pieces` is then used instead of the fields above.
+  bool split = false;
+  std::vector<TetPiece> pieces;
 };
+
+// A cell is split when its depth range exceeds kDepthRatio; its tetrahedra are refined (8 children)
+// until each piece's range is within kPieceDepthRatio, and inside a piece the remaining variation of
+// the cross-section is corrected by the weight A(x_c) / A(x) in both the count and the sampling
+// (its maximum over a piece, at a corner for these convex-ish ratios, times kWeightMargin bounds it).
+inline constexpr double kDepthRatio = 2.0;
+inline constexpr double kPieceDepthRatio = 1.5;
+inline constexpr double kWeightMargin = 1.05;
 
 class ParticleGenerator {
  public:
@@ -67,6 +93,7 @@ class ParticleGenerator {
   bool plan(const Partition& part, size_t cell, CellRandom& rng, CellPlan& out, GenerationStats& stats) const;
   // Draws one particle (bounded rejection). False if the bound was exhausted.
   bool draw(const CellPlan& plan, CellRandom& rng, Particle& out, GenerationStats& stats) const;
+  bool drawInPiece(const TetPiece& piece, CellRandom& rng, Particle& out, GenerationStats& stats) const;
 
   // Generates all particles of one cell, calling sink(const Particle&) for each.
   template <class Sink>
@@ -75,6 +102,12 @@ class ParticleGenerator {
     CellPlan p;
     if (!plan(part, cell, rng, p, stats)) return;
     Particle particle;
+    if (p.split) {
+      for (const TetPiece& piece : p.pieces)
+        for (uint64_t i = 0; i < piece.count; ++i)
+          if (drawInPiece(piece, rng, particle, stats)) sink(particle);
+      return;
+    }
     for (uint64_t i = 0; i < p.count; ++i) {
       if (draw(p, rng, particle, stats)) sink(particle);
     }
@@ -83,6 +116,9 @@ class ParticleGenerator {
   const GeneratorSettings& settings() const { return settings_; }
 
  private:
+  DensityParams densityAt(const glm::dvec3& x) const;
+  void planSplit(CellPlan& p, CellRandom& rng, GenerationStats& stats) const;
+
   const OpticalDepthTable& tau_;
   const View& view_;
   GeneratorSettings settings_;

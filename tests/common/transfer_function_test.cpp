@@ -107,13 +107,15 @@ TEST_CASE("resolveRange maps relative points onto the field's range exactly at t
   }
 }
 
-TEST_CASE("resolveRange on a constant field maps every point onto the value", "[tf]") {
+TEST_CASE("resolveRange on a constant field centres the value in a unit range", "[tf]") {
   TransferFunction tf = TransferFunction::preset("default");
   tf.resolveRange(3.0, 3.0);
-  for (const auto& p : tf.opacity) CHECK(p.s == 3.0);
-  // All points coincide, so the value there is the last (right-hand) one and below it the first.
-  CHECK(tf.alphaAt(3.0) == Approx(0.6));
-  CHECK(tf.alphaAt(2.0) == 0.0);
+  CHECK(tf.opacity.front().s == 2.5);
+  CHECK(tf.opacity.back().s == 3.5);
+  // The default ramp's middle, and the same one ulp either side (no jump between first and last point).
+  CHECK(tf.alphaAt(3.0) == Approx(0.3));
+  CHECK(tf.alphaAt(std::nextafter(3.0, 0.0)) == Approx(0.3));
+  CHECK(tf.alphaAt(std::nextafter(3.0, 4.0)) == Approx(0.3));
 }
 
 TEST_CASE("resolveRange leaves data-unit transfer functions alone", "[tf]") {
