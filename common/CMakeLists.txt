@@ -13,6 +13,7 @@ add_library(tessera_common STATIC
   mesh.cpp
   mpi_communicator.cpp
   reader_support.cpp
+  subpixel_buffer.cpp
   tile_runs.cpp
   transfer_function.cpp
   vtk_legacy_reader.cpp
