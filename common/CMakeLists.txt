@@ -12,6 +12,7 @@ add_library(tessera_common STATIC
   local_communicator.cpp
   mesh.cpp
   mpi_communicator.cpp
+  png_strip_writer.cpp
   reader_support.cpp
   subpixel_buffer.cpp
   tile_runs.cpp

@@ -27,6 +27,7 @@ tessera_test(vtu_reader_test common/vtu_reader_test.cpp LIBS tessera_common ZLIB
 tessera_test(dataset_test common/dataset_test.cpp LIBS tessera_common ZLIB::ZLIB)
 tessera_test(transfer_function_test common/transfer_function_test.cpp LIBS tessera_common)
 tessera_test(image_test common/image_test.cpp LIBS tessera_common PNG::PNG)
+tessera_test(png_strip_writer_test common/png_strip_writer_test.cpp LIBS tessera_common TIMEOUT 180)
 tessera_test(cell_geometry_test compute/cell_geometry_test.cpp LIBS tessera_compute)
 tessera_test(point_locator_test compute/point_locator_test.cpp LIBS tessera_compute)
 tessera_test(reference_raycaster_test compute/reference_raycaster_test.cpp LIBS tessera_compute)
