@@ -203,3 +203,38 @@ PosterRows PosterRows::decode(std::span<const uint8_t> message) {
 }
 
 }  // namespace tessera
+
+namespace tessera {
+
+std::vector<uint8_t> DataSummary::encode() const {
+  WireWriter w = start(MessageKind::DataSummary, kBytes);
+  w.i32(rank);
+  w.u64(cells);
+  w.u64(partitions);
+  w.u64(memory_bytes);
+  w.f64(load_seconds);
+  for (double v : lo) w.f64(v);
+  for (double v : hi) w.f64(v);
+  w.f64(smin);
+  w.f64(smax);
+  return w.take();
+}
+
+DataSummary DataSummary::decode(std::span<const uint8_t> message) {
+  WireReader r = open(message, MessageKind::DataSummary);
+  DataSummary m;
+  m.rank = r.i32();
+  m.cells = r.u64();
+  m.partitions = r.u64();
+  m.memory_bytes = r.u64();
+  m.load_seconds = r.f64();
+  for (double& v : m.lo) v = r.f64();
+  for (double& v : m.hi) v = r.f64();
+  m.smin = r.f64();
+  m.smax = r.f64();
+  r.expectEnd();
+  if (m.rank < 0) invalid(MessageKind::DataSummary, "rank " + std::to_string(m.rank));
+  return m;
+}
+
+}  // namespace tessera

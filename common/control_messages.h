@@ -125,4 +125,19 @@ struct PosterRows {
   bool operator==(const PosterRows&) const = default;
 };
 
+// What a compute rank loaded (sent once, before the first frame): the master needs the bounds to
+// frame the camera and the field's range to resolve a relative transfer function.
+struct DataSummary {
+  int32_t rank = 0;
+  uint64_t cells = 0;
+  uint64_t partitions = 0;
+  uint64_t memory_bytes = 0;  // bytes of the loaded partitions
+  double load_seconds = 0;
+  double lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};  // bounds (lo > hi: nothing loaded)
+  double smin = 0, smax = 0;                    // finite field range (smin > smax: no finite value)
+  static constexpr size_t kBytes = 1 + 4 + 8 * 3 + 8 + 8 * 6 + 8 * 2;
+  std::vector<uint8_t> encode() const;
+  static DataSummary decode(std::span<const uint8_t> message);
+};
+
 }  // namespace tessera

@@ -23,6 +23,7 @@ enum class MessageKind : uint8_t {
   PosterRequest = 5,    // master -> display, kTagToDisplay
   PosterRows = 6,       // display -> master, kTagToMaster
   FrameStats = 7,       // every rank -> master, kTagToMaster
+  DataSummary = 8,      // compute -> master, kTagToMaster, once after loading
 };
 
 inline constexpr int kTagTileData = 1, kTagToMaster = 2, kTagToDisplay = 3;
@@ -44,12 +45,14 @@ constexpr const char* messageKindName(MessageKind kind) {
       return "poster-rows";
     case MessageKind::FrameStats:
       return "frame-stats";
+    case MessageKind::DataSummary:
+      return "data-summary";
   }
   return "unknown";
 }
 
 constexpr bool isMessageKind(uint8_t byte) {
-  return byte >= uint8_t(MessageKind::TileRuns) && byte <= uint8_t(MessageKind::FrameStats);
+  return byte >= uint8_t(MessageKind::TileRuns) && byte <= uint8_t(MessageKind::DataSummary);
 }
 
 // The kind of a received message, for dispatching on a tag that carries several kinds. Throws
@@ -58,7 +61,7 @@ inline MessageKind peekMessageKind(std::span<const uint8_t> message) {
   if (message.empty()) throw RuntimeError("malformed message: empty, expected at least the kind byte");
   if (!isMessageKind(message[0]))
     throw RuntimeError("malformed message: unknown kind byte " + std::to_string(message[0]) +
-                       ", expected 1 to 7");
+                       ", expected 1 to 8");
   return MessageKind(message[0]);
 }
 

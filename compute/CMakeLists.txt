@@ -6,8 +6,9 @@ add_library(tessera_compute STATIC
   particle_generator.cpp
   projector.cpp
   tet_integral.cpp
+  tile_router.cpp
   cell_geometry.cpp
   point_locator.cpp
   reference_raycaster.cpp
 )
-target_link_libraries(tessera_compute PUBLIC tessera_common Threads::Threads PRIVATE tessera_warnings)
+target_link_libraries(tessera_compute PUBLIC tessera_common tessera_wallconfig Threads::Threads PRIVATE tessera_warnings)

@@ -1,0 +1,75 @@
+// Routing by tile on a compute rank (DESIGN.md section 3): a particle is projected once into canvas
+// sub-pixel coordinates, the tile containing that sub-pixel decides where it goes, and particles in
+// bezels or off the canvas are dropped. Each touched tile has its own blocked sub-pixel buffer, so
+// memory follows what particles cover, and tiles a rank never touches cost nothing.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "common/camera.h"
+#include "common/subpixel_buffer.h"
+#include "common/transfer_function.h"
+#include "compute/particle_generator.h"
+#include "compute/projector.h"
+#include "wallconfig/tile_layout.h"
+
+namespace tessera {
+
+class TileRouter {
+ public:
+  TileRouter(const View& view, int level, const TransferFunction& tf, const wall::TileLayout& layout);
+
+  void route(const Particle& p) {
+    double px, py, depth;
+    if (!view_.project(p.position, px, py, depth)) return;
+    const double fx = std::floor(px * level_), fy = std::floor(py * level_);
+    if (!(fx >= 0 && fy >= 0 && fx < double(canvas_w_) && fy < double(canvas_h_))) return;
+    const int64_t sx = int64_t(fx), sy = int64_t(fy);
+    const uint32_t rgb = packColor(tf_.colorAt(p.scalar));
+    const float z = float(depth);
+    if (!overlaps_) {
+      const int owner = layout_.ownerIndex(int(sx / level_), int(sy / level_));
+      if (owner >= 0) bufferFor(owner).splat(sx, sy, z, rgb);
+      return;
+    }
+    // Overlapping tiles (projector blend zones): every tile covering the pixel shows the particle.
+    for (wall::TileId t : layout_.tilesCoveringPixel(int(sx / level_), int(sy / level_))) bufferFor(t.value).splat(sx, sy, z, rgb);
+  }
+
+  // Bytes held by the tile buffers now.
+  size_t memoryBytes() const;
+  // Calls f(tile, const SubpixelBuffer&) for every tile buffer holding sub-pixels, then clears them.
+  template <class F>
+  void drain(F&& f) {
+    for (size_t t = 0; t < buffers_.size(); ++t) {
+      if (!buffers_[t] || buffers_[t]->allocatedBlocks() == 0) continue;
+      f(int(t), *buffers_[t]);
+      buffers_[t]->clear();
+    }
+  }
+  int level() const { return level_; }
+
+ private:
+  SubpixelBuffer& bufferFor(int tile) {
+    auto& b = buffers_[size_t(tile)];
+    if (!b) b = makeBuffer(tile);
+    return *b;
+  }
+  std::unique_ptr<SubpixelBuffer> makeBuffer(int tile) const;
+
+  const View& view_;
+  int level_;
+  const TransferFunction& tf_;
+  const wall::TileLayout& layout_;
+  bool overlaps_;
+  int64_t canvas_w_, canvas_h_;
+  std::vector<std::unique_ptr<SubpixelBuffer>> buffers_;
+};
+
+// The sub-pixel rectangle of a tile at level L (what its buffers cover, on both sides of the wire).
+SubpixelBuffer makeTileBuffer(const wall::TileLayout& layout, int tile, int level);
+
+}  // namespace tessera

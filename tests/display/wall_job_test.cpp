@@ -1,0 +1,284 @@
+// The distributed wall pipeline in one process (every rank a thread of an in-process communicator
+// group), against the single-process render as the oracle: with counter-based random numbers and the
+// order-independent depth test the comparison is exact, bit for bit (DESIGN.md section 2).
+#include "display/wall_job.h"
+
+#include <cmath>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "common/airflow.h"
+#include "common/image.h"
+#include "display/local_renderer.h"
+#include "test_paths.h"
+#include "wallconfig/tile_layout.h"
+
+using namespace tessera;
+
+namespace {
+
+struct Dataset {
+  std::vector<Partition> parts;
+  TransferFunction tf;
+  Bounds bounds;
+};
+
+const Dataset& airflow() {
+  static const Dataset d = [] {
+    Dataset s;
+    AirflowParams ap;
+    ap.cells = 6000;
+    ap.parts = 5;
+    ap.cell_type = AirflowCellType::Mixed;
+    double lo = INFINITY, hi = -INFINITY;
+    for (int p = 0; p < ap.parts; ++p) {
+      s.parts.push_back(makeAirflowPartition(ap, p, "pressure"));
+      s.bounds.extend(s.parts.back().bounds());
+      for (float v : s.parts.back().scalars) lo = std::min(lo, double(v)), hi = std::max(hi, double(v));
+    }
+    s.tf = TransferFunction::load(test::sourcePath("examples/tf/pressure.json"));
+    s.tf.resolveRange(lo, hi);
+    return s;
+  }();
+  return d;
+}
+
+WallJobSpec makeSpec(const std::string& wall_json, int level = 2, int reps = 2) {
+  const Dataset& d = airflow();
+  WallJobSpec spec;
+  spec.wall = wall::parseWallConfig(wall_json, "test-wall.json");
+  for (const auto& p : d.parts) spec.partition_cells.push_back(p.cellCount());
+  spec.load_partition = [&d](uint32_t i) { return d.parts[i]; };
+  spec.tf = d.tf;
+  spec.field = "pressure";
+  const double aspect = double(spec.wall.canvas_width) / spec.wall.canvas_height;
+  spec.camera = Camera::framing(d.bounds, aspect, 25, 15);
+  spec.camera->near_dist = 1e-3 * d.bounds.diagonal();
+  spec.dt = d.bounds.diagonal() / 60;
+  spec.background = glm::dvec3(0.1, 0.1, 0.15);
+  spec.level = level;
+  spec.repetitions = reps;
+  spec.seed = 11;
+  spec.timeout_s = 60;
+  return spec;
+}
+
+// Runs every rank of a job of `world` ranks as a thread; returns the master's report.
+WallJobReport runInProcess(const WallJobSpec& spec, int world) {
+  auto group = makeLocalGroup(world);
+  WallJobReport report;
+  std::exception_ptr failure;
+  std::mutex m;
+  std::vector<std::thread> threads;
+  for (int r = 0; r < world; ++r)
+    threads.emplace_back([&, r] {
+      try {
+        WallJobReport rep = runWallRank(*group[size_t(r)], spec);
+        if (r == 0) report = std::move(rep);
+      } catch (const GroupAborted&) {
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(m);
+        if (!failure) failure = std::current_exception();
+        try {
+          group[size_t(r)]->abort(1);
+        } catch (const GroupAborted&) {
+        }
+      }
+    });
+  for (auto& t : threads) t.join();
+  if (failure) std::rethrow_exception(failure);
+  return report;
+}
+
+// The single-process oracle: the whole canvas rendered by renderPbvr with the same frame.
+Image oracle(const WallJobSpec& spec) {
+  const Dataset& d = airflow();
+  const View view(*spec.camera, spec.wall.canvas_width, spec.wall.canvas_height, d.bounds);
+  PbvrOptions o;
+  o.level = spec.level;
+  o.repetitions = spec.repetitions;
+  o.seed = spec.seed;
+  o.dt = spec.dt;
+  o.threads = 2;
+  return renderPbvr(d.parts, spec.tf, view, *spec.background, o).image;
+}
+
+// Number of differing pixels (SIZE_MAX when the sizes differ): a readable failure instead of a byte dump.
+size_t differingPixels(const Image& a, const Image& b) {
+  if (a.width != b.width || a.height != b.height) return SIZE_MAX;
+  size_t n = 0;
+  for (size_t i = 0; i < a.rgb.size(); i += 3) n += !std::equal(&a.rgb[i], &a.rgb[i] + 3, &b.rgb[i]);
+  return n;
+}
+
+std::string tempDir(const std::string& name) {
+  const std::string dir = test::binaryPath("test-output/" + name);
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+Image crop(const Image& img, const wall::PixelRect& r) {
+  Image out(r.width, r.height);
+  for (int y = 0; y < r.height; ++y)
+    for (int x = 0; x < r.width; ++x) std::copy_n(img.pixel(r.x + x, r.y + y), 3, out.pixel(x, y));
+  return out;
+}
+
+std::string grid(int cols, int rows, int w, int h, int bezel, int displays, const std::string& extra = "") {
+  return R"({"grid": {"columns": )" + std::to_string(cols) + R"(, "rows": )" + std::to_string(rows) +
+         R"(, "tile_width": )" + std::to_string(w) + R"(, "tile_height": )" + std::to_string(h) +
+         R"(, "bezel_x": )" + std::to_string(bezel) + R"(, "bezel_y": )" + std::to_string(bezel) +
+         R"(}, "windows": {"mode": "none"}, "display_ranks": {"count": )" + std::to_string(displays) +
+         R"(, "assignment": "round-robin"})" + extra + "}";
+}
+
+}  // namespace
+
+TEST_CASE("the poster is bit-identical to the single-process render for 1, 2, 3 and 5 compute ranks") {
+  WallJobSpec spec = makeSpec(grid(1, 1, 160, 96, 0, 1));
+  const Image expected = oracle(spec);
+  const std::string dir = tempDir("wall-1x1");
+  for (int computes : {1, 2, 3, 5}) {
+    INFO(computes << " compute ranks");
+    spec.poster_path = dir + "/poster-" + std::to_string(computes) + ".png";
+    const WallJobReport report = runInProcess(spec, 2 + computes);
+    const Image poster = readPng(spec.poster_path);
+    CHECK(differingPixels(poster, expected) == 0);
+    CHECK(report.particles > 0);
+    CHECK(int(report.stats.size()) == 2 + computes);
+  }
+}
+
+TEST_CASE("different partition-to-rank tables give the same bits") {
+  WallJobSpec spec = makeSpec(grid(2, 1, 80, 96, 0, 1));
+  const Image expected = oracle(spec);
+  const std::string dir = tempDir("wall-maps");
+  writePng(dir + "/expected.png", expected);
+  for (const auto& map : std::vector<std::vector<std::vector<uint32_t>>>{
+           {{0, 1, 2, 3, 4}, {}}, {{4}, {0, 1, 2, 3}}, {{1, 3}, {0, 2, 4}}}) {
+    spec.partition_map = map;
+    spec.poster_path = dir + "/poster.png";
+    runInProcess(spec, 4);
+    CHECK(differingPixels(readPng(spec.poster_path), expected) == 0);
+  }
+}
+
+TEST_CASE("walls of odd tile sizes without bezels assemble to the one-canvas image") {
+  for (auto [cols, rows, w, h, displays] : std::vector<std::tuple<int, int, int, int, int>>{
+           {2, 2, 81, 49, 2}, {3, 2, 53, 49, 3}, {3, 2, 53, 49, 1}}) {
+    INFO(cols << "x" << rows << " tiles of " << w << "x" << h << ", " << displays << " display ranks");
+    WallJobSpec spec = makeSpec(grid(cols, rows, w, h, 0, displays));
+    const Image expected = oracle(spec);
+    const std::string dir = tempDir("wall-odd");
+    spec.poster_path = dir + "/poster.png";
+    spec.tiles_dir = dir + "/tiles";
+    spec.stats_path = dir + "/stats.csv";
+    runInProcess(spec, 1 + displays + 3);
+    CHECK(differingPixels(readPng(spec.poster_path), expected) == 0);
+    // Every tile PNG is the matching crop, and the statistics have one row per rank.
+    const wall::TileLayout layout(spec.wall);
+    for (int t = 0; t < layout.tileCount(); ++t) {
+      char name[32];
+      std::snprintf(name, sizeof name, "/tile_%03d.png", t);
+      CHECK(differingPixels(readPng(spec.tiles_dir + name), crop(expected, layout.tileRectAt(t))) == 0);
+    }
+    std::ifstream csv(spec.stats_path);
+    int lines = 0;
+    for (std::string line; std::getline(csv, line);) ++lines;
+    CHECK(lines == 1 + 1 + displays + 3);
+  }
+}
+
+TEST_CASE("with bezels each tile equals the crop of the whole-canvas render, bezels are background") {
+  WallJobSpec spec = makeSpec(grid(2, 2, 70, 44, 9, 2, R"(, "poster": {"bezels": "keep"})"));
+  const Image canvas = oracle(spec);
+  const std::string dir = tempDir("wall-bezels");
+  spec.poster_path = dir + "/poster.png";
+  spec.tiles_dir = dir + "/tiles";
+  runInProcess(spec, 5);
+  const wall::TileLayout layout(spec.wall);
+  const Image poster = readPng(spec.poster_path);
+  REQUIRE(poster.width == canvas.width);
+  REQUIRE(poster.height == canvas.height);
+  const uint32_t bg = backgroundRgb(*spec.background);
+  size_t bezel_pixels = 0;
+  for (int y = 0; y < canvas.height; ++y)
+    for (int x = 0; x < canvas.width; ++x) {
+      const uint8_t* p = poster.pixel(x, y);
+      if (layout.ownerIndex(x, y) >= 0) {
+        REQUIRE(std::equal(p, p + 3, canvas.pixel(x, y)));
+      } else {
+        ++bezel_pixels;
+        REQUIRE(p[0] == ((bg >> 16) & 0xff));
+        REQUIRE(p[1] == ((bg >> 8) & 0xff));
+        REQUIRE(p[2] == (bg & 0xff));
+      }
+    }
+  CHECK(bezel_pixels == size_t(canvas.width) * canvas.height - size_t(layout.visibleArea()));
+  // Cropped: the tiles joined edge to edge.
+  spec.wall.poster_bezels = wall::PosterBezels::Crop;
+  spec.poster_path = dir + "/cropped.png";
+  runInProcess(spec, 5);
+  const Image cropped = readPng(spec.poster_path);
+  CHECK(cropped.width == 2 * 70);
+  CHECK(cropped.height == 2 * 44);
+  for (int t = 0; t < 4; ++t) {
+    const wall::PixelRect r = layout.tileRectAt(t);
+    const wall::PixelRect dest{(t % 2) * 70, (t / 2) * 44, 70, 44};
+    CHECK(differingPixels(crop(cropped, dest), crop(canvas, r)) == 0);
+  }
+}
+
+TEST_CASE("blank tiles are exactly background and display ranks that receive nothing still finish") {
+  // A 4x1 wall zoomed so the data covers only the middle: the outer tiles get no particles at all.
+  WallJobSpec spec = makeSpec(grid(4, 1, 60, 60, 0, 4));
+  spec.camera = Camera::framing(airflow().bounds, 1.0, 0, 0, 0.9);
+  spec.camera->near_dist = 1e-3 * airflow().bounds.diagonal();
+  const Image expected = oracle(spec);
+  const std::string dir = tempDir("wall-blank");
+  spec.tiles_dir = dir;
+  spec.poster_path = dir + "/poster.png";
+  const WallJobReport report = runInProcess(spec, 1 + 4 + 2);
+  CHECK(differingPixels(readPng(spec.poster_path), expected) == 0);
+  const uint32_t bg = backgroundRgb(*spec.background);
+  for (int t : {0, 3}) {
+    const Image tile = readPng(dir + (t == 0 ? "/tile_000.png" : "/tile_003.png"));
+    for (size_t i = 0; i < tile.rgb.size(); i += 3) {
+      REQUIRE(tile.rgb[i] == ((bg >> 16) & 0xff));
+      REQUIRE(tile.rgb[i + 2] == (bg & 0xff));
+    }
+  }
+  // The display ranks of the blank tiles merged nothing.
+  for (const FrameStats& s : report.stats)
+    if (s.role == RankRole::Display && (s.rank == 1 || s.rank == 4)) CHECK(s.active_subpixels == 0);
+}
+
+TEST_CASE("compute ranks flushing small buffers many times give the same bits") {
+  WallJobSpec spec = makeSpec(grid(2, 2, 64, 48, 0, 2));
+  const Image expected = oracle(spec);
+  spec.compute_buffer_bytes = 1;  // flush after every cell
+  spec.poster_strip_rows = 7;     // and many poster strips
+  spec.poster_path = tempDir("wall-flush") + "/poster.png";
+  runInProcess(spec, 6);
+  CHECK(differingPixels(readPng(spec.poster_path), expected) == 0);
+}
+
+TEST_CASE("an error on one rank ends every rank with that error") {
+  WallJobSpec spec = makeSpec(grid(2, 1, 64, 48, 0, 1));
+  spec.load_partition = [](uint32_t i) -> Partition {
+    if (i == 3) throw InputError(FileLoc{"part_3.vtu", -1, 1234, ""}, "truncated appended data");
+    return airflow().parts[i];
+  };
+  spec.timeout_s = 20;
+  const auto t0 = std::chrono::steady_clock::now();
+  CHECK_THROWS_WITH(runInProcess(spec, 5), Catch::Contains("part_3.vtu: byte 1234: truncated appended data"));
+  CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 10);
+}
+
