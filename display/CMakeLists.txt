@@ -18,6 +18,7 @@ add_executable(tessera
   cli/cmd_info.cpp
   cli/main.cpp
   cli/cmd_render.cpp
+  cli/wall_render.cpp
   cli/scene_setup.cpp
   cli/cmd_reference.cpp
 )

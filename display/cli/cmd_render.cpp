@@ -7,6 +7,7 @@
 #include "display/cli/args.h"
 #include "display/cli/commands.h"
 #include "display/cli/scene_setup.h"
+#include "display/cli/wall_render.h"
 #include "display/local_renderer.h"
 
 namespace tessera::cli {
@@ -21,12 +22,17 @@ int runRender(int argc, char** argv) {
       .option("seed", "N", "random seed (the same seed gives the same image, bit for bit)", "1")
       .option("threads", "N", "worker threads (0: one per core)", "0")
       .flag("quiet", "print nothing but errors");
+  addWallOptions(args);
   if (!args.parse(argc, argv, 2)) return 0;
   const long long level = args.getInt("level"), repeat = args.getInt("repeat"), threads = args.getInt("threads");
   if (level < 1 || level > 64) throw InputError("option '--level' expects an integer in [1, 64], found " + args.get("level"));
   if (repeat < 1 || repeat > 1000000)
     throw InputError("option '--repeat' expects an integer in [1, 1000000], found " + args.get("repeat"));
   if (threads < 0) throw InputError("option '--threads' expects an integer >= 0, found " + args.get("threads"));
+  if (args.has("wall")) return runWallRender(args, argc, argv);
+  for (const char* wall_only : {"poster", "tiles-dir", "stats", "map"})
+    if (args.has(wall_only))
+      throw InputError(std::string("option '--") + wall_only + "' needs '--wall' (a wall configuration)");
 
   const auto t0 = std::chrono::steady_clock::now();
   Scene scene = loadScene(args);
