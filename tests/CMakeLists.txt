@@ -84,7 +84,8 @@ target_link_libraries(pbvr_bench PRIVATE tessera_display tessera_warnings)
 tessera_test(wall_job_test display/wall_job_test.cpp LIBS tessera_display TIMEOUT 300)
 
 # The window presenter, checked on a real X screen: run under Xvfb (no GPU, no window manager, so
-# window positions are exact); the test reads the root window back with XGetImage (libX11).
+# window positions are exact); the test reads the root window back with XGetImage (libX11). -noreset:
+# Xvfb otherwise resets whenever its last client disconnects, refusing the next test case's connection.
 find_package(X11 REQUIRED)
 add_executable(tile_window_test display/tile_window_test.cpp $<TARGET_OBJECTS:tessera_catch_main>)
 target_link_libraries(tile_window_test PRIVATE Catch2::Catch2 tessera_warnings tessera_display SDL2::SDL2 X11::X11)
@@ -92,6 +93,13 @@ target_include_directories(tile_window_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(tile_window_test PRIVATE TESSERA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                     TESSERA_BINARY_DIR="${PROJECT_BINARY_DIR}")
 add_test(NAME tile_window_test
-         COMMAND xvfb-run -a -s "-screen 0 1280x1024x24" $<TARGET_FILE:tile_window_test>
+         COMMAND xvfb-run -a -s "-screen 0 1280x1024x24 -noreset" $<TARGET_FILE:tile_window_test>
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(tile_window_test PROPERTIES TIMEOUT 60 LABELS window ENVIRONMENT "SDL_VIDEODRIVER=x11")
+
+# Whole-program MPI tests of the wall pipeline (scripts driving mpirun).
+foreach(script wall_poster_identity wall_failures)
+  add_test(NAME ${script} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/${script}.sh $<TARGET_FILE:tessera>
+                                  ${CMAKE_BINARY_DIR}/test-output/${script})
+  set_tests_properties(${script} PROPERTIES TIMEOUT 300 LABELS mpi RUN_SERIAL TRUE)
+endforeach()

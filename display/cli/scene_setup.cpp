@@ -123,4 +123,9 @@ Scene loadScene(const Args& args) {
   return scene;
 }
 
+std::optional<glm::dvec3> backgroundOption(const Args& args) {
+  if (!args.has("background")) return std::nullopt;
+  return parseColor("background", args.get("background"));
+}
+
 }  // namespace tessera::cli

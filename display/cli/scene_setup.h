@@ -2,6 +2,7 @@
 // data, transfer function, camera, dt and background, so the two images are directly comparable.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include <glm/vec3.hpp>
@@ -32,5 +33,8 @@ struct Scene {
 // scene's bounding-box diagonal / 100; background from --background, else the TF's, else black.
 // Throws InputError for bad options and bad data (naming the option, or the file and place).
 Scene loadScene(const Args& args);
+
+// "--background r,g,b" if given (components in [0, 1]); throws InputError for a malformed value.
+std::optional<glm::dvec3> backgroundOption(const Args& args);
 
 }  // namespace tessera::cli

@@ -111,6 +111,7 @@ int runWallRender(const Args& args, int argc, char** argv) {
     spec.zoom = args.getDouble("zoom");
     spec.orthographic = args.has("ortho");
     if (args.has("dt")) spec.dt = args.getDouble("dt");
+    spec.background = backgroundOption(args);
     spec.level = int(args.getInt("level"));
     spec.repetitions = int(args.getInt("repeat"));
     spec.seed = uint64_t(args.getInt("seed"));

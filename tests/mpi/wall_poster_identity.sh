@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# The distributed poster under mpirun is bit-identical to the single-process render, for 1, 2, 3 and 5
+# compute ranks, for two partition-to-rank tables, and for a 2x2 and a 3x2 wall of odd tile sizes
+# without bezels (DESIGN.md section 2: counter-based random numbers + order-independent depth test).
+# Usage: wall_poster_identity.sh <tessera binary> <work dir>
+set -euo pipefail
+bin=$1
+work=$2
+rm -rf "$work" && mkdir -p "$work"
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+mpi() { mpirun --oversubscribe -np "$@"; }
+
+"$bin" generate --kind airflow --cells 12000 --parts 6 --cell-type mixed --out "$work/air" >/dev/null
+common=(--data "$work/air/airflow.pvtu" --field velocity --tf default --level 2 --repeat 2 --seed 5
+        --azimuth 25 --elevation 15 --background 0.1,0.1,0.15 --quiet)
+fail=0
+check() {  # check <what> <expected png> <actual png>
+  if cmp -s "$2" "$3"; then echo "ok: $1"; else echo "FAILED: $1 differs from the single-process render"; fail=1; fi
+}
+
+wall() {  # wall <file> <cols> <rows> <w> <h> <displays>
+  cat >"$1" <<JSON
+{"grid": {"columns": $2, "rows": $3, "tile_width": $4, "tile_height": $5, "bezel_x": 0, "bezel_y": 0},
+ "windows": {"mode": "none"}, "display_ranks": {"count": $6, "assignment": "round-robin"}}
+JSON
+}
+
+wall "$work/one.json" 1 1 200 120 1
+"$bin" render "${common[@]}" --size 200x120 --out "$work/single.png"
+for computes in 1 2 3 5; do
+  mpi $((2 + computes)) "$bin" render "${common[@]}" --wall "$work/one.json" --poster "$work/p$computes.png"
+  check "1x1 wall, $computes compute ranks" "$work/single.png" "$work/p$computes.png"
+done
+echo '{"ranks": [[5, 0, 1], [2, 3, 4]]}' >"$work/map-a.json"
+echo '{"ranks": [[0], [1, 2, 3, 4, 5]]}' >"$work/map-b.json"
+for m in a b; do
+  mpi 4 "$bin" render "${common[@]}" --wall "$work/one.json" --map "$work/map-$m.json" --poster "$work/map-$m.png"
+  check "partition map $m" "$work/single.png" "$work/map-$m.png"
+done
+
+wall "$work/w22.json" 2 2 81 49 2
+"$bin" render "${common[@]}" --size 162x98 --out "$work/single22.png"
+mpi 5 "$bin" render "${common[@]}" --wall "$work/w22.json" --poster "$work/p22.png"
+check "2x2 wall of 81x49 tiles" "$work/single22.png" "$work/p22.png"
+
+wall "$work/w32.json" 3 2 53 49 2
+"$bin" render "${common[@]}" --size 159x98 --out "$work/single32.png"
+mpi 6 "$bin" render "${common[@]}" --wall "$work/w32.json" --poster "$work/p32.png" --stats "$work/s32.csv"
+check "3x2 wall of 53x49 tiles, 2 display ranks owning 3 tiles each" "$work/single32.png" "$work/p32.png"
+rows=$(wc -l <"$work/s32.csv")
+if [ "$rows" -ne 7 ]; then echo "FAILED: stats CSV has $rows lines, expected a header and 6 rank rows"; fail=1; fi
+exit $fail
