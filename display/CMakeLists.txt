@@ -6,6 +6,7 @@ add_library(tessera_display STATIC
   wall_job.cpp
   pixel_accumulator.cpp
   tile_window.cpp
+  window_presenter.cpp
 )
 target_link_libraries(tessera_display PUBLIC tessera_compute tessera_wallconfig tessera_common
                       PRIVATE tessera_warnings)

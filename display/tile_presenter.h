@@ -13,6 +13,8 @@ class TilePresenter {
   virtual void upload(int tile, const Image& image) = 0;
   // Shows everything uploaded since the last swap.
   virtual void present() = 0;
+  // After the last frame: keeps showing it for `seconds` (or until the user closes it).
+  virtual void hold(double seconds) = 0;
 };
 
 }  // namespace tessera

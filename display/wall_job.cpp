@@ -301,6 +301,7 @@ void runDisplay(Communicator& comm, const WallJobSpec& spec, const wall::RankLay
     }
   }
   comm.flushSends();
+  if (presenter && spec.hold_s > 0) presenter->hold(spec.hold_s);
 }
 
 // ----------------------------------------------------------------------------------------------------

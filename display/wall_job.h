@@ -56,6 +56,7 @@ struct WallJobSpec {
   std::string stats_path;   // empty: no CSV
   // Per display rank: how to show its tiles (null: no windows). Called on the display rank's thread.
   std::function<std::unique_ptr<TilePresenter>(int display_index)> make_presenter;
+  double hold_s = 0;  // display ranks keep their windows up this long after the last frame
 
   double timeout_s = 300;              // longest wait for any message before the job gives up
   size_t compute_buffer_bytes = 64u << 20;  // a compute rank flushes its tile buffers beyond this

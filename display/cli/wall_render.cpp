@@ -15,6 +15,7 @@
 #include "common/mpi_communicator.h"
 #include "display/cli/scene_setup.h"
 #include "display/wall_job.h"
+#include "display/window_presenter.h"
 #include "wallconfig/rank_assignment.h"
 
 namespace tessera::cli {
@@ -77,7 +78,11 @@ void addWallOptions(Args& args) {
       .option("stats", "FILE", "with --wall: per-frame, per-rank statistics CSV")
       .option("timeout", "S", "with --wall: longest wait for any rank before the job gives up", "300")
       .option("ranks", "N", "with --wall in one process: compute threads (0: one per core)", "0")
-      .option("map", "FILE", "with --wall: explicit partition-to-compute-rank table {\"ranks\": [[0, 3], [1, 2]]}");
+      .option("map", "FILE", "with --wall: explicit partition-to-compute-rank table {\"ranks\": [[0, 3], [1, 2]]}")
+      .option("windows", "auto|on|off",
+              "with --wall: open the config's tile windows (auto: when a display is present and the config has windows)",
+              "auto")
+      .option("hold", "S", "with --wall and windows: keep the windows up S seconds after the frame (Escape closes)", "0");
 }
 
 int runWallRender(const Args& args, int argc, char** argv) {
@@ -90,6 +95,7 @@ int runWallRender(const Args& args, int argc, char** argv) {
   WallJobSpec spec;
   std::vector<PartitionSource> sources;
   ReadOptions read;
+  bool open_windows = false;
   try {
     spec.wall = wall::loadWallConfig(args.get("wall"));
     if (world > 1) wall::checkRankCount(spec.wall, world);
@@ -121,11 +127,25 @@ int runWallRender(const Args& args, int argc, char** argv) {
     spec.timeout_s = args.getDouble("timeout");
     if (!(spec.timeout_s > 0)) throw InputError("option '--timeout' expects a positive number of seconds");
     if (args.has("map")) spec.partition_map = loadPartitionMap(args.get("map"), sources.size());
+    const std::string windows = args.get("windows");
+    if (windows != "auto" && windows != "on" && windows != "off")
+      throw InputError("option '--windows' must be auto, on or off, found '" + windows + "'");
+    const bool config_has_windows = spec.wall.windows.mode != wall::WindowMode::None;
+    if (windows == "on" && !config_has_windows)
+      throw InputError(FileLoc{spec.wall.source, -1, -1, "windows.mode"},
+                       "'--windows on' needs a wall configuration whose windows.mode is not \"none\"");
+    open_windows = config_has_windows && (windows == "on" || (windows == "auto" && displayAvailable()));
+    spec.hold_s = args.getDouble("hold");
   } catch (const InputError& e) {
     if (rank == 0) std::fprintf(stderr, "tessera: error: %s\n", e.what());
     return kExitInputError;
   }
   spec.load_partition = [&sources, &read](uint32_t i) { return readPartition(sources[i], read); };
+  // SDL windows belong to one thread: in one process only a single display thread may open them.
+  if (open_windows && (session || spec.wall.displayCount() == 1))
+    spec.make_presenter = [&spec](int display) -> std::unique_ptr<TilePresenter> {
+      return std::make_unique<WindowPresenter>(spec.wall, display);
+    };
   spec.partition_cells.resize(sources.size());
 
   // Only compute ranks need the cell counts (for the balanced mapping table).

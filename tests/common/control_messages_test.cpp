@@ -2,6 +2,8 @@
 // padded, mislabelled and impossible messages (common/control_messages.cpp).
 #include "common/control_messages.h"
 
+#include <cmath>
+
 #include <catch2/catch.hpp>
 
 #include <limits>
@@ -159,8 +161,32 @@ TEST_CASE("The poster end marker is an empty strip and round-trips") {
 
 TEST_CASE("The kind of a message is read from its first byte") {
   CHECK(peekMessageKind(sampleRows().encode()) == MessageKind::PosterRows);
-  const std::vector<uint8_t> empty, zero{0}, eight{8};
+  const std::vector<uint8_t> empty, zero{0}, nine{9};
   CHECK_THROWS_WITH(peekMessageKind(empty), Catch::Contains("empty"));
   CHECK_THROWS_WITH(peekMessageKind(zero), Catch::Contains("unknown kind byte 0"));
-  CHECK_THROWS_WITH(peekMessageKind(eight), Catch::Contains("unknown kind byte 8"));
+  CHECK_THROWS_WITH(peekMessageKind(nine), Catch::Contains("unknown kind byte 9"));
+}
+
+TEST_CASE("A data summary round-trips and rejects a wrong size") {
+  DataSummary s;
+  s.rank = 3;
+  s.cells = 123456789;
+  s.partitions = 4;
+  s.memory_bytes = 1u << 30;
+  s.load_seconds = 0.25;
+  s.lo[0] = -1e7, s.lo[1] = -0.0, s.lo[2] = 1e-300;
+  s.hi[0] = 1e7, s.hi[1] = 2, s.hi[2] = 3;
+  s.smin = -5, s.smax = 7.5;
+  const std::vector<uint8_t> bytes = s.encode();
+  CHECK(bytes.size() == DataSummary::kBytes);
+  CHECK(peekMessageKind(bytes) == MessageKind::DataSummary);
+  const DataSummary d = DataSummary::decode(bytes);
+  CHECK(d.rank == 3);
+  CHECK(d.cells == s.cells);
+  CHECK(d.lo[0] == -1e7);
+  CHECK(std::signbit(d.lo[1]));
+  CHECK(d.lo[2] == 1e-300);
+  CHECK(d.smax == 7.5);
+  std::vector<uint8_t> short_message(bytes.begin(), bytes.end() - 1);
+  CHECK_THROWS_WITH(DataSummary::decode(short_message), Catch::Contains("data-summary"));
 }
