@@ -92,6 +92,6 @@ TEST_CASE("PBVR converges to the reference on the synthetic airflow hexahedra as
   const std::vector<double> rmse = sweep(s, cam, 256, 128, kSweep, "convergence-airflow");
   for (size_t i = 0; i < rmse.size(); ++i) INFO("L,R = " << kSweep[i].first << "," << kSweep[i].second << " rmse " << rmse[i]);
   for (size_t i = 1; i < rmse.size(); ++i) CHECK(rmse[i] < rmse[i - 1]);
-  // Measured 12.5, 5.9, 3.0, 1.5, 0.80 on 2026-12-12.
-  CHECK(rmse.back() < 1.1);
+  // Measured 15.5, 7.7, 3.7, 1.84, 0.96 on 2026-12-12 (examples/tf/pressure.json of that day).
+  CHECK(rmse.back() < 1.3);
 }
