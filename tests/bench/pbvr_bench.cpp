@@ -3,8 +3,9 @@
 // `tessera render` reports one "generate+project" rate; to know where the time goes (DESIGN.md section
 // 10 sets targets for each stage separately) this program times (a) generation alone, the sink only
 // counting particles, and (b) generation followed by projection into a SubpixelBuffer, on the same
-// cells, view and seed. The projection rate is particles / (t_b - t_a). Each stage runs --runs times;
-// the median is reported, because the machine is shared. Not a test: it asserts nothing and is not
+// cells, view and seed. The projection rate is particles / (t_b - t_a); (c) projects a stored sample of
+// the particles alone, as a cross-check of that difference. Each stage runs --runs times; the median is
+// reported, because the machine is shared. Not a test: it asserts nothing and is not
 // registered with CTest (docs/BENCHMARKS.md has the commands and the figures).
 #include <sys/resource.h>
 
@@ -58,11 +59,12 @@ int run(int argc, char** argv) {
   cli::Args args(
       "pbvr_bench",
       "pbvr_bench --data PATH [--field NAME] [--tf TF] [--size WxH] [--level L] [--runs N] "
-      "[--azimuth DEG] [--elevation DEG] [--seed N]",
+      "[--azimuth DEG] [--elevation DEG] [--seed N] [--stored N]",
       "Times, on one thread, particle generation alone and generation + projection into a sub-pixel\n"
       "buffer, with the scene set up as `tessera render` sets it up (framing camera, dt = the TF's or\n"
       "the bounding-box diagonal / 100). Prints the median of --runs runs of each, the projection rate\n"
-      "particles / (t_gen+proj - t_gen), and the peak resident set size.");
+      "particles / (t_gen+proj - t_gen), the peak resident set size, and then (--stored) the rate of\n"
+      "projection alone over particles kept in memory.");
   args.option("data", "PATH", "a .vtk/.vtu/.pvtu file or a directory of partition files (repeatable)", "",
               true)
       .option("field", "NAME", "field to render (vectors as magnitude); required")
@@ -72,7 +74,9 @@ int run(int argc, char** argv) {
       .option("runs", "N", "runs of each stage; the median is reported", "3")
       .option("azimuth", "DEG", "framing camera azimuth", "0")
       .option("elevation", "DEG", "framing camera elevation", "0")
-      .option("seed", "N", "random seed", "1");
+      .option("seed", "N", "random seed", "1")
+      .option("stored", "N", "also time projection alone over the first N particles kept in memory (0: skip)",
+              "4000000");
   if (!args.parse(argc, argv, 1)) return 0;
   if (!args.has("data")) throw InputError("pbvr_bench: option '--data PATH' is required");
   if (!args.has("field")) throw InputError("pbvr_bench: option '--field NAME' is required");
@@ -171,7 +175,31 @@ int run(int argc, char** argv) {
     std::printf("project           not measurable: t_b <= t_a (noise larger than the projection time)\n");
   std::printf("buffer    %llu active sub-pixels, %.1f MiB of blocks\n", (unsigned long long)active,
               double(buffer_bytes) / (1 << 20));
-  std::printf("peak RSS  %.1f MiB\n", peakRssMiB());
+  std::printf("peak RSS  %.1f MiB (stages a and b)\n", peakRssMiB());
+
+  // (c) A cross-check of the difference above, which is noisy when projection is a small part of
+  // t_b: the first --stored particles are kept in memory and projected alone. Run last, because the
+  // stored particles (32 bytes each) raise the peak RSS reported above.
+  const long long stored_max = args.getInt("stored");
+  if (stored_max > 0) {
+    std::vector<Particle> stored;
+    stored.reserve(size_t(std::min<long long>(stored_max, (long long)particles)));
+    generateAll(parts, generator, [&](const Particle& p) {
+      if (stored.size() < stored.capacity()) stored.push_back(p);
+    });
+    std::vector<double> t_proj;
+    for (long long r = 0; r < runs; ++r) {
+      buffer.clear();
+      const auto t2 = Clock::now();
+      for (const Particle& p : stored) projector.project(p, buffer);
+      t_proj.push_back(std::chrono::duration<double>(Clock::now() - t2).count());
+    }
+    const double tp = median(t_proj);
+    std::printf("project (stored)  median %.3f s  (runs:", tp);
+    for (double t : t_proj) std::printf(" %.3f", t);
+    std::printf(")  %.1f M particles/s over the first %zu particles\n", double(stored.size()) * 1e-6 / tp,
+                stored.size());
+  }
   return 0;
 }
 
