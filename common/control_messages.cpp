@@ -118,6 +118,7 @@ std::vector<uint8_t> FrameStats::encode() const {
   w.u64(active_subpixels);
   w.u64(bytes_sent);
   w.u64(bytes_received);
+  w.u64(peak_rss_bytes);
   return w.take();
 }
 
@@ -136,6 +137,7 @@ FrameStats FrameStats::decode(std::span<const uint8_t> message) {
   m.active_subpixels = r.u64();
   m.bytes_sent = r.u64();
   m.bytes_received = r.u64();
+  m.peak_rss_bytes = r.u64();
   r.expectEnd();
   if (m.rank < 0) invalid(MessageKind::FrameStats, "rank " + std::to_string(m.rank));
   return m;

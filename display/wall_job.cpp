@@ -9,6 +9,8 @@
 #include <fstream>
 #include <map>
 
+#include <sys/resource.h>
+
 #include "common/error.h"
 #include "common/frame_spec.h"
 #include "common/message_kind.h"
@@ -30,6 +32,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+uint64_t peakRssBytes() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return uint64_t(u.ru_maxrss) * 1024;  // ru_maxrss is in KiB on Linux
+}
 
 // Receives one message or fails with a message saying who waited for what.
 Message receiveOrFail(Communicator& comm, int tag, double timeout_s, const std::string& waiting_for) {
@@ -156,6 +164,7 @@ void runCompute(Communicator& comm, const WallJobSpec& spec, const wall::RankLay
   comm.flushSends();
   stats.bytes_sent = comm.bytesSent();
   stats.bytes_received = comm.bytesReceived();
+  stats.peak_rss_bytes = peakRssBytes();
   comm.send(0, kTagToMaster, stats.encode());
   comm.flushSends();
 }
@@ -270,6 +279,7 @@ void runDisplay(Communicator& comm, const WallJobSpec& spec, const wall::RankLay
   comm.flushSends();
   stats.bytes_sent = comm.bytesSent();
   stats.bytes_received = comm.bytesReceived();
+  stats.peak_rss_bytes = peakRssBytes();
   comm.send(0, kTagToMaster, stats.encode());
 
   // Serve poster strips until the master's end marker.
@@ -311,13 +321,13 @@ void writeStatsCsv(const std::string& path, const std::vector<FrameStats>& stats
   std::ofstream out(path);
   if (!out) throw RuntimeError("cannot write the statistics file " + path);
   out << "frame,rank,role,load_s,generate_s,project_s,encode_s,send_s,composite_s,resolve_s,present_s,"
-         "particles,active_subpixels,bytes_sent,bytes_received\n";
+         "particles,active_subpixels,bytes_sent,bytes_received,peak_rss_mb\n";
   for (const FrameStats& s : stats) {
     const StageSeconds& t = s.seconds;
     out << s.frame_id << ',' << s.rank << ',' << rankRoleName(s.role) << ',' << t.load << ',' << t.generate << ','
         << t.project << ',' << t.encode << ',' << t.send << ',' << t.composite << ',' << t.resolve << ','
         << t.present << ',' << s.particles << ',' << s.active_subpixels << ',' << s.bytes_sent << ','
-        << s.bytes_received << '\n';
+        << s.bytes_received << ',' << double(s.peak_rss_bytes) / (1 << 20) << '\n';
   }
   if (!out.flush()) throw RuntimeError("cannot write the statistics file " + path);
 }
@@ -449,6 +459,7 @@ WallJobReport runMaster(Communicator& comm, const WallJobSpec& spec, const wall:
   own.frame_id = frame.frame_id;
   own.bytes_sent = comm.bytesSent();
   own.bytes_received = comm.bytesReceived();
+  own.peak_rss_bytes = peakRssBytes();
   stats.push_back(own);
   std::sort(stats.begin(), stats.end(), [](const FrameStats& a, const FrameStats& b) { return a.rank < b.rank; });
   for (const FrameStats& s : stats)

@@ -32,6 +32,7 @@ FrameStats sampleStats() {
   s.active_subpixels = 1ull << 33;
   s.bytes_sent = 99;
   s.bytes_received = std::numeric_limits<uint64_t>::max();
+  s.peak_rss_bytes = 123456789012ull;
   return s;
 }
 PosterRequest sampleRequest() {
@@ -104,7 +105,7 @@ TEST_CASE("Control messages have the documented sizes and little-endian layout")
   CHECK(sampleDone().encode().size() == TileDone::kBytes);
   CHECK(TileDone::kBytes == 17);
   CHECK(sampleStats().encode().size() == FrameStats::kBytes);
-  CHECK(FrameStats::kBytes == 110);
+  CHECK(FrameStats::kBytes == 118);
   CHECK(sampleRequest().encode().size() == PosterRequest::kBytes);
   CHECK(PosterRequest::kBytes == 17);
   CHECK(sampleRows().encode().size() == PosterRows::kHeaderBytes + 5 * 3 * 3);
