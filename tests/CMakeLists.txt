@@ -97,6 +97,16 @@ add_test(NAME tile_window_test
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(tile_window_test PROPERTIES TIMEOUT 60 LABELS window ENVIRONMENT "SDL_VIDEODRIVER=x11")
 
+add_executable(wall_windows_test display/wall_windows_test.cpp $<TARGET_OBJECTS:tessera_catch_main>)
+target_link_libraries(wall_windows_test PRIVATE Catch2::Catch2 tessera_warnings tessera_display X11::X11)
+target_include_directories(wall_windows_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
+target_compile_definitions(wall_windows_test PRIVATE TESSERA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                     TESSERA_BINARY_DIR="${PROJECT_BINARY_DIR}")
+add_test(NAME wall_windows_test
+         COMMAND xvfb-run -a -s "-screen 0 1280x1024x24 -noreset" $<TARGET_FILE:wall_windows_test>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(wall_windows_test PROPERTIES TIMEOUT 120 LABELS window ENVIRONMENT "SDL_VIDEODRIVER=x11")
+
 # Whole-program MPI tests of the wall pipeline (scripts driving mpirun).
 foreach(script wall_poster_identity wall_failures)
   add_test(NAME ${script} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/${script}.sh $<TARGET_FILE:tessera>

@@ -1,0 +1,108 @@
+// The wall pipeline with windows on a real X screen (Xvfb in CTest): every tile's window, placed by the
+// wall configuration, shows exactly that tile's PNG, and together they show one seamless image.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <exception>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include "common/airflow.h"
+#include "common/image.h"
+#include "display/wall_job.h"
+#include "display/window_presenter.h"
+#include "tests/test_paths.h"
+#include "wallconfig/tile_layout.h"
+#include "wallconfig/window_layout.h"
+#include "x_screen.h"
+
+using namespace tessera;
+
+namespace {
+
+[[maybe_unused]] const bool x_connected_at_start = test::XScreen::get().open();
+
+size_t differingPixels(const Image& a, const Image& b) {
+  if (a.width != b.width || a.height != b.height) return SIZE_MAX;
+  size_t n = 0;
+  for (size_t i = 0; i < a.rgb.size(); i += 3) n += !std::equal(&a.rgb[i], &a.rgb[i] + 3, &b.rgb[i]);
+  return n;
+}
+
+}  // namespace
+
+TEST_CASE("every tile window shows exactly its tile's image, swapped together") {
+  REQUIRE(test::XScreen::get().open());
+  AirflowParams ap;
+  ap.cells = 4000;
+  ap.parts = 3;
+  std::vector<Partition> parts;
+  for (int p = 0; p < ap.parts; ++p) parts.push_back(makeAirflowPartition(ap, p, "velocity"));
+
+  WallJobSpec spec;
+  // Two rows of two tiles with mullions, one display rank owning all four (windows belong to one thread).
+  spec.wall = wall::parseWallConfig(R"({"grid": {"columns": 2, "rows": 2, "tile_width": 150, "tile_height": 90,
+      "bezel_x": 12, "bezel_y": 8}, "windows": {"mode": "windowed", "scale": 1}, "display_ranks": {"count": 1}})",
+                                    "windows-test.json");
+  for (const auto& p : parts) spec.partition_cells.push_back(p.cellCount());
+  spec.load_partition = [&parts](uint32_t i) { return parts[i]; };
+  spec.tf = TransferFunction::preset("default");
+  spec.field = "velocity";
+  spec.azimuth = 30;
+  spec.elevation = 20;
+  spec.level = 2;
+  spec.background = glm::dvec3(0.2, 0.1, 0.1);
+  spec.timeout_s = 60;
+  const std::string dir = test::binaryPath("test-output/wall-windows");
+  std::filesystem::remove_all(dir);
+  spec.tiles_dir = dir;
+  spec.hold_s = 3;  // the windows stay up while the screen is read
+  spec.make_presenter = [&spec](int display) -> std::unique_ptr<TilePresenter> {
+    return std::make_unique<WindowPresenter>(spec.wall, display);
+  };
+
+  auto group = makeLocalGroup(4);
+  std::exception_ptr failure;
+  std::mutex m;
+  std::vector<std::thread> threads;
+  std::vector<Image> seen;
+  const wall::TileLayout layout(spec.wall);
+  const auto placements = wall::windowPlacements(spec.wall, layout);
+  REQUIRE(placements.size() == 4);
+  for (int r = 0; r < 4; ++r)
+    threads.emplace_back([&, r] {
+      try {
+        runWallRank(*group[size_t(r)], spec);
+        // The master returns after every display rank presented and reported: the windows are up
+        // (the display rank holds them), so the screen shows the frame now.
+        if (r == 0)
+          for (const auto& p : placements) seen.push_back(test::XScreen::get().grab(p.x, p.y, p.width, p.height));
+      } catch (const GroupAborted&) {
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(m);
+        if (!failure) failure = std::current_exception();
+        try {
+          group[size_t(r)]->abort(1);
+        } catch (const GroupAborted&) {
+        }
+      }
+    });
+  for (auto& t : threads) t.join();
+  if (failure) std::rethrow_exception(failure);
+  REQUIRE(seen.size() == 4);
+  for (int t = 0; t < 4; ++t) {
+    INFO("tile " << t << " at (" << placements[size_t(t)].x << ", " << placements[size_t(t)].y << ")");
+    char name[32];
+    std::snprintf(name, sizeof name, "/tile_%03d.png", t);
+    const Image tile = readPng(dir + name);
+    const size_t differing = differingPixels(seen[size_t(t)], tile);
+    if (differing) writePng(dir + "/seen_" + std::to_string(t) + ".png", seen[size_t(t)]);
+    CHECK(differing == 0);
+  }
+  // Not blank: the frame has content in some tile.
+  size_t non_background = 0;
+  for (const Image& img : seen)
+    for (size_t i = 0; i < img.rgb.size(); i += 3) non_background += img.rgb[i] != 51 || img.rgb[i + 1] != 26;
+  CHECK(non_background > 100);
+}
