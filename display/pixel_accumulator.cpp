@@ -15,6 +15,7 @@ void PixelAccumulator::add(const SubpixelBuffer& buffer) {
   TESSERA_CHECK_EQ(buffer.y0(), int64_t(y0_) * level_);
   TESSERA_CHECK_EQ(buffer.width(), int64_t(width_) * level_);
   TESSERA_CHECK_EQ(buffer.height(), int64_t(height_) * level_);
+  TESSERA_CHECK_LE(uint64_t(repetitions_ + 1) * uint64_t(level_) * uint64_t(level_), kMaxSamplesPerPixel);
   buffer.forEachActive([&](int64_t x, int64_t y, const Subpixel& s) {
     const size_t pixel = size_t(y / level_) * size_t(width_) + size_t(x / level_);
     sum_[pixel * 3 + 0] += (s.rgb >> 16) & 0xff;
@@ -32,7 +33,7 @@ Image PixelAccumulator::resolve(uint32_t background_rgb) const {
   for (size_t p = 0; p < active_.size(); ++p) {
     const uint64_t empty = total - (repetitions_ > 0 ? active_[p] : 0);
     for (int c = 0; c < 3; ++c) {
-      const uint64_t sum = (repetitions_ > 0 ? sum_[p * 3 + c] : 0) + empty * bg[c];
+      const uint64_t sum = (repetitions_ > 0 ? uint64_t(sum_[p * 3 + c]) : 0) + empty * bg[c];
       img.rgb[p * 3 + c] = uint8_t((2 * sum + total) / (2 * total));  // round to nearest
     }
   }
@@ -46,7 +47,7 @@ std::vector<double> PixelAccumulator::mean(uint32_t background_rgb) const {
   for (size_t p = 0; p < active_.size(); ++p)
     for (int c = 0; c < 3; ++c) {
       const uint64_t empty = total - active_[p];
-      out[p * 3 + c] = double(sum_[p * 3 + c] + empty * bg[c]) / (255.0 * double(total));
+      out[p * 3 + c] = double(uint64_t(sum_[p * 3 + c]) + empty * bg[c]) / (255.0 * double(total));
     }
   return out;
 }

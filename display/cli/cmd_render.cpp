@@ -9,6 +9,7 @@
 #include "display/cli/scene_setup.h"
 #include "display/cli/wall_render.h"
 #include "display/local_renderer.h"
+#include "display/pixel_accumulator.h"
 
 namespace tessera::cli {
 
@@ -29,6 +30,10 @@ int runRender(int argc, char** argv) {
   if (repeat < 1 || repeat > 1000000)
     throw InputError("option '--repeat' expects an integer in [1, 1000000], found " + args.get("repeat"));
   if (threads < 0) throw InputError("option '--threads' expects an integer >= 0, found " + args.get("threads"));
+  if (uint64_t(level * level) * uint64_t(repeat) > PixelAccumulator::kMaxSamplesPerPixel)
+    throw InputError("--level " + args.get("level") + " with --repeat " + args.get("repeat") + " averages " +
+                     std::to_string(level * level * repeat) + " samples per pixel; at most " +
+                     std::to_string(PixelAccumulator::kMaxSamplesPerPixel) + " are supported");
   if (args.has("wall")) return runWallRender(args, argc, argv);
   for (const char* wall_only : {"poster", "tiles-dir", "stats", "map"})
     if (args.has(wall_only))

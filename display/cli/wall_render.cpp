@@ -142,7 +142,13 @@ int runWallRender(const Args& args, int argc, char** argv) {
   }
   spec.load_partition = [&sources, &read](uint32_t i) { return readPartition(sources[i], read); };
   // SDL windows belong to one thread: in one process only a single display thread may open them.
-  if (open_windows && (session || spec.wall.displayCount() == 1))
+  if (open_windows && !session && spec.wall.displayCount() > 1) {
+    if (args.get("windows") == "on")
+      throw InputError("'--windows on' in one process needs a wall with one display rank; this one has " +
+                       std::to_string(spec.wall.displayCount()) + " (run it under mpirun to open its windows)");
+    open_windows = false;
+  }
+  if (open_windows)
     spec.make_presenter = [&spec](int display) -> std::unique_ptr<TilePresenter> {
       return std::make_unique<WindowPresenter>(spec.wall, display);
     };
