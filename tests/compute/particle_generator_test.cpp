@@ -232,3 +232,47 @@ TEST_CASE("streaming generation does not grow memory with the particle count") {
   // ru_maxrss is in KiB: growth under 16 MiB while 2e7 particles (>= 640 MB if stored) streamed through.
   CHECK(after.ru_maxrss - before.ru_maxrss < 16 * 1024);
 }
+
+TEST_CASE("the mean particle count over many repetitions matches the integral of eq. 8") {
+  // A distorted hexahedron with a strongly trilinear field, a smooth and a step transfer function. The
+  // reference integral is the midpoint rule on 128^3 parametric sub-cubes (the per-cell count itself
+  // is accurate to 1% of it, particle_count_test). Each repetition's count is floor or ceil of the
+  // expectation (eq. 9), so its variance is at most 1/4: the mean of R repetitions lies within
+  // 1% + 5 sqrt(0.25 / R) of the integral (false-alarm rate of the statistical part below 6e-7).
+  Partition hex = distortedHex();
+  const float values[8] = {0.0f, 0.9f, 0.2f, 0.7f, 0.4f, 1.0f, 0.1f, 0.6f};
+  hex.scalars.assign(values, values + 8);
+  const Bounds b = hex.bounds();
+  const View view(orthoCamera(b), 80, 80, b);
+  std::vector<glm::dvec3> x(hex.points.begin(), hex.points.end());
+  std::vector<double> s(hex.scalars.begin(), hex.scalars.end());
+  for (const auto& tf : {test::makeTf({{0.0, 0.05}, {1.0, 0.6}}), test::makeTf({{0.0, 0.0}, {0.45, 0.0}, {0.45, 0.4}, {1.0, 0.4}})}) {
+    const OpticalDepthTable tau(tf);
+    GeneratorSettings gs;
+    gs.level = 2;
+    gs.dt = 0.5;
+    const ParticleGenerator gen(tau, view, gs);
+    const double l = view.pixelLength(1.0), area = (l / 2) * (l / 2);
+    const double cap = area * (1.0 / (8.0 * std::pow(l / 4, 3))) * gs.dt;
+    const int m = 128;
+    double integral = 0;
+    for (int a = 0; a < m; ++a)
+      for (int c = 0; c < m; ++c)
+        for (int d = 0; d < m; ++d) {
+          const glm::dvec3 q((a + 0.5) / m, (c + 0.5) / m, (d + 0.5) / m);
+          const double j = std::abs(glm::determinant(geom::jacobian(CellType::Hexahedron, x, q)));
+          integral += std::min(tau(geom::interpolate(CellType::Hexahedron, s, q)), cap) * j;
+        }
+    integral *= 1.0 / (double(m) * m * m) / (area * gs.dt);
+    const int reps = 400;
+    double sum = 0;
+    for (int r = 0; r < reps; ++r) {
+      GenerationStats stats;
+      gen.generate(hex, 0, uint32_t(r), stats, [](const Particle&) {});
+      sum += double(stats.particles);
+    }
+    INFO("mean " << sum / reps << " integral " << integral);
+    REQUIRE(integral > 100);
+    CHECK(std::abs(sum / reps - integral) <= 0.01 * integral + 5 * std::sqrt(0.25 / reps));
+  }
+}
