@@ -9,6 +9,7 @@ add_library(tessera_common STATIC
   error.cpp
   frame_spec.cpp
   image.cpp
+  json_input.cpp
   local_communicator.cpp
   mesh.cpp
   mpi_communicator.cpp

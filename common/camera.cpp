@@ -1,13 +1,12 @@
 #include "common/camera.h"
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
 #include "common/error.h"
+#include "common/json_input.h"
 
 namespace tessera {
 
@@ -53,16 +52,8 @@ Camera Camera::framing(const Bounds& bounds, double aspect, double azimuth_deg, 
 }
 
 Camera Camera::load(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(FileLoc{path, -1, -1, ""}, "cannot open camera file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(ss.str());
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(FileLoc{path, -1, int64_t(e.byte), ""}, std::string("invalid JSON: ") + e.what());
-  }
+  const std::string text = readTextFile(path, "camera file");
+  const nlohmann::json j = parseJsonText(text, path);
   const FileLoc where{path, -1, -1, ""};
   if (!j.is_object()) throw InputError(where, "expected a JSON object with eye, center, up");
   Camera c;

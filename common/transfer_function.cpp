@@ -12,6 +12,7 @@
 
 #include "common/color_space.h"
 #include "common/error.h"
+#include "common/json_input.h"
 
 namespace tessera {
 namespace {
@@ -137,38 +138,7 @@ glm::dvec3 rgbTriple(const Source& src, const json& v, const std::string& key) {
   return c;
 }
 
-json parseJson(const std::string& text, const std::string& file) {
-  try {
-    return json::parse(text);
-  } catch (const json::parse_error& e) {
-    // nlohmann reports a byte count (the offending character is the last one read); users want
-    // line and column.
-    size_t bad = e.byte == 0 ? 0 : std::min<size_t>(e.byte - 1, text.size());
-    int64_t line = 1;
-    size_t line_start = 0;
-    for (size_t i = 0; i < bad; ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        line_start = i + 1;
-      }
-    }
-    std::string detail = e.what();
-    if (auto p = detail.find("parse error"); p != std::string::npos) {
-      if (auto colon = detail.find(": ", p); colon != std::string::npos) detail = detail.substr(colon + 2);
-    }
-    FileLoc loc;
-    loc.file = file;
-    loc.line = line;
-    throw InputError(loc, "column " + std::to_string(bad - line_start + 1) + ": invalid JSON: " + detail);
-  } catch (const json::exception& e) {
-    // Number overflow (e.g. 1e999) is reported by nlohmann without a position.
-    std::string detail = e.what();
-    if (auto p = detail.find("] "); p != std::string::npos) detail = detail.substr(p + 2);
-    FileLoc loc;
-    loc.file = file;
-    throw InputError(loc, "invalid JSON: " + detail);
-  }
-}
+json parseJson(const std::string& text, const std::string& file) { return parseJsonText(text, file); }
 
 std::string fileStem(const std::string& file) {
   return std::filesystem::path(file).stem().string();

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.h"
+#include "common/json_input.h"
 
 namespace tessera::wall {
 
@@ -606,14 +607,8 @@ json parseJson(std::string_view text, const std::string& source) {
   json doc;
   try {
     doc = json::parse(text.begin(), text.end(), cb);
-  } catch (const json::parse_error& e) {
-    // nlohmann counts bytes read, 1-based; report the 0-based offset and the line it is on.
-    const int64_t offset = std::clamp<int64_t>(int64_t(e.byte) - 1, 0, int64_t(text.size()));
-    const int64_t line = 1 + std::count(text.begin(), text.begin() + offset, '\n');
-    std::string what = e.what();
-    // Drop nlohmann's "[json.exception.parse_error.101] parse error at line 1, column 2: " prefix.
-    if (const size_t colon = what.find(": "); colon != std::string::npos) what = what.substr(colon + 2);
-    throw InputError(FileLoc{source, line, offset, ""}, "invalid JSON: " + what);
+  } catch (const json::exception& e) {
+    throwJsonSyntaxError(e, text, source);
   }
   if (!duplicate.empty())
     throw InputError(

@@ -12,6 +12,7 @@
 
 #include "common/dataset.h"
 #include "common/error.h"
+#include "common/json_input.h"
 #include "common/mpi_communicator.h"
 #include "display/cli/scene_setup.h"
 #include "display/wall_job.h"
@@ -34,16 +35,7 @@ const char* roleName(const wall::RankLayout& ranks, int rank) {
 
 // --map FILE: {"ranks": [[0, 3], [1, 2]]}: the partitions of each compute rank, in order.
 std::vector<std::vector<uint32_t>> loadPartitionMap(const std::string& path, size_t partitions) {
-  std::ifstream in(path);
-  if (!in) throw InputError(FileLoc{path, -1, -1, ""}, "cannot open the partition map");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(ss.str());
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(FileLoc{path, -1, int64_t(e.byte), ""}, std::string("invalid JSON: ") + e.what());
-  }
+  const nlohmann::json j = parseJsonText(readTextFile(path, "partition map"), path);
   if (!j.is_object() || !j.contains("ranks") || !j["ranks"].is_array() || j.size() != 1)
     throw InputError(FileLoc{path, -1, -1, "ranks"},
                      "expected {\"ranks\": [[partition, ...], ...]}, one list per compute rank");
