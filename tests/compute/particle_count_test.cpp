@@ -7,9 +7,10 @@
 #include <glm/glm.hpp>
 
 #include "common/counter_rng.h"
+#include "compute/box_mesh.h"
 #include "compute/cell_geometry.h"
 #include "compute/density.h"
-#include "mesh_builders.h"
+#include "test_tf.h"
 
 using namespace tessera;
 
@@ -32,7 +33,7 @@ double referenceCount(std::span<const glm::dvec3> x, std::span<const double> s, 
 
 // A distorted hexahedron (non-planar faces) with a trilinear field that has strong bilinear terms.
 struct DistortedHex {
-  std::vector<glm::dvec3> x = {{0, 0, 0}, {1.2, 0.1, 0}, {1.0, 1.1, 0.2}, {-0.1, 0.9, 0},
+  std::vector<glm::dvec3> x = {{0, 0, 0},     {1.2, 0.1, 0},    {1.0, 1.1, 0.2}, {-0.1, 0.9, 0},
                                {0.1, 0, 1.0}, {1.0, -0.1, 1.2}, {1.3, 1.2, 1.1}, {0, 1, 0.9}};
   std::vector<double> s = {0.0, 0.9, 0.2, 0.7, 0.4, 1.0, 0.1, 0.6};
 };
@@ -65,12 +66,14 @@ TEST_CASE("steps and spikes narrower than a hexahedron's scalar range are counte
   SECTION("a smooth ramp") {
     const OpticalDepthTable tau(test::makeTf({{0.0, 0.0}, {1.0, 0.8}}));
     const double ref = referenceCount(cell.x, cell.s, tau, d, 96);
-    CHECK(expectedParticleCount(CellType::Hexahedron, cell.x, cell.s, volume, tau, d) == Approx(ref).epsilon(0.01));
+    CHECK(expectedParticleCount(CellType::Hexahedron, cell.x, cell.s, volume, tau, d) ==
+          Approx(ref).epsilon(0.01));
   }
   SECTION("a step") {
     const OpticalDepthTable tau(test::makeTf({{0.0, 0.0}, {0.45, 0.0}, {0.45, 0.5}, {1.0, 0.5}}));
     const double ref = referenceCount(cell.x, cell.s, tau, d, 160);
-    CHECK(expectedParticleCount(CellType::Hexahedron, cell.x, cell.s, volume, tau, d) == Approx(ref).epsilon(0.01));
+    CHECK(expectedParticleCount(CellType::Hexahedron, cell.x, cell.s, volume, tau, d) ==
+          Approx(ref).epsilon(0.01));
   }
   SECTION("a spike 4% of the cell's range wide") {
     const OpticalDepthTable tau(test::makeTf({{0.0, 0.0}, {0.48, 0.0}, {0.5, 0.9}, {0.52, 0.0}, {1.0, 0.0}}));
@@ -131,7 +134,8 @@ TEST_CASE("stochastic rounding (eq. 9) has the exact expectation") {
 
 TEST_CASE("a huge cell at alpha near 1 with L = 16 is counted in 64 bits without overflow") {
   // A unit cube seen with pixels of 1e-4: r = l / 32, rho_max = 1 / (8 r^3) ~ 3.3e13 per unit volume.
-  const Partition box = test::makeBox(1, 1, 1, {0, 0, 0}, {1, 1, 1}, [](const glm::dvec3&) { return 0.5; });
+  const Partition box = test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {1, 1, 1}, {1, 1, 1},
+                                      [](const glm::dvec3&) { return 0.5; });
   const OpticalDepthTable tau(test::makeTf({{0.0, 1.0 - 1e-12}, {1.0, 1.0 - 1e-12}}));
   const DensityParams d = params(1e-4, 16, 0.01);
   std::vector<glm::dvec3> x(box.points.begin(), box.points.end());

@@ -1,20 +1,21 @@
 #include "compute/particle_generator.h"
 
+#include <sys/resource.h>
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <numeric>
 #include <random>
-#include <sys/resource.h>
 #include <vector>
 
 #include <catch2/catch.hpp>
 #include <glm/glm.hpp>
 
+#include "common/subpixel_buffer.h"
+#include "compute/box_mesh.h"
 #include "compute/cell_sampler.h"
 #include "compute/projector.h"
-#include "common/subpixel_buffer.h"
-#include "mesh_builders.h"
+#include "test_tf.h"
 
 using namespace tessera;
 
@@ -50,12 +51,15 @@ double chiSquare(const Partition& hex, const std::vector<glm::dvec3>& points, in
   for (int a = 0; a < m; ++a)
     for (int b = 0; b < m; ++b)
       for (int c = 0; c < m; ++c) {
-        const int corner[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+        const int corner[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                                  {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
         std::vector<glm::dvec3> sub(8);
         for (int i = 0; i < 8; ++i)
-          sub[i] = geom::toPhysical(CellType::Hexahedron, x,
-                                    glm::dvec3(a + corner[i][0], b + corner[i][1], c + corner[i][2]) / double(m));
-        expected[size_t((a * m + b) * m + c)] = geom::volume(CellType::Hexahedron, sub) / total * double(points.size());
+          sub[i] =
+              geom::toPhysical(CellType::Hexahedron, x,
+                               glm::dvec3(a + corner[i][0], b + corner[i][1], c + corner[i][2]) / double(m));
+        expected[size_t((a * m + b) * m + c)] =
+            geom::volume(CellType::Hexahedron, sub) / total * double(points.size());
       }
   std::vector<double> observed(expected.size(), 0);
   for (const auto& p : points) {
@@ -66,7 +70,8 @@ double chiSquare(const Partition& hex, const std::vector<glm::dvec3>& points, in
     observed[size_t((a * m + b) * m + c)] += 1;
   }
   double chi2 = 0;
-  for (size_t i = 0; i < expected.size(); ++i) chi2 += (observed[i] - expected[i]) * (observed[i] - expected[i]) / expected[i];
+  for (size_t i = 0; i < expected.size(); ++i)
+    chi2 += (observed[i] - expected[i]) * (observed[i] - expected[i]) / expected[i];
   return chi2;
 }
 
@@ -103,10 +108,10 @@ TEST_CASE("the sub-pixel buffer does not depend on the order in which cells are 
   // Mixed cell types with a varying field and a spike TF.
   std::vector<Partition> parts;
   auto field = [](const glm::dvec3& x) { return 0.5 + 0.4 * std::sin(3 * x.x) * std::cos(2 * x.y + x.z); };
-  parts.push_back(test::makeBox(4, 3, 3, {0, 0, 0}, {1, 1, 1}, field, test::BoxCells::Hex, 0));
-  parts.push_back(test::makeBox(3, 3, 2, {1, 0, 0}, {2, 1, 1}, field, test::BoxCells::Tet, 1));
-  parts.push_back(test::makeBox(2, 3, 2, {0, 1, 0}, {1, 2, 1}, field, test::BoxCells::Wedge, 2));
-  parts.push_back(test::makeBox(2, 2, 2, {1, 1, 0}, {2, 2, 1}, field, test::BoxCells::Pyramid, 3));
+  parts.push_back(test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {1, 1, 1}, {4, 3, 3}, field, 0));
+  parts.push_back(test::boxMesh(test::BrickSplit::Tetra, {1, 0, 0}, {2, 1, 1}, {3, 3, 2}, field, 1));
+  parts.push_back(test::boxMesh(test::BrickSplit::Wedge, {0, 1, 0}, {1, 2, 1}, {2, 3, 2}, field, 2));
+  parts.push_back(test::boxMesh(test::BrickSplit::Pyramid, {1, 1, 0}, {2, 2, 1}, {2, 2, 2}, field, 3));
   Bounds b;
   for (const auto& p : parts) b.extend(p.bounds());
   const View view(Camera::framing(b, 1.0, 30, 20), 64, 64, b);
@@ -151,9 +156,11 @@ TEST_CASE("the sub-pixel buffer does not depend on the order in which cells are 
 }
 
 TEST_CASE("invalid, degenerate and non-finite cells are skipped and counted") {
-  Partition p = test::makeBox(3, 1, 1, {0, 0, 0}, {3, 1, 1}, [](const glm::dvec3&) { return 0.5; });
+  Partition p = test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {3, 1, 1}, {3, 1, 1},
+                              [](const glm::dvec3&) { return 0.5; });
   // Cell 0: inverted (swap top and bottom faces).
-  for (int i = 0; i < 4; ++i) std::swap(p.connectivity[p.offsets[0] + i], p.connectivity[p.offsets[0] + 4 + i]);
+  for (int i = 0; i < 4; ++i)
+    std::swap(p.connectivity[p.offsets[0] + i], p.connectivity[p.offsets[0] + 4 + i]);
   // Cell 1: degenerate (all top nodes onto the bottom ones).
   for (int i = 0; i < 4; ++i) p.connectivity[p.offsets[1] + 4 + i] = p.connectivity[p.offsets[1] + i];
   // Cell 2: a NaN at one node that only it uses (the last node).
@@ -181,9 +188,11 @@ TEST_CASE("tiny cells and slivers get exactly their share of particles") {
     glm::dvec3 size;
   };
   // A cell 1e-6 the size of a unit cell (volume 1e-18), and slivers of aspect 1e4 (boundary-layer cells).
-  for (const Case& k : {Case{"tiny", {1e-6, 1e-6, 1e-6}}, Case{"sliver", {1.0, 1.0, 1e-4}}, Case{"needle", {1e-4, 1e-4, 1.0}}}) {
+  for (const Case& k : {Case{"tiny", {1e-6, 1e-6, 1e-6}}, Case{"sliver", {1.0, 1.0, 1e-4}},
+                        Case{"needle", {1e-4, 1e-4, 1.0}}}) {
     INFO(k.name);
-    const Partition cell = test::makeBox(1, 1, 1, {0, 0, 0}, k.size, [](const glm::dvec3&) { return 0.5; });
+    const Partition cell = test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, k.size, {1, 1, 1},
+                                         [](const glm::dvec3&) { return 0.5; });
     const Bounds b = cell.bounds();
     const View view(Camera::framing(b, 1.0, 10, 10, 1.0, true), 64, 64, b);
     GeneratorSettings gs;
@@ -213,7 +222,8 @@ TEST_CASE("tiny cells and slivers get exactly their share of particles") {
 
 TEST_CASE("streaming generation does not grow memory with the particle count") {
   // One cell producing ~2e7 particles: the sink counts them; nothing is stored.
-  const Partition cell = test::makeBox(1, 1, 1, {0, 0, 0}, {1, 1, 1}, [](const glm::dvec3&) { return 0.5; });
+  const Partition cell = test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {1, 1, 1}, {1, 1, 1},
+                                       [](const glm::dvec3&) { return 0.5; });
   const Bounds b = cell.bounds();
   const View view(Camera::framing(b, 1.0, 0, 0, 1.0, true), 1000, 1000, b);
   const OpticalDepthTable tau(test::makeTf({{0.0, 0.9}, {1.0, 0.9}}));
@@ -246,7 +256,8 @@ TEST_CASE("the mean particle count over many repetitions matches the integral of
   const View view(orthoCamera(b), 80, 80, b);
   std::vector<glm::dvec3> x(hex.points.begin(), hex.points.end());
   std::vector<double> s(hex.scalars.begin(), hex.scalars.end());
-  for (const auto& tf : {test::makeTf({{0.0, 0.05}, {1.0, 0.6}}), test::makeTf({{0.0, 0.0}, {0.45, 0.0}, {0.45, 0.4}, {1.0, 0.4}})}) {
+  for (const auto& tf : {test::makeTf({{0.0, 0.05}, {1.0, 0.6}}),
+                         test::makeTf({{0.0, 0.0}, {0.45, 0.0}, {0.45, 0.4}, {1.0, 0.4}})}) {
     const OpticalDepthTable tau(tf);
     GeneratorSettings gs;
     gs.level = 2;

@@ -7,11 +7,12 @@
 #include <catch2/catch.hpp>
 
 #include "common/camera.h"
+#include "compute/box_mesh.h"
 #include "compute/optical_depth_table.h"
 #include "compute/particle_generator.h"
 #include "compute/projector.h"
 #include "display/pixel_accumulator.h"
-#include "mesh_builders.h"
+#include "test_tf.h"
 
 using namespace tessera;
 
@@ -21,7 +22,8 @@ constexpr double kSlabDepth = 0.1;
 constexpr double kAlpha = 0.5;  // opacity of the whole slab (dt = its depth)
 
 // Per-pixel values (red channel, white particles on black) of a slab rendered at level L, R repetitions.
-std::vector<double> renderSlab(const Partition& slab, int pixels, double view_height, int level, int repetitions) {
+std::vector<double> renderSlab(const Partition& slab, int pixels, double view_height, int level,
+                               int repetitions) {
   Camera cam;
   cam.eye = {0.5, 0.5, 2.0};
   cam.center = {0.5, 0.5, 0.0};
@@ -75,7 +77,7 @@ Moments moments(const std::vector<double>& x) {
 // a false-alarm rate below 6e-7 per check.
 void checkEq18(const Moments& m, double samples_per_pixel) {
   const double pq = kAlpha * (1 - kAlpha), k = samples_per_pixel;
-  const double var = pq / k;                                    // eq. 18 squared
+  const double var = pq / k;                                             // eq. 18 squared
   const double mu4 = k * pq * (1 + 3 * (k - 2) * pq) / (k * k * k * k);  // binomial 4th central moment / k^4
   const double n = double(m.n);
   const double mean_tol = 5 * std::sqrt(var / n);
@@ -89,7 +91,8 @@ void checkEq18(const Moments& m, double samples_per_pixel) {
 }  // namespace
 
 TEST_CASE("a constant slab has per-pixel mean alpha and deviation sqrt(alpha(1-alpha))/L (eq. 18)") {
-  const Partition slab = test::makeBox(4, 4, 1, {0, 0, 0}, {1, 1, kSlabDepth}, [](const glm::dvec3&) { return 0.5; });
+  const Partition slab = test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {1, 1, kSlabDepth}, {4, 4, 1},
+                                       [](const glm::dvec3&) { return 0.5; });
   for (int level : {1, 2, 4, 8}) {
     INFO("L = " << level);
     checkEq18(moments(renderSlab(slab, 64, 0.5, level, 1)), double(level * level));
@@ -97,7 +100,8 @@ TEST_CASE("a constant slab has per-pixel mean alpha and deviation sqrt(alpha(1-a
 }
 
 TEST_CASE("sub-pixel level L matches repetition level L^2 (Fig. 3)") {
-  const Partition slab = test::makeBox(4, 4, 1, {0, 0, 0}, {1, 1, kSlabDepth}, [](const glm::dvec3&) { return 0.5; });
+  const Partition slab = test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {1, 1, kSlabDepth}, {4, 4, 1},
+                                       [](const glm::dvec3&) { return 0.5; });
   for (int level : {2, 4}) {
     INFO("L = " << level << " against L = 1, R = " << level * level);
     const Moments sub = moments(renderSlab(slab, 64, 0.5, level, 1));
@@ -113,7 +117,8 @@ TEST_CASE("sub-pixel level L matches repetition level L^2 (Fig. 3)") {
 
 TEST_CASE("the ensemble average keeps converging up to R = 10^4 (no 8-bit ensemble buffer)") {
   // One cell, a 16 x 16 pixel view: 256 pixels, each the mean of R Bernoulli(alpha) coverages.
-  const Partition slab = test::makeBox(1, 1, 1, {0.4, 0.4, 0}, {0.6, 0.6, kSlabDepth}, [](const glm::dvec3&) { return 0.5; });
+  const Partition slab = test::boxMesh(test::BrickSplit::Hexahedron, {0.4, 0.4, 0}, {0.6, 0.6, kSlabDepth},
+                                       {1, 1, 1}, [](const glm::dvec3&) { return 0.5; });
   const int pixels = 16;
   const double view_height = 0.5 / 64 * pixels;  // the same pixel size as above
   for (int repetitions : {1, 100, 10000}) {
@@ -125,7 +130,8 @@ TEST_CASE("the ensemble average keeps converging up to R = 10^4 (no 8-bit ensemb
     // sum of squared deviations / sigma^2 ~ chi-square with 256 degrees of freedom; two-sided 1e-4
     // quantiles by Wilson-Hilferty (z = 3.719): about 176 and 354.
     const double k = double(v.size()), a = 2.0 / (9.0 * k), z = 3.719;
-    const double lo = k * std::pow(1 - a - z * std::sqrt(a), 3), hi = k * std::pow(1 - a + z * std::sqrt(a), 3);
+    const double lo = k * std::pow(1 - a - z * std::sqrt(a), 3),
+                 hi = k * std::pow(1 - a + z * std::sqrt(a), 3);
     INFO("chi-square " << ss / sigma2 << " in [" << lo << ", " << hi << "]");
     CHECK(ss / sigma2 > lo);
     CHECK(ss / sigma2 < hi);
