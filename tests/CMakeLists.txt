@@ -114,3 +114,8 @@ foreach(script wall_poster_identity wall_failures)
   set_tests_properties(${script} PROPERTIES TIMEOUT 300 LABELS mpi RUN_SERIAL TRUE)
 endforeach()
 tessera_test(tile_router_test compute/tile_router_test.cpp LIBS tessera_compute)
+
+# The command line's exit codes and messages.
+add_test(NAME cli_exit_codes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/exit_codes.sh $<TARGET_FILE:tessera>
+                                     ${CMAKE_BINARY_DIR}/test-output/cli_exit_codes ${PROJECT_SOURCE_DIR}/../shared/data)
+set_tests_properties(cli_exit_codes PROPERTIES TIMEOUT 120)
