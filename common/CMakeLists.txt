@@ -2,7 +2,9 @@
 # Depends on nothing of ours.
 add_library(tessera_common STATIC
   airflow.cpp
+  array_cursor.cpp
   camera.cpp
+  cell_range.cpp
   color_space.cpp
   control_messages.cpp
   dataset.cpp

@@ -143,8 +143,16 @@ Partition readPartition(const PartitionSource& source, const ReadOptions& option
     throw InputError(reader::fileLoc(source.path),
                      "cannot read a '" + ext + "' file as a partition; expected .vtk or .vtu");
   p.index = source.index;
-  p.first_local = 0;
+  // p.first_local is set by the reader: the range's first cell clamped to the file's cell count.
   return p;
+}
+
+uint64_t countCells(const PartitionSource& source) {
+  const std::string ext = extensionOf(source.path);
+  if (ext == ".vtk") return countVtkLegacyCells(source.path);
+  if (ext == ".vtu") return countVtuCells(source.path);
+  throw InputError(reader::fileLoc(source.path),
+                   "cannot read a '" + ext + "' file as a partition; expected .vtk or .vtu");
 }
 
 PartitionInfo describePartition(const PartitionSource& source) {

@@ -31,6 +31,15 @@ struct ReadOptions {
   // Reject NaN/Inf field values with an InputError (default), or keep them (the particle model then
   // skips and counts the cells touching them).
   bool allow_nonfinite = false;
+  // The cells to read: [first_cell, first_cell + cell_count) clamped to the file's cell count (all by
+  // default). A range read returns those cells with Partition::first_local = first_cell, only the
+  // nodes they use (renumbered compactly in increasing file order) and those nodes' field values,
+  // which equal the whole read's (a cell field is averaged over all cells of the file). Binary
+  // arrays are streamed, so memory grows with the range, not the file. A range past the end gives an
+  // empty partition.
+  uint64_t first_cell = 0;
+  uint64_t cell_count = UINT64_MAX;
+  bool wholeFile() const { return first_cell == 0 && cell_count == UINT64_MAX; }
 };
 
 // Reads one partition with only the requested field in memory. Errors are InputErrors naming the file
@@ -53,5 +62,10 @@ struct PartitionInfo {
 
 // Describes a partition file (reads its headers and connectivity, not the field values).
 PartitionInfo describePartition(const PartitionSource& source);
+
+// The number of cells of a partition file, from its header (legacy: the CELLS line; .vtu: the
+// NumberOfCells attribute), for splitting a file into cell ranges. Reads no arrays (an ASCII legacy
+// file's POINTS text is scanned to find the CELLS line).
+uint64_t countCells(const PartitionSource& source);
 
 }  // namespace tessera

@@ -42,6 +42,13 @@ MappedFile::~MappedFile() {
   if (mapping_) ::munmap(mapping_, size_);
 }
 
+void MappedFile::dropPages(const char* begin, const char* end) const {
+  const auto page = uintptr_t(::sysconf(_SC_PAGESIZE));
+  const uintptr_t lo = (uintptr_t(std::max(begin, data_)) + page - 1) / page * page;
+  const uintptr_t hi = uintptr_t(std::min(end, data_ + size_)) / page * page;
+  if (mapping_ && hi > lo) ::madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_DONTNEED);
+}
+
 int64_t lineOf(std::string_view text, size_t offset) {
   offset = std::min(offset, text.size());
   return 1 + std::count(text.begin(), text.begin() + ptrdiff_t(offset), '\n');

@@ -35,6 +35,10 @@ class MappedFile {
   const char* end() const { return data_ + size_; }
   std::string_view view() const { return {data_, size_}; }
   const std::string& path() const { return path_; }
+  // Hands the pages of [begin, end) back to the kernel: a cell-range read that streams through a
+  // large array calls this behind itself so its resident memory does not grow with the file.
+  // Later reads of those bytes fault them in again; the contents stay the same.
+  void dropPages(const char* begin, const char* end) const;
 
  private:
   std::string path_;

@@ -7,6 +7,8 @@
 #include <optional>
 #include <string_view>
 
+#include "common/array_cursor.h"
+#include "common/cell_range.h"
 #include "common/error.h"
 #include "common/reader_support.h"
 
@@ -63,13 +65,22 @@ std::string decodeName(std::string_view tok) {
 class LegacyReader {
  public:
   LegacyReader(const std::string& path, const ReadOptions& options, bool describe)
-      : file_(path, /*prefault=*/!describe),
+      : file_(path, /*prefault=*/!describe && options.wholeFile()),
         p_(file_.data()),
         end_(file_.end()),
         describe_(describe),
+        ranged_(!describe && !options.wholeFile()),
+        first_cell_(options.first_cell),
+        cell_count_(options.cell_count),
         fields_(options) {}
 
   void run();
+  // The CELLS line's cell count; stops reading there.
+  uint64_t cellCount() {
+    stop_after_cells_ = true;
+    run();
+    return ncells_;
+  }
   Partition part;
   PartitionInfo info;
 
@@ -80,7 +91,24 @@ class LegacyReader {
   const char* p_;
   const char* end_;
   bool describe_;
+  // A cell-range read: the first pass only records where the arrays are (and skips them, which costs
+  // nothing in BINARY files), then readRange() streams what the range needs.
+  bool ranged_;
+  uint64_t first_cell_, cell_count_;
+  bool stop_after_cells_ = false;
   reader::FieldSelector fields_;
+  struct ArraySpan {
+    size_t begin = 0, end = 0;  // file offsets of the values
+    ValueType type = ValueType::Int32;
+    uint64_t values = 0;
+  };
+  ArraySpan points_span_, classic_span_, offsets_span_, conn_span_, types_span_;
+  bool classic_cells_ = true;
+  struct FieldSpan {
+    FieldInfo info;
+    ArraySpan span;
+  };
+  std::optional<FieldSpan> point_field_, cell_field_;
   bool binary_ = false;
   int version_major_ = 0;
   bool have_points_ = false, have_cells_ = false, have_types_ = false;
@@ -222,6 +250,21 @@ class LegacyReader {
     }
   }
 
+  // Skips n values, recording where they are for a range read.
+  ArraySpan skipRecorded(uint64_t n, ValueType t, const std::string& what) {
+    ArraySpan s{size_t(p_ - file_.data()), 0, t, n};
+    skipValues(n, t, what);
+    s.end = size_t(p_ - file_.data());
+    return s;
+  }
+  reader::ArrayCursor cursor(const ArraySpan& s, const std::string& what) const {
+    if (!binary_) return reader::ArrayCursor::text(file_, s.begin, s.end, s.type, s.values, what);
+    reader::ArrayCursor::Binary enc;
+    enc.big_endian = true;
+    return reader::ArrayCursor::binary(file_, s.begin, s.end, s.type, s.values, enc, what);
+  }
+  void readRange();
+
   void skipValues(uint64_t n, ValueType t, const std::string& what) {
     ensureFits(n, t, what);
     if (binary_) {
@@ -293,6 +336,10 @@ void LegacyReader::readPoints() {
   have_points_ = true;
   info.points = npoints_;
   if (describe_) return skipValues(3 * npoints_, t, "POINTS");
+  if (ranged_) {
+    points_span_ = skipRecorded(3 * npoints_, t, "POINTS");
+    return;
+  }
   ensureFits(3 * npoints_, t, "POINTS");
   part.points.reserve(npoints_);
   glm::dvec3 point(0.0);
@@ -329,6 +376,11 @@ void LegacyReader::readClassicCells(uint64_t ncells, uint64_t size, const char* 
     fail(where, "CELLS " + std::to_string(ncells) + " " + std::to_string(size) +
                     ": the size must count every cell's node count plus its nodes");
   if (describe_) return skipValues(size, ValueType::Int32, "CELLS");
+  if (ranged_) {
+    classic_cells_ = true;
+    classic_span_ = skipRecorded(size, ValueType::Int32, "CELLS");
+    return;
+  }
   ensureFits(size, ValueType::Int32, "CELLS");
   part.offsets.assign(1, 0);
   part.offsets.reserve(ncells + 1);
@@ -368,6 +420,9 @@ void LegacyReader::readOffsetCells(uint64_t noffsets, uint64_t nconn) {
   endHeaderLine();
   if (describe_) {
     skipValues(noffsets, ot, "OFFSETS");
+  } else if (ranged_) {
+    classic_cells_ = false;
+    offsets_span_ = skipRecorded(noffsets, ot, "OFFSETS");
   } else {
     ensureFits(noffsets, ot, "OFFSETS");
     part.offsets.clear();
@@ -395,6 +450,10 @@ void LegacyReader::readOffsetCells(uint64_t noffsets, uint64_t nconn) {
   if (reader::isFloat(ct)) fail(p_, "CONNECTIVITY must have an integer data type");
   endHeaderLine();
   if (describe_) return skipValues(nconn, ct, "CONNECTIVITY");
+  if (ranged_) {
+    conn_span_ = skipRecorded(nconn, ct, "CONNECTIVITY");
+    return;
+  }
   ensureFits(nconn, ct, "CONNECTIVITY");
   part.connectivity.reserve(nconn);
   readValues(nconn, ct, "CONNECTIVITY", [&](size_t i, auto value, const char* pos) {
@@ -419,6 +478,10 @@ void LegacyReader::readCellTypes() {
                     std::to_string(ncells_) + " cells");
   endHeaderLine();
   have_types_ = true;
+  if (ranged_) {
+    types_span_ = skipRecorded(n, ValueType::Int32, "CELL_TYPES");
+    return;
+  }
   ensureFits(n, ValueType::Int32, "CELL_TYPES");
   if (!describe_) part.types.reserve(n);
   readValues(n, ValueType::Int32, "CELL_TYPES", [&](size_t c, auto value, const char* pos) {
@@ -453,6 +516,12 @@ void LegacyReader::readArray(const FieldInfo& field, uint64_t tuples, ValueType 
   const bool wanted = fields_.wants(field);  // also records the field for describe and messages
   if (describe_ || !wanted) return skipValues(values, t, what);
   fields_.checkComponents(field, locAt(where));
+  if (ranged_) {
+    auto& slot = field.point_data ? point_field_ : cell_field_;
+    const ArraySpan span = skipRecorded(values, t, what);
+    if (!slot) slot = FieldSpan{field, span};
+    return;
+  }
   ensureFits(values, t, what);
   std::vector<float> v;
   v.reserve(values);
@@ -526,6 +595,7 @@ void LegacyReader::run() {
       readPoints();
     } else if (k == "cells") {
       readCells();
+      if (stop_after_cells_) return;
     } else if (k == "cell_types") {
       readCellTypes();
     } else if (k == "point_data") {
@@ -596,7 +666,37 @@ void LegacyReader::run() {
   if (!have_types_ && ncells_ > 0) fail(end_, "no CELL_TYPES section");
   info.fields = fields_.seen();
   if (describe_) return;
+  if (ranged_) return readRange();
   fields_.finish(part, file_.path());
+}
+
+void LegacyReader::readRange() {
+  reader::RangeSources src;
+  src.path = file_.path();
+  src.cells = ncells_;
+  src.points = npoints_;
+  const uint64_t np = npoints_, nc = ncells_;
+  if (classic_cells_)
+    src.open_cells = [this, np, nc] {
+      return reader::classicCellStream(cursor(classic_span_, "CELLS"), nc, np);
+    };
+  else
+    src.open_cells = [this, np] {
+      return reader::offsetCellStream(cursor(offsets_span_, "OFFSETS"), true,
+                                      cursor(conn_span_, "CONNECTIVITY"), np);
+    };
+  src.open_types = [this] { return cursor(types_span_, "CELL_TYPES"); };
+  src.open_points = [this] { return cursor(points_span_, "POINTS"); };
+  auto field = [this](const std::optional<FieldSpan>& f) -> std::optional<reader::RangeField> {
+    if (!f) return std::nullopt;
+    const FieldSpan* fp = &*f;
+    return reader::RangeField{f->info,
+                              [this, fp] { return cursor(fp->span, "array '" + fp->info.name + "'"); }};
+  };
+  src.point_field = field(point_field_);
+  src.cell_field = field(cell_field_);
+  part.first_local = std::min(first_cell_, nc);
+  reader::readCellRange(src, first_cell_, cell_count_, fields_, part);
 }
 
 }  // namespace
@@ -605,6 +705,11 @@ Partition readVtkLegacy(const std::string& path, const ReadOptions& options) {
   LegacyReader r(path, options, /*describe=*/false);
   r.run();
   return std::move(r.part);
+}
+
+uint64_t countVtkLegacyCells(const std::string& path) {
+  LegacyReader r(path, ReadOptions{}, /*describe=*/true);
+  return r.cellCount();
 }
 
 PartitionInfo describeVtkLegacy(const std::string& path) {

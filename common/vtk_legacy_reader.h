@@ -18,4 +18,7 @@ Partition readVtkLegacy(const std::string& path, const ReadOptions& options);
 // Counts, cells by type and the list of fields, without decoding points, connectivity or field values.
 PartitionInfo describeVtkLegacy(const std::string& path);
 
+// The cell count of the CELLS line (POINTS values are skipped, not decoded).
+uint64_t countVtkLegacyCells(const std::string& path);
+
 }  // namespace tessera

@@ -9,6 +9,8 @@
 #include <limits>
 #include <optional>
 
+#include "common/array_cursor.h"
+#include "common/cell_range.h"
 #include "common/error.h"
 #include "common/reader_support.h"
 #include "common/xml_tokenizer.h"
@@ -109,11 +111,15 @@ std::optional<ValueType> parseValueType(std::string_view t) {
 class VtuReader {
  public:
   VtuReader(const std::string& path, const ReadOptions& options, bool describe)
-      : file_(path, /*prefault=*/!describe),
+      : file_(path, /*prefault=*/!describe && options.wholeFile()),
         xml_(file_.view(), path),
         describe_(describe),
-        fields_(options) {}
+        fields_(options),
+        first_cell_(options.first_cell),
+        cell_count_(options.cell_count) {}
   void run();
+  // NumberOfCells of the piece, from the XML structure alone.
+  uint64_t cellCount();
   Partition part;
   PartitionInfo info;
 
@@ -122,6 +128,7 @@ class VtuReader {
   reader::XmlTokenizer xml_;
   bool describe_;
   reader::FieldSelector fields_;
+  uint64_t first_cell_, cell_count_;
   bool big_endian_ = false;
   bool header64_ = false;
   bool compressed_ = false;
@@ -172,6 +179,9 @@ class VtuReader {
   void forEachValue(const ArrayDesc& a, uint64_t n, const std::string& what, Prepare&& prepare, F&& f);
 
   void readPiece(const PieceDesc& piece);
+  void readPieceRange(const PieceDesc& piece);
+  reader::ArrayCursor cursor(const ArrayDesc& a, uint64_t n, const std::string& what) const;
+  void checkPieceCounts(const PieceDesc& piece) const;
   void describePiece(const PieceDesc& piece);
   void readField(const ArrayDesc& a, bool point_data, uint64_t tuples);
   const ArrayDesc& cellArray(const PieceDesc& piece, const char* name) const;
@@ -543,8 +553,8 @@ void VtuReader::readField(const ArrayDesc& a, bool point_data, uint64_t tuples) 
   fields_.store(field, std::move(values));
 }
 
-void VtuReader::readPiece(const PieceDesc& piece) {
-  const uint64_t np = piece.points, nc = piece.cells;
+void VtuReader::checkPieceCounts(const PieceDesc& piece) const {
+  const uint64_t np = piece.points;
   if (np >= std::numeric_limits<uint32_t>::max())
     failAtTag(piece.tag_offset, "NumberOfPoints=" + std::to_string(np) +
                                     ": more than 2^32-2 points in one partition are not supported");
@@ -554,6 +564,92 @@ void VtuReader::readPiece(const PieceDesc& piece) {
     if (a.components != 3)
       failAtTag(a.tag_offset,
                 "the <Points> DataArray has " + std::to_string(a.components) + " components, expected 3");
+  }
+}
+
+reader::ArrayCursor VtuReader::cursor(const ArrayDesc& a, uint64_t n, const std::string& what) const {
+  if (!a.type)
+    failAtTag(a.tag_offset,
+              what + ": unsupported type \"" + a.type_name +
+                  "\"; expected Int8, UInt8, Int16, UInt16, Int32, UInt32, Int64, UInt64, Float32 "
+                  "or Float64");
+  if (a.format == Format::Ascii) {
+    if (n > (a.text.size() + 1) / 2)
+      failAtTag(a.tag_offset, what + ": expected " + std::to_string(n) +
+                                  " values, but the element text has only " + std::to_string(a.text.size()) +
+                                  " characters (wrong count or truncated)");
+    const size_t begin = size_t(a.text.data() - file_.data());
+    return reader::ArrayCursor::text(file_, begin, begin + a.text.size(), *a.type, n, what);
+  }
+  size_t begin = 0, end = file_.size();
+  if (a.format == Format::Binary) {
+    begin = size_t(a.text.data() - file_.data());
+    end = begin + a.text.size();
+  } else {
+    if (!have_appended_)
+      failAtTag(a.tag_offset, what + " is format=\"appended\" but the file has no <AppendedData>");
+    if (a.offset > file_.size() - appended_start_)
+      failAtTag(a.tag_offset,
+                what + ": offset " + std::to_string(a.offset) + " lies beyond the end of the file");
+    begin = appended_start_ + size_t(a.offset);
+  }
+  reader::ArrayCursor::Binary enc;
+  enc.big_endian = big_endian_;
+  enc.base64 = a.format == Format::Binary || appended_base64_;
+  enc.has_header = true;
+  enc.header64 = header64_;
+  enc.zlib = compressed_;
+  return reader::ArrayCursor::binary(file_, begin, end, *a.type, n, enc, what);
+}
+
+// A cell range: the arrays are streamed through cursors and only the range's share is kept.
+void VtuReader::readPieceRange(const PieceDesc& piece) {
+  checkPieceCounts(piece);
+  const uint64_t np = piece.points, nc = piece.cells;
+  reader::RangeSources src;
+  src.path = file_.path();
+  src.cells = nc;
+  src.points = np;
+  if (nc > 0) {
+    const ArrayDesc* off = &cellArray(piece, "offsets");
+    const ArrayDesc* conn = &cellArray(piece, "connectivity");
+    const ArrayDesc* types = &cellArray(piece, "types");
+    // The connectivity's length is the last offset.
+    reader::ArrayCursor last = cursor(*off, nc, "DataArray 'offsets'");
+    last.skipTo(nc - 1);
+    const int64_t nconn = last.nextInt();
+    if (nconn < 0) last.fail("cell " + std::to_string(nc - 1) + ": negative offset " + std::to_string(nconn));
+    src.open_cells = [this, off, conn, nc, np, nconn] {
+      return reader::offsetCellStream(cursor(*off, nc, "DataArray 'offsets'"), false,
+                                      cursor(*conn, uint64_t(nconn), "DataArray 'connectivity'"), np);
+    };
+    src.open_types = [this, types, nc] { return cursor(*types, nc, "DataArray 'types'"); };
+  }
+  if (np > 0) {
+    const ArrayDesc* pts = &*piece.coordinates;
+    src.open_points = [this, pts, np] { return cursor(*pts, 3 * np, "DataArray 'Points'"); };
+  }
+  auto addField = [&](const ArrayDesc& a, bool point_data, uint64_t tuples,
+                      std::optional<reader::RangeField>& slot) {
+    const FieldInfo field{a.name, a.components, point_data};
+    if (!fields_.wants(field) || slot) return;
+    fields_.checkComponents(field, lineLoc(a.tag_offset));
+    const ArrayDesc* ap = &a;
+    const uint64_t n = tuples * uint64_t(a.components);
+    slot =
+        reader::RangeField{field, [this, ap, n] { return cursor(*ap, n, "DataArray '" + ap->name + "'"); }};
+  };
+  for (const auto& a : piece.point_data) addField(a, true, np, src.point_field);
+  for (const auto& a : piece.cell_data) addField(a, false, nc, src.cell_field);
+  part.first_local = std::min(first_cell_, nc);
+  reader::readCellRange(src, first_cell_, cell_count_, fields_, part);
+}
+
+void VtuReader::readPiece(const PieceDesc& piece) {
+  const uint64_t np = piece.points, nc = piece.cells;
+  checkPieceCounts(piece);
+  if (np > 0) {
+    const ArrayDesc& a = *piece.coordinates;
     forEachValue(
         a, 3 * np, "DataArray 'Points'", [&] { part.points.reserve(np); },
         [&, point = glm::dvec3()](size_t i, auto v) mutable {
@@ -630,8 +726,15 @@ void VtuReader::run() {
     info.fields = fields_.seen();
     return;
   }
+  if (first_cell_ > 0 || cell_count_ < pieces_[0].cells) return readPieceRange(pieces_[0]);
   readPiece(pieces_[0]);
   fields_.finish(part, file_.path());
+}
+
+uint64_t VtuReader::cellCount() {
+  parseStructure();
+  if (pieces_.empty()) xml_.fail(0, "the <UnstructuredGrid> has no <Piece>");
+  return pieces_[0].cells;
 }
 
 }  // namespace
@@ -640,6 +743,11 @@ Partition readVtu(const std::string& path, const ReadOptions& options) {
   VtuReader r(path, options, /*describe=*/false);
   r.run();
   return std::move(r.part);
+}
+
+uint64_t countVtuCells(const std::string& path) {
+  VtuReader r(path, ReadOptions{}, /*describe=*/true);
+  return r.cellCount();
 }
 
 PartitionInfo describeVtu(const std::string& path) {

@@ -23,4 +23,7 @@ PartitionInfo describeVtu(const std::string& path);
 // directory, in the listed order.
 std::vector<std::string> pvtuPieces(const std::string& path);
 
+// NumberOfCells of the file's piece (from the XML structure; no array is read).
+uint64_t countVtuCells(const std::string& path);
+
 }  // namespace tessera
