@@ -52,4 +52,30 @@ size_t Partition::memoryBytes() const {
          connectivity.capacity() * sizeof(uint32_t);
 }
 
+Partition extractCells(const Partition& p, uint64_t first, uint64_t count) {
+  Partition out;
+  out.source = p.source;
+  out.index = p.index;
+  const uint64_t begin = std::min<uint64_t>(first, p.cellCount());
+  const uint64_t end = begin + std::min<uint64_t>(count, p.cellCount() - begin);
+  out.first_local = p.first_local + begin;
+  std::vector<uint32_t> remap(p.points.size(), UINT32_MAX);
+  for (uint64_t c = begin; c < end; ++c)
+    for (uint32_t n : p.cellNodes(c)) remap[n] = 0;
+  uint32_t next = 0;
+  for (size_t n = 0; n < remap.size(); ++n)
+    if (remap[n] == 0) {
+      remap[n] = next++;
+      out.points.push_back(p.points[n]);
+      if (!p.scalars.empty()) out.scalars.push_back(p.scalars[n]);
+    }
+  std::vector<uint32_t> nodes;
+  for (uint64_t c = begin; c < end; ++c) {
+    nodes.clear();
+    for (uint32_t n : p.cellNodes(c)) nodes.push_back(remap[n]);
+    out.addCell(p.types[c], nodes);
+  }
+  return out;
+}
+
 }  // namespace tessera

@@ -79,4 +79,8 @@ struct Partition {
   size_t memoryBytes() const;
 };
 
+// Cells [first, first + count) of `p` (clamped to its cells) with only the nodes they use, renumbered in
+// increasing original order, and first_local advanced so that global cell ids are unchanged.
+Partition extractCells(const Partition& p, uint64_t first, uint64_t count);
+
 }  // namespace tessera

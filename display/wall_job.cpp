@@ -48,12 +48,12 @@ Message receiveOrFail(Communicator& comm, int tag, double timeout_s, const std::
   return m;
 }
 
-std::vector<std::vector<uint32_t>> partitionMap(const WallJobSpec& spec, int compute_count) {
-  if (spec.partition_map.empty()) return balancePartitions(spec.partition_cells, compute_count);
+std::vector<std::vector<WorkUnit>> workTable(const WallJobSpec& spec, int compute_count) {
+  if (spec.partition_map.empty()) return assignWork(spec.partition_cells, compute_count);
   if (int(spec.partition_map.size()) != compute_count)
     throw InputError("the partition map lists " + std::to_string(spec.partition_map.size()) +
                      " compute ranks, but the job has " + std::to_string(compute_count));
-  return spec.partition_map;
+  return wholePartitions(spec.partition_map);
 }
 
 // ----------------------------------------------------------------------------------------------------
@@ -67,15 +67,15 @@ void runCompute(Communicator& comm, const WallJobSpec& spec, const wall::RankLay
 
   // Load this rank's share (the mapping table), and tell the master what it holds.
   const auto t_load = Clock::now();
-  const auto map = partitionMap(spec, ranks.computeCount());
+  const auto table = workTable(spec, ranks.computeCount());
   std::vector<Partition> parts;
   DataSummary summary;
   summary.rank = comm.rank();
   Bounds bounds;
   summary.smin = INFINITY;
   summary.smax = -INFINITY;
-  for (uint32_t index : map[size_t(compute_index)]) {
-    parts.push_back(spec.load_partition(index));
+  for (const WorkUnit& unit : table[size_t(compute_index)]) {
+    parts.push_back(spec.load_partition(unit.partition, unit.first_cell, unit.cell_count));
     const Partition& p = parts.back();
     bounds.extend(p.bounds());
     summary.cells += p.cellCount();

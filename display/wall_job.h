@@ -33,10 +33,12 @@ struct WallJobSpec {
   wall::WallConfig wall;
 
   // The dataset: how many partitions, their cell counts (for the mapping table) and how a compute
-  // rank loads one (readPartition in production, an in-memory mesh in tests).
+  // rank loads cells [first_cell, first_cell + cell_count) of one (readPartition with a cell range in
+  // production, extractCells of an in-memory mesh in tests).
   std::vector<uint64_t> partition_cells;
-  std::function<Partition(uint32_t partition)> load_partition;
-  // Explicit mapping table (per compute rank, its partitions); empty: balanced by cell count.
+  std::function<Partition(uint32_t partition, uint64_t first_cell, uint64_t cell_count)> load_partition;
+  // Explicit mapping table (per compute rank, its whole partitions); empty: balanced by cell count,
+  // splitting partitions into cell ranges when there are fewer than compute ranks.
   std::vector<std::vector<uint32_t>> partition_map;
 
   TransferFunction tf;   // resolved over the field's range at the master unless already in data units

@@ -132,7 +132,12 @@ int runWallRender(const Args& args, int argc, char** argv) {
     if (rank == 0) std::fprintf(stderr, "tessera: error: %s\n", e.what());
     return kExitInputError;
   }
-  spec.load_partition = [&sources, &read](uint32_t i) { return readPartition(sources[i], read); };
+  spec.load_partition = [&sources, &read](uint32_t i, uint64_t first, uint64_t count) {
+    ReadOptions range = read;
+    range.first_cell = first;
+    range.cell_count = count;
+    return readPartition(sources[i], range);
+  };
   // SDL windows belong to one thread: in one process only a single display thread may open them.
   if (open_windows && !session && spec.wall.displayCount() > 1) {
     if (args.get("windows") == "on")
@@ -149,7 +154,7 @@ int runWallRender(const Args& args, int argc, char** argv) {
   // Only compute ranks need the cell counts (for the balanced mapping table).
   auto count_cells = [&] {
     if (spec.partition_map.empty())
-      for (size_t i = 0; i < sources.size(); ++i) spec.partition_cells[i] = describePartition(sources[i]).cells;
+      for (size_t i = 0; i < sources.size(); ++i) spec.partition_cells[i] = countCells(sources[i]);
   };
   auto report = [&](const WallJobReport& r) {
     if (args.has("quiet")) return;

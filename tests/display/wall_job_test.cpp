@@ -54,7 +54,9 @@ WallJobSpec makeSpec(const std::string& wall_json, int level = 2, int reps = 2) 
   WallJobSpec spec;
   spec.wall = wall::parseWallConfig(wall_json, "test-wall.json");
   for (const auto& p : d.parts) spec.partition_cells.push_back(p.cellCount());
-  spec.load_partition = [&d](uint32_t i) { return d.parts[i]; };
+  spec.load_partition = [&d](uint32_t i, uint64_t first, uint64_t count) {
+    return extractCells(d.parts[i], first, count);
+  };
   spec.tf = d.tf;
   spec.field = "pressure";
   const double aspect = double(spec.wall.canvas_width) / spec.wall.canvas_height;
@@ -272,9 +274,9 @@ TEST_CASE("compute ranks flushing small buffers many times give the same bits") 
 
 TEST_CASE("an error on one rank ends every rank with that error") {
   WallJobSpec spec = makeSpec(grid(2, 1, 64, 48, 0, 1));
-  spec.load_partition = [](uint32_t i) -> Partition {
+  spec.load_partition = [](uint32_t i, uint64_t first, uint64_t count) -> Partition {
     if (i == 3) throw InputError(FileLoc{"part_3.vtu", -1, 1234, ""}, "truncated appended data");
-    return airflow().parts[i];
+    return extractCells(airflow().parts[i], first, count);
   };
   spec.timeout_s = 20;
   const auto t0 = std::chrono::steady_clock::now();
@@ -282,3 +284,15 @@ TEST_CASE("an error on one rank ends every rank with that error") {
   CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 10);
 }
 
+
+TEST_CASE("fewer partitions than compute ranks: partitions split into cell ranges give the same bits") {
+  WallJobSpec spec = makeSpec(grid(2, 1, 80, 60, 0, 1));
+  const Image expected = oracle(spec);
+  const std::string dir = tempDir("wall-split");
+  // Five partitions over 7 compute ranks: some are cut into ranges; every rank gets a share.
+  spec.poster_path = dir + "/poster.png";
+  const WallJobReport report = runInProcess(spec, 2 + 7);
+  CHECK(differingPixels(readPng(spec.poster_path), expected) == 0);
+  for (const FrameStats& s : report.stats)
+    if (s.role == RankRole::Compute) CHECK(s.particles > 0);
+}

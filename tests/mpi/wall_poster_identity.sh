@@ -38,6 +38,19 @@ for m in a b; do
   check "partition map $m" "$work/single.png" "$work/map-$m.png"
 done
 
+# One large file split by cell range over the compute ranks (fewer files than ranks).
+"$bin" generate --kind airflow --cells 12000 --parts 1 --cell-type mixed --out "$work/air1" >/dev/null
+one=(--data "$work/air1/airflow.pvtu" --field velocity --tf default --level 2 --repeat 2 --seed 5
+     --azimuth 25 --elevation 15 --background 0.1,0.1,0.15 --quiet)
+"$bin" render "${one[@]}" --size 200x120 --out "$work/single-one-file.png"
+for computes in 2 3; do
+  mpi $((2 + computes)) "$bin" render "${one[@]}" --wall "$work/one.json" --poster "$work/split$computes.png" \
+    --stats "$work/split$computes.csv"
+  check "one file split by cell range over $computes compute ranks" "$work/single-one-file.png" "$work/split$computes.png"
+  busy=$(awk -F, '$3 == "compute" && $12 > 0' "$work/split$computes.csv" | wc -l)
+  if [ "$busy" -ne "$computes" ]; then echo "FAILED: only $busy of $computes compute ranks got cells"; fail=1; fi
+done
+
 wall "$work/w22.json" 2 2 81 49 2
 "$bin" render "${common[@]}" --size 162x98 --out "$work/single22.png"
 mpi 5 "$bin" render "${common[@]}" --wall "$work/w22.json" --poster "$work/p22.png"
