@@ -42,11 +42,14 @@ TEST_CASE("every tile window shows exactly its tile's image, swapped together") 
 
   WallJobSpec spec;
   // Two rows of two tiles with mullions, one display rank owning all four (windows belong to one thread).
-  spec.wall = wall::parseWallConfig(R"({"grid": {"columns": 2, "rows": 2, "tile_width": 150, "tile_height": 90,
+  spec.wall =
+      wall::parseWallConfig(R"({"grid": {"columns": 2, "rows": 2, "tile_width": 150, "tile_height": 90,
       "bezel_x": 12, "bezel_y": 8}, "windows": {"mode": "windowed", "scale": 1}, "display_ranks": {"count": 1}})",
-                                    "windows-test.json");
+                            "windows-test.json");
   for (const auto& p : parts) spec.partition_cells.push_back(p.cellCount());
-  spec.load_partition = [&parts](uint32_t i) { return parts[i]; };
+  spec.load_partition = [&parts](uint32_t i, uint64_t first, uint64_t count) {
+    return extractCells(parts[i], first, count);
+  };
   spec.tf = TransferFunction::preset("default");
   spec.field = "velocity";
   spec.azimuth = 30;
@@ -77,7 +80,8 @@ TEST_CASE("every tile window shows exactly its tile's image, swapped together") 
         // The master returns after every display rank presented and reported: the windows are up
         // (the display rank holds them), so the screen shows the frame now.
         if (r == 0)
-          for (const auto& p : placements) seen.push_back(test::XScreen::get().grab(p.x, p.y, p.width, p.height));
+          for (const auto& p : placements)
+            seen.push_back(test::XScreen::get().grab(p.x, p.y, p.width, p.height));
       } catch (const GroupAborted&) {
       } catch (...) {
         std::lock_guard<std::mutex> lock(m);
