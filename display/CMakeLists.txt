@@ -1,6 +1,7 @@
 # display: resolving sub-pixels to pixels, presenters (PNG, poster, window), the command-line front end.
 add_library(tessera_display STATIC
   cli/args.cpp
+  local_job.cpp
   local_renderer.cpp
   partition_assignment.cpp
   wall_job.cpp

@@ -2,9 +2,7 @@
 
 #include <cstdio>
 #include <cstdlib>
-#include <exception>
 #include <fstream>
-#include <mutex>
 #include <sstream>
 #include <thread>
 
@@ -15,6 +13,7 @@
 #include "common/json_input.h"
 #include "common/mpi_communicator.h"
 #include "display/cli/scene_setup.h"
+#include "display/local_job.h"
 #include "display/wall_job.h"
 #include "display/window_presenter.h"
 #include "wallconfig/rank_assignment.h"
@@ -192,36 +191,19 @@ int runWallRender(const Args& args, int argc, char** argv) {
     std::fprintf(stderr, "tessera: error: %s\n", e.what());
     return kExitInputError;
   }
-  auto group = makeLocalGroup(size);
-  std::mutex mutex;
-  std::string failure;
-  int failure_code = 0;
   WallJobReport master_report;
-  std::vector<std::thread> threads;
-  for (int r = 0; r < size; ++r)
-    threads.emplace_back([&, r] {
-      try {
-        WallJobReport rep = runWallRank(*group[size_t(r)], spec);
-        if (r == 0) master_report = std::move(rep);
-      } catch (const GroupAborted&) {
-      } catch (const std::exception& e) {
-        {
-          std::lock_guard<std::mutex> lock(mutex);
-          if (failure.empty()) {
-            failure = "rank " + std::to_string(r) + " (" + roleName(ranks, r) + "): error: " + e.what();
-            failure_code = dynamic_cast<const InputError*>(&e) ? kExitInputError : kExitRuntimeError;
-          }
-        }
-        try {
-          group[size_t(r)]->abort(1);
-        } catch (const GroupAborted&) {
-        }
-      }
-    });
-  for (auto& t : threads) t.join();
-  if (!failure.empty()) {
-    std::fprintf(stderr, "tessera: %s\n", failure.c_str());
-    return failure_code;
+  int failed = -1;
+  try {
+    runLocalJob(
+        size,
+        [&](Communicator& comm, int r) {
+          WallJobReport rep = runWallRank(comm, spec);
+          if (r == 0) master_report = std::move(rep);
+        },
+        &failed);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "tessera: rank %d (%s): error: %s\n", failed, roleName(ranks, failed), e.what());
+    return dynamic_cast<const InputError*>(&e) ? kExitInputError : kExitRuntimeError;
   }
   report(master_report);
   return 0;

@@ -7,14 +7,13 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
-#include <mutex>
-#include <thread>
 #include <vector>
 
 #include <catch2/catch.hpp>
 
 #include "common/airflow.h"
 #include "common/image.h"
+#include "display/local_job.h"
 #include "display/local_renderer.h"
 #include "test_paths.h"
 #include "wallconfig/tile_layout.h"
@@ -73,28 +72,11 @@ WallJobSpec makeSpec(const std::string& wall_json, int level = 2, int reps = 2) 
 
 // Runs every rank of a job of `world` ranks as a thread; returns the master's report.
 WallJobReport runInProcess(const WallJobSpec& spec, int world) {
-  auto group = makeLocalGroup(world);
   WallJobReport report;
-  std::exception_ptr failure;
-  std::mutex m;
-  std::vector<std::thread> threads;
-  for (int r = 0; r < world; ++r)
-    threads.emplace_back([&, r] {
-      try {
-        WallJobReport rep = runWallRank(*group[size_t(r)], spec);
-        if (r == 0) report = std::move(rep);
-      } catch (const GroupAborted&) {
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(m);
-        if (!failure) failure = std::current_exception();
-        try {
-          group[size_t(r)]->abort(1);
-        } catch (const GroupAborted&) {
-        }
-      }
-    });
-  for (auto& t : threads) t.join();
-  if (failure) std::rethrow_exception(failure);
+  runLocalJob(world, [&](Communicator& comm, int r) {
+    WallJobReport rep = runWallRank(comm, spec);
+    if (r == 0) report = std::move(rep);
+  });
   return report;
 }
 

@@ -5,11 +5,10 @@
 #include <cmath>
 #include <exception>
 #include <filesystem>
-#include <mutex>
-#include <thread>
 
 #include "common/airflow.h"
 #include "common/image.h"
+#include "display/local_job.h"
 #include "display/wall_job.h"
 #include "display/window_presenter.h"
 #include "tests/test_paths.h"
@@ -65,35 +64,17 @@ TEST_CASE("every tile window shows exactly its tile's image, swapped together") 
     return std::make_unique<WindowPresenter>(spec.wall, display);
   };
 
-  auto group = makeLocalGroup(4);
-  std::exception_ptr failure;
-  std::mutex m;
-  std::vector<std::thread> threads;
   std::vector<Image> seen;
   const wall::TileLayout layout(spec.wall);
   const auto placements = wall::windowPlacements(spec.wall, layout);
   REQUIRE(placements.size() == 4);
-  for (int r = 0; r < 4; ++r)
-    threads.emplace_back([&, r] {
-      try {
-        runWallRank(*group[size_t(r)], spec);
-        // The master returns after every display rank presented and reported: the windows are up
-        // (the display rank holds them), so the screen shows the frame now.
-        if (r == 0)
-          for (const auto& p : placements)
-            seen.push_back(test::XScreen::get().grab(p.x, p.y, p.width, p.height));
-      } catch (const GroupAborted&) {
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(m);
-        if (!failure) failure = std::current_exception();
-        try {
-          group[size_t(r)]->abort(1);
-        } catch (const GroupAborted&) {
-        }
-      }
-    });
-  for (auto& t : threads) t.join();
-  if (failure) std::rethrow_exception(failure);
+  runLocalJob(4, [&](Communicator& comm, int r) {
+    runWallRank(comm, spec);
+    // The master returns after every display rank presented and reported: the windows are up (the
+    // display rank holds them), so the screen shows the frame now.
+    if (r == 0)
+      for (const auto& p : placements) seen.push_back(test::XScreen::get().grab(p.x, p.y, p.width, p.height));
+  });
   REQUIRE(seen.size() == 4);
   for (int t = 0; t < 4; ++t) {
     INFO("tile " << t << " at (" << placements[size_t(t)].x << ", " << placements[size_t(t)].y << ")");
