@@ -18,7 +18,7 @@ struct AirflowParams {
   uint64_t cells = 200000;  // target total cell count (the result is close to it, not exact)
   int parts = 16;           // number of partitions / .vtu pieces
   AirflowCellType cell_type = AirflowCellType::Hex;
-  int refine = 2;           // subdivision of the gap cells per axis: 2 (8x) or 3 (27x)
+  int refine = 2;  // subdivision of the gap cells per axis: 2 (8x) or 3 (27x)
 };
 
 // Partition `part` (0-based) with `field` loaded: "pressure", "velocity" (as magnitude) or "" (none).

@@ -16,7 +16,8 @@ constexpr double kPi = 3.14159265358979323846;
 glm::dvec3 readVec3(const nlohmann::json& j, const std::string& key, const FileLoc& where) {
   FileLoc loc = where;
   loc.key = key;
-  if (!j.is_array() || j.size() != 3) throw InputError(loc, "expected an array of 3 numbers, found " + j.dump());
+  if (!j.is_array() || j.size() != 3)
+    throw InputError(loc, "expected an array of 3 numbers, found " + j.dump());
   glm::dvec3 v;
   for (int i = 0; i < 3; ++i) {
     if (!j[i].is_number()) throw InputError(loc, "expected a number at index " + std::to_string(i));
@@ -27,8 +28,8 @@ glm::dvec3 readVec3(const nlohmann::json& j, const std::string& key, const FileL
 }
 }  // namespace
 
-Camera Camera::framing(const Bounds& bounds, double aspect, double azimuth_deg, double elevation_deg, double zoom,
-                       bool orthographic) {
+Camera Camera::framing(const Bounds& bounds, double aspect, double azimuth_deg, double elevation_deg,
+                       double zoom, bool orthographic) {
   Camera c;
   const glm::dvec3 center = bounds.empty() ? glm::dvec3(0) : bounds.center();
   double radius = bounds.empty() ? 1.0 : 0.5 * bounds.diagonal();
@@ -61,14 +62,18 @@ Camera Camera::load(const std::string& path) {
     const std::string& k = it.key();
     FileLoc loc = where;
     loc.key = k;
-    if (k == "eye") c.eye = readVec3(*it, k, where);
-    else if (k == "center") c.center = readVec3(*it, k, where);
-    else if (k == "up") c.up = readVec3(*it, k, where);
+    if (k == "eye")
+      c.eye = readVec3(*it, k, where);
+    else if (k == "center")
+      c.center = readVec3(*it, k, where);
+    else if (k == "up")
+      c.up = readVec3(*it, k, where);
     else if (k == "fovy" || k == "height" || k == "near") {
       if (!it->is_number()) throw InputError(loc, "expected a number, found " + it->dump());
       const double v = it->get<double>();
       if (k == "fovy") {
-        if (!(v > 0 && v < 180)) throw InputError(loc, "field of view must be in (0, 180) degrees, found " + it->dump());
+        if (!(v > 0 && v < 180))
+          throw InputError(loc, "field of view must be in (0, 180) degrees, found " + it->dump());
         c.fovy_deg = v;
       } else if (k == "height") {
         if (!(v > 0)) throw InputError(loc, "orthographic height must be > 0, found " + it->dump());
@@ -126,7 +131,9 @@ void View::ray(double px, double py, glm::dvec3& origin, glm::dvec3& dir) const 
   }
 }
 
-double View::depthOf(const glm::dvec3& p) const { return glm::dot(p - eye_, w_); }
+double View::depthOf(const glm::dvec3& p) const {
+  return glm::dot(p - eye_, w_);
+}
 
 double View::pixelFootprint(const glm::dvec3& p) const {
   if (orthographic_) return 1.0 / (scale_ * scale_);

@@ -19,7 +19,7 @@ struct Camera {
   glm::dvec3 eye{0, 0, 1};
   glm::dvec3 center{0, 0, 0};
   glm::dvec3 up{0, 1, 0};
-  double fovy_deg = 30.0;   // vertical field of view of the whole canvas (perspective)
+  double fovy_deg = 30.0;  // vertical field of view of the whole canvas (perspective)
   bool orthographic = false;
   double ortho_height = 1;  // object-space height of the canvas (orthographic)
   double near_dist = 0;     // near plane distance along the view axis; 0: derived from the scene
@@ -77,8 +77,8 @@ class View {
 
  private:
   glm::dvec3 eye_, u_, v_, w_;  // right, up, forward (unit)
-  double scale_ = 1;            // pixels per unit of (view-plane coordinate / depth), or per object unit (ortho)
-  double cx_ = 0, cy_ = 0;      // canvas centre in pixels
+  double scale_ = 1;        // pixels per unit of (view-plane coordinate / depth), or per object unit (ortho)
+  double cx_ = 0, cy_ = 0;  // canvas centre in pixels
   double near_ = 0;
   bool orthographic_ = false;
   int width_ = 0, height_ = 0;

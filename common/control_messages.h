@@ -83,7 +83,7 @@ struct FrameStats {
   uint64_t active_subpixels = 0;  // encoded (compute) or merged (display)
   uint64_t bytes_sent = 0;
   uint64_t bytes_received = 0;
-  uint64_t peak_rss_bytes = 0;    // the rank's peak resident memory so far
+  uint64_t peak_rss_bytes = 0;  // the rank's peak resident memory so far
 
   static constexpr size_t kBytes = 1 + 8 + 4 + 1 + 8 * 8 + 5 * 8;
   std::vector<uint8_t> encode() const;

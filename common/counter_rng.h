@@ -15,7 +15,8 @@ inline std::array<uint32_t, 4> philox4x32(std::array<uint32_t, 4> ctr, std::arra
   for (int round = 0; round < 10; ++round) {
     const uint64_t p0 = uint64_t(kM0) * ctr[0];
     const uint64_t p1 = uint64_t(kM1) * ctr[2];
-    ctr = {uint32_t(p1 >> 32) ^ ctr[1] ^ key[0], uint32_t(p1), uint32_t(p0 >> 32) ^ ctr[3] ^ key[1], uint32_t(p0)};
+    ctr = {uint32_t(p1 >> 32) ^ ctr[1] ^ key[0], uint32_t(p1), uint32_t(p0 >> 32) ^ ctr[3] ^ key[1],
+           uint32_t(p0)};
     key[0] += kW0;
     key[1] += kW1;
   }
@@ -27,7 +28,9 @@ inline std::array<uint32_t, 4> philox4x32(std::array<uint32_t, 4> ctr, std::arra
 class CellRandom {
  public:
   CellRandom(uint64_t seed, uint64_t cell_id, uint32_t repetition)
-      : key_{uint32_t(seed), uint32_t(seed >> 32)}, cell_lo_(uint32_t(cell_id)), cell_hi_(uint32_t(cell_id >> 32)),
+      : key_{uint32_t(seed), uint32_t(seed >> 32)},
+        cell_lo_(uint32_t(cell_id)),
+        cell_hi_(uint32_t(cell_id >> 32)),
         repetition_(repetition) {}
 
   // Uniform in the open interval (0, 1), 32 bits of resolution.

@@ -61,11 +61,11 @@ template <typename A, typename B>
 // Internal invariants (pbrt's CHECK family): always on, print both operands on failure.
 #define TESSERA_CHECK(x) \
   ((x) ? (void)0 : ::tessera::detail::checkFailed(__FILE__, __LINE__, "check failed: " #x))
-#define TESSERA_CHECK_OP(a, op, b)                                                              \
-  do {                                                                                          \
-    const auto& tessera_a_ = (a);                                                               \
-    const auto& tessera_b_ = (b);                                                               \
-    if (!(tessera_a_ op tessera_b_))                                                            \
+#define TESSERA_CHECK_OP(a, op, b)                                                                     \
+  do {                                                                                                 \
+    const auto& tessera_a_ = (a);                                                                      \
+    const auto& tessera_b_ = (b);                                                                      \
+    if (!(tessera_a_ op tessera_b_))                                                                   \
       ::tessera::detail::checkOpFailed(__FILE__, __LINE__, #a " " #op " " #b, tessera_a_, tessera_b_); \
   } while (0)
 #define TESSERA_CHECK_EQ(a, b) TESSERA_CHECK_OP(a, ==, b)

@@ -16,12 +16,12 @@ namespace tessera {
 
 struct FrameSpec {
   uint64_t frame_id = 0;
-  bool quit = false;      // the last message of a run: ranks leave their frame loop
+  bool quit = false;  // the last message of a run: ranks leave their frame loop
   Camera camera;
-  TransferFunction tf;    // resolved (data units)
-  std::string field;      // the field the compute ranks must have loaded
-  int level = 1;          // L
-  int repetitions = 1;    // R
+  TransferFunction tf;  // resolved (data units)
+  std::string field;    // the field the compute ranks must have loaded
+  int level = 1;        // L
+  int repetitions = 1;  // R
   uint64_t seed = 1;
   double dt = 1;
   glm::dvec3 background{0, 0, 0};

@@ -14,7 +14,9 @@ struct Image {
   Image() = default;
   Image(int w, int h) : width(w), height(h), rgb(size_t(w) * size_t(h) * 3, 0) {}
   uint8_t* pixel(int x, int y) { return rgb.data() + (size_t(y) * size_t(width) + size_t(x)) * 3; }
-  const uint8_t* pixel(int x, int y) const { return rgb.data() + (size_t(y) * size_t(width) + size_t(x)) * 3; }
+  const uint8_t* pixel(int x, int y) const {
+    return rgb.data() + (size_t(y) * size_t(width) + size_t(x)) * 3;
+  }
 };
 
 // Writes an 8-bit RGB PNG. Throws RuntimeError naming the path on failure.
@@ -23,9 +25,9 @@ void writePng(const std::string& path, const Image& image);
 Image readPng(const std::string& path);
 
 struct ImageDifference {
-  double rmse = 0;     // root mean square difference over all channels, in 8-bit units
-  double psnr = 0;     // 20 log10(255 / rmse) in dB; +infinity for identical images
-  int max_abs = 0;     // largest channel difference
+  double rmse = 0;  // root mean square difference over all channels, in 8-bit units
+  double psnr = 0;  // 20 log10(255 / rmse) in dB; +infinity for identical images
+  int max_abs = 0;  // largest channel difference
   double mean_abs = 0;
 };
 // Throws InputError if the sizes differ.

@@ -17,7 +17,8 @@ std::string readTextFile(const std::string& path, const std::string& what) {
   return ss.str();
 }
 
-void throwJsonSyntaxError(const nlohmann::json::exception& e, std::string_view text, const std::string& source) {
+void throwJsonSyntaxError(const nlohmann::json::exception& e, std::string_view text,
+                          const std::string& source) {
   std::string detail = e.what();
   // Drop nlohmann's "[json.exception.parse_error.101] parse error at line 1, column 2: " prefix.
   if (auto p = detail.find("parse error"); p != std::string::npos) {

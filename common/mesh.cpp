@@ -9,10 +9,14 @@ namespace tessera {
 
 const char* cellTypeName(CellType t) {
   switch (t) {
-    case CellType::Tetra: return "tetrahedron";
-    case CellType::Hexahedron: return "hexahedron";
-    case CellType::Wedge: return "wedge";
-    case CellType::Pyramid: return "pyramid";
+    case CellType::Tetra:
+      return "tetrahedron";
+    case CellType::Hexahedron:
+      return "hexahedron";
+    case CellType::Wedge:
+      return "wedge";
+    case CellType::Pyramid:
+      return "pyramid";
   }
   return "unknown";
 }

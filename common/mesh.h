@@ -26,10 +26,14 @@ enum class CellType : uint8_t {
 // Number of nodes of a cell type.
 constexpr int nodeCount(CellType t) {
   switch (t) {
-    case CellType::Tetra: return 4;
-    case CellType::Hexahedron: return 8;
-    case CellType::Wedge: return 6;
-    case CellType::Pyramid: return 5;
+    case CellType::Tetra:
+      return 4;
+    case CellType::Hexahedron:
+      return 8;
+    case CellType::Wedge:
+      return 6;
+    case CellType::Pyramid:
+      return 5;
   }
   return 0;
 }
@@ -58,8 +62,8 @@ struct Bounds {
 
 // One partition (one piece file, or one cell range of a large file).
 struct Partition {
-  std::string source;      // file it came from, for messages
-  uint32_t index = 0;      // partition index in the dataset: first half of the global cell id
+  std::string source;        // file it came from, for messages
+  uint32_t index = 0;        // partition index in the dataset: first half of the global cell id
   uint64_t first_local = 0;  // local index of cells[0] (non-zero when a file is split by cell range)
 
   std::vector<glm::dvec3> points;

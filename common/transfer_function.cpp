@@ -138,7 +138,9 @@ glm::dvec3 rgbTriple(const Source& src, const json& v, const std::string& key) {
   return c;
 }
 
-json parseJson(const std::string& text, const std::string& file) { return parseJsonText(text, file); }
+json parseJson(const std::string& text, const std::string& file) {
+  return parseJsonText(text, file);
+}
 
 std::string fileStem(const std::string& file) {
   return std::filesystem::path(file).stem().string();

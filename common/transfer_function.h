@@ -28,7 +28,7 @@ class TransferFunction {
   std::vector<TfOpacityPoint> opacity;  // sorted by s, at least one point
   // Points given in [0, 1] relative to the field's range (true) or in data units (false).
   bool relative = true;
-  double dt = 0.0;  // reference length in object space; 0 means "derive from the data"
+  double dt = 0.0;                       // reference length in object space; 0 means "derive from the data"
   std::optional<glm::dvec3> background;  // image background, if the TF sets one
 
   // Maps relative points onto [smin, smax] (no-op for data-unit TFs). Call once the field's range

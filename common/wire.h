@@ -67,15 +67,16 @@ class WireReader {
   // Throws unless every byte was consumed.
   void expectEnd() const {
     if (at_ != data_.size())
-      throw RuntimeError(std::string("malformed ") + what_ + " message: " + std::to_string(data_.size() - at_) +
-                         " trailing bytes");
+      throw RuntimeError(std::string("malformed ") + what_ +
+                         " message: " + std::to_string(data_.size() - at_) + " trailing bytes");
   }
 
  private:
   void need(size_t n) const {
     if (n > data_.size() - at_)
       throw RuntimeError(std::string("malformed ") + what_ + " message: needs " + std::to_string(n) +
-                         " bytes at offset " + std::to_string(at_) + ", has " + std::to_string(data_.size() - at_));
+                         " bytes at offset " + std::to_string(at_) + ", has " +
+                         std::to_string(data_.size() - at_));
   }
   template <class T>
   T get() {

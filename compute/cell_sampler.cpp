@@ -36,10 +36,13 @@ glm::dvec3 sampleCube(CellRandom& rng) {
 
 glm::dvec3 sampleParametric(CellType type, CellRandom& rng) {
   switch (type) {
-    case CellType::Tetra: return sampleTetra(rng);
-    case CellType::Wedge: return sampleWedge(rng);
+    case CellType::Tetra:
+      return sampleTetra(rng);
+    case CellType::Wedge:
+      return sampleWedge(rng);
     case CellType::Hexahedron:
-    case CellType::Pyramid: return sampleCube(rng);
+    case CellType::Pyramid:
+      return sampleCube(rng);
   }
   return sampleCube(rng);
 }

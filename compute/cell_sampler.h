@@ -16,6 +16,8 @@ namespace tessera {
 glm::dvec3 sampleParametric(CellType type, CellRandom& rng);
 
 // Whether the map from the parametric domain to space has a constant Jacobian (no rejection needed).
-inline bool hasConstantJacobian(CellType type) { return type == CellType::Tetra; }
+inline bool hasConstantJacobian(CellType type) {
+  return type == CellType::Tetra;
+}
 
 }  // namespace tessera

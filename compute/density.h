@@ -10,7 +10,9 @@
 namespace tessera {
 
 // Eq. 5 with the pixel's object-space length l: r = l / (2 L).
-inline double particleRadius(double pixel_length, int level) { return pixel_length / (2.0 * level); }
+inline double particleRadius(double pixel_length, int level) {
+  return pixel_length / (2.0 * level);
+}
 
 // The area one particle covers when projected: one sub-pixel, (l / L)^2 = (2 r)^2.
 inline double particleCrossSection(double pixel_length, int level) {
@@ -19,11 +21,15 @@ inline double particleCrossSection(double pixel_length, int level) {
 }
 
 // Eq. 7: the hard-core limit rho_max = 1 / (8 r^3) (one particle per enclosing cube).
-inline double maxDensity(double radius) { return 1.0 / (8.0 * radius * radius * radius); }
+inline double maxDensity(double radius) {
+  return 1.0 / (8.0 * radius * radius * radius);
+}
 
 // Optical depth of a segment of reference length dt with opacity alpha: -ln(1 - alpha) (eq. 4 inverted),
 // computed with log1p so that it is accurate for small alpha and +infinity at alpha = 1.
-inline double opticalDepth(double alpha) { return alpha >= 1.0 ? INFINITY : -std::log1p(-alpha); }
+inline double opticalDepth(double alpha) {
+  return alpha >= 1.0 ? INFINITY : -std::log1p(-alpha);
+}
 
 // Eq. 6 clamped by eq. 7: rho = min(-ln(1 - alpha) / (A dt), rho_max) with A the cross-section.
 // Continuous in alpha (a min of continuous functions) and finite for alpha -> 1 and alpha = 1.

@@ -10,7 +10,9 @@ namespace tessera {
 
 namespace {
 
-double depthOf(double alpha) { return std::min(opticalDepth(alpha), OpticalDepthTable::kOpaqueDepth); }
+double depthOf(double alpha) {
+  return std::min(opticalDepth(alpha), OpticalDepthTable::kOpaqueDepth);
+}
 
 // Appends the knots of one linear-opacity segment (a, alpha_a) -> (b, alpha_b), excluding a, including b,
 // splitting until linear interpolation of tau is within tolerance (tau is convex in alpha).
@@ -45,7 +47,9 @@ OpticalDepthTable::OpticalDepthTable(const TransferFunction& tf, double relative
   }
 }
 
-size_t OpticalDepthTable::upper(double s) const { return size_t(std::upper_bound(s_.begin(), s_.end(), s) - s_.begin()); }
+size_t OpticalDepthTable::upper(double s) const {
+  return size_t(std::upper_bound(s_.begin(), s_.end(), s) - s_.begin());
+}
 
 double OpticalDepthTable::operator()(double s) const {
   const size_t k = upper(s);

@@ -17,7 +17,8 @@ double tetVolume(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, 
 }
 
 // Sub-tetrahedra of the linear cells, in local node numbers.
-constexpr int kHexTets[6][4] = {{0, 1, 2, 6}, {0, 2, 3, 6}, {0, 3, 7, 6}, {0, 7, 4, 6}, {0, 4, 5, 6}, {0, 5, 1, 6}};
+constexpr int kHexTets[6][4] = {{0, 1, 2, 6}, {0, 2, 3, 6}, {0, 3, 7, 6},
+                                {0, 7, 4, 6}, {0, 4, 5, 6}, {0, 5, 1, 6}};
 constexpr int kWedgeTets[3][4] = {{0, 1, 2, 3}, {1, 2, 3, 4}, {2, 3, 4, 5}};
 constexpr int kPyramidTets[2][4] = {{0, 1, 2, 4}, {0, 2, 3, 4}};
 
@@ -39,8 +40,8 @@ struct TetSum {
 // Largest deviation of min(tau, cap) from its chord between lo and hi (at the knots and the cap
 // crossings inside: the function is piecewise linear, so that is its maximum). A jump inside counts
 // as its full height. Also returns the chord's end values.
-double chordDeviation(const OpticalDepthTable& tau, const PiecewiseLinear& g, double lo, double hi, double cap,
-                      double& glo, double& ghi) {
+double chordDeviation(const OpticalDepthTable& tau, const PiecewiseLinear& g, double lo, double hi,
+                      double cap, double& glo, double& ghi) {
   glo = evaluateCapped(g, lo, cap);
   ghi = evaluateCapped(g, hi, cap);
   auto chord = [&](double s) { return glo + (s - lo) / (hi - lo) * (ghi - glo); };
@@ -49,7 +50,8 @@ double chordDeviation(const OpticalDepthTable& tau, const PiecewiseLinear& g, do
   double dev = 0;
   for (size_t k = tau.upper(lo); k < ks.size() && ks[k] < hi; ++k) {
     dev = std::max(dev, std::abs(std::min(vs[k], cap) - chord(ks[k])));
-    if (k + 1 < ks.size() && ks[k + 1] == ks[k]) dev = std::max(dev, std::abs(std::min(vs[k + 1], cap) - std::min(vs[k], cap)));
+    if (k + 1 < ks.size() && ks[k + 1] == ks[k])
+      dev = std::max(dev, std::abs(std::min(vs[k + 1], cap) - std::min(vs[k], cap)));
     // A crossing of the cap between knot k-1 (or lo) and knot k is a kink at value cap.
     const double s0 = k > 0 ? std::max(ks[k - 1], lo) : lo;
     const double t0 = tau(s0), t1 = vs[k];
@@ -93,9 +95,10 @@ double meanScalar(CellType type, std::span<const glm::dvec3> nodes, std::span<co
 
 // Mean of min(g(s), cap) over a hexahedron from the 6-tetrahedron split of k^3 parametric sub-cells
 // (trilinear positions and values at the sub-cell corners).
-double hexMean(std::span<const glm::dvec3> nodes, std::span<const double> values, int k, const PiecewiseLinear& g,
-               double cap) {
-  constexpr int corner[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+double hexMean(std::span<const glm::dvec3> nodes, std::span<const double> values, int k,
+               const PiecewiseLinear& g, double cap) {
+  constexpr int corner[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                                {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
   TetSum sum;
   glm::dvec3 x[8];
   double s[8];
@@ -119,7 +122,8 @@ double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, s
                              double volume, const OpticalDepthTable& tau, const DensityParams& density) {
   const PiecewiseLinear g{tau.knots(), tau.values()};
   const double cap = density.tau_cap;
-  const double per_depth = 1.0 / (density.cross_section * density.dt);  // particles per unit volume per unit tau
+  const double per_depth =
+      1.0 / (density.cross_section * density.dt);  // particles per unit volume per unit tau
   const int n = nodeCount(type);
   double lo = values[0], hi = values[0];
   for (int i = 1; i < n; ++i) {

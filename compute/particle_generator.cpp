@@ -24,7 +24,8 @@ void GenerationStats::add(const GenerationStats& o) {
   expected_particles += o.expected_particles;
 }
 
-ParticleGenerator::ParticleGenerator(const OpticalDepthTable& tau, const View& view, const GeneratorSettings& settings)
+ParticleGenerator::ParticleGenerator(const OpticalDepthTable& tau, const View& view,
+                                     const GeneratorSettings& settings)
     : tau_(tau), view_(view), settings_(settings) {}
 
 namespace {
@@ -59,7 +60,8 @@ DensityParams ParticleGenerator::densityAt(const glm::dvec3& x) const {
 
 namespace {
 
-constexpr int kHexTets[6][4] = {{0, 1, 2, 6}, {0, 2, 3, 6}, {0, 3, 7, 6}, {0, 7, 4, 6}, {0, 4, 5, 6}, {0, 5, 1, 6}};
+constexpr int kHexTets[6][4] = {{0, 1, 2, 6}, {0, 2, 3, 6}, {0, 3, 7, 6},
+                                {0, 7, 4, 6}, {0, 4, 5, 6}, {0, 5, 1, 6}};
 constexpr int kWedgeTets[3][4] = {{0, 1, 2, 3}, {1, 2, 3, 4}, {2, 3, 4, 5}};
 constexpr int kPyramidTets[2][4] = {{0, 1, 2, 4}, {0, 2, 3, 4}};
 constexpr int kTetSelf[1][4] = {{0, 1, 2, 3}};
@@ -110,10 +112,17 @@ void ParticleGenerator::planSplit(CellPlan& p, CellRandom& rng, GenerationStats&
   const int(*tets)[4] = kTetSelf;
   int count = 1;
   switch (p.type) {
-    case CellType::Hexahedron: tets = kHexTets, count = 6; break;
-    case CellType::Wedge: tets = kWedgeTets, count = 3; break;
-    case CellType::Pyramid: tets = kPyramidTets, count = 2; break;
-    case CellType::Tetra: break;
+    case CellType::Hexahedron:
+      tets = kHexTets, count = 6;
+      break;
+    case CellType::Wedge:
+      tets = kWedgeTets, count = 3;
+      break;
+    case CellType::Pyramid:
+      tets = kPyramidTets, count = 2;
+      break;
+    case CellType::Tetra:
+      break;
   }
   const PiecewiseLinear g{tau_.knots(), tau_.values()};
   const double near = view_.nearDistance();
@@ -274,7 +283,8 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, CellRandom& rng
       const double a = 0.5854101966249685, b = 0.1381966011250105;
       points = {{b, b, b}, {a, b, b}, {b, a, b}, {b, b, a}};
     } else if (p.type == CellType::Wedge) {
-      for (const auto& t : {glm::dvec2(1.0 / 6, 1.0 / 6), glm::dvec2(2.0 / 3, 1.0 / 6), glm::dvec2(1.0 / 6, 2.0 / 3)})
+      for (const auto& t :
+           {glm::dvec2(1.0 / 6, 1.0 / 6), glm::dvec2(2.0 / 3, 1.0 / 6), glm::dvec2(1.0 / 6, 2.0 / 3)})
         for (double c : {g, h}) points.push_back({t.x, t.y, c});
     } else {
       for (double a : {g, h})
@@ -282,12 +292,14 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, CellRandom& rng
           for (double c : {g, h}) points.push_back({a, b, c});
     }
     for (const glm::dvec3& q : points) {
-      const double j = hasConstantJacobian(p.type) ? 1.0 : std::abs(glm::determinant(geom::jacobian(p.type, nodes, q)));
+      const double j =
+          hasConstantJacobian(p.type) ? 1.0 : std::abs(glm::determinant(geom::jacobian(p.type, nodes, q)));
       sum += j * p.footprint_center / view_.pixelFootprint(geom::toPhysical(p.type, nodes, q));
       wsum += j;
     }
     w_mean = wsum > 0 ? sum / wsum : 1.0;
-    for (int i = 0; i < p.n; ++i) w_max = std::max(w_max, p.footprint_center / view_.pixelFootprint(p.nodes[i]));
+    for (int i = 0; i < p.n; ++i)
+      w_max = std::max(w_max, p.footprint_center / view_.pixelFootprint(p.nodes[i]));
     w_max *= kWeightMargin;
   }
   const double expected = expectedParticleCount(p.type, nodes, values, volume, tau_, dp) * w_mean;
@@ -301,7 +313,8 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, CellRandom& rng
   return p.accept_max > 0;
 }
 
-bool ParticleGenerator::draw(const CellPlan& p, CellRandom& rng, Particle& out, GenerationStats& stats) const {
+bool ParticleGenerator::draw(const CellPlan& p, CellRandom& rng, Particle& out,
+                             GenerationStats& stats) const {
   const std::span<const glm::dvec3> nodes(p.nodes.data(), p.n);
   const std::span<const double> values(p.values.data(), p.n);
   const PiecewiseLinear g{tau_.knots(), tau_.values()};

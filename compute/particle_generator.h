@@ -32,15 +32,15 @@ struct GeneratorSettings {
 };
 
 struct GenerationStats {
-  uint64_t cells = 0;             // cells visited
-  uint64_t cells_empty = 0;       // zero opacity over their scalar range (no work)
-  uint64_t cells_invalid = 0;     // inverted or degenerate
-  uint64_t cells_nonfinite = 0;   // NaN / Inf scalar at a node
-  uint64_t cells_culled = 0;      // entirely outside the view
-  uint64_t particles = 0;         // particles generated
+  uint64_t cells = 0;               // cells visited
+  uint64_t cells_empty = 0;         // zero opacity over their scalar range (no work)
+  uint64_t cells_invalid = 0;       // inverted or degenerate
+  uint64_t cells_nonfinite = 0;     // NaN / Inf scalar at a node
+  uint64_t cells_culled = 0;        // entirely outside the view
+  uint64_t particles = 0;           // particles generated
   uint64_t particles_given_up = 0;  // rejection loop exhausted its bound
-  uint64_t bound_exceeded = 0;    // accepted samples whose density exceeded the estimated maximum
-  double expected_particles = 0;  // sum of eq. 8 over the cells
+  uint64_t bound_exceeded = 0;      // accepted samples whose density exceeded the estimated maximum
+  double expected_particles = 0;    // sum of eq. 8 over the cells
   void add(const GenerationStats& o);
 };
 
@@ -65,8 +65,8 @@ struct CellPlan {
   int n = 0;
   std::array<glm::dvec3, geom::kMaxNodes> nodes{};
   std::array<double, geom::kMaxNodes> values{};
-  uint64_t count = 0;      // particles to draw (eq. 9)
-  double accept_max = 0;   // bound on |det J| * g(s) used by the rejection test
+  uint64_t count = 0;     // particles to draw (eq. 9)
+  double accept_max = 0;  // bound on |det J| * g(s) used by the rejection test
   double tau_cap = 0;
   bool weighted = false;        // perspective: the cross-section weight A(x_c) / A(x) applies
   double footprint_center = 0;  // View::pixelFootprint at the centroid
@@ -97,7 +97,8 @@ class ParticleGenerator {
 
   // Generates all particles of one cell, calling sink(const Particle&) for each.
   template <class Sink>
-  void generate(const Partition& part, size_t cell, uint32_t repetition, GenerationStats& stats, Sink&& sink) const {
+  void generate(const Partition& part, size_t cell, uint32_t repetition, GenerationStats& stats,
+                Sink&& sink) const {
     CellRandom rng(settings_.seed, part.cellId(cell).value, repetition);
     CellPlan p;
     if (!plan(part, cell, rng, p, stats)) return;

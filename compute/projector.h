@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "common/camera.h"
+#include "common/subpixel_buffer.h"
 #include "common/transfer_function.h"
 #include "compute/particle_generator.h"
-#include "common/subpixel_buffer.h"
 
 namespace tessera {
 
@@ -28,8 +28,8 @@ class Projector {
     if (!view_.project(p.position, px, py, depth)) return;  // behind the near plane
     const double sx = std::floor(px * level_), sy = std::floor(py * level_);
     // Drop far-off points before converting to integers.
-    if (!(sx >= double(buffer.x0()) && sy >= double(buffer.y0()) && sx < double(buffer.x0() + buffer.width()) &&
-          sy < double(buffer.y0() + buffer.height())))
+    if (!(sx >= double(buffer.x0()) && sy >= double(buffer.y0()) &&
+          sx < double(buffer.x0() + buffer.width()) && sy < double(buffer.y0() + buffer.height())))
       return;
     buffer.splat(int64_t(sx), int64_t(sy), float(depth), packColor(tf_.colorAt(p.scalar)));
   }

@@ -47,7 +47,8 @@ ClipMoments clipMoments(const double a[4], double t) {
       const glm::dvec3 B0 = V[3], B1 = cut(0, 3), B2 = cut(1, 3);
       // Values of (s - t) at the prism's vertices: a2 - t, 0, 0 and a3 - t, 0, 0.
       const double vA = a[2] - t, vB = a[3] - t;
-      const double w1 = tetVolume6(A0, A1, A2, B0), w2 = tetVolume6(A1, A2, B0, B1), w3 = tetVolume6(A2, B0, B1, B2);
+      const double w1 = tetVolume6(A0, A1, A2, B0), w2 = tetVolume6(A1, A2, B0, B1),
+                   w3 = tetVolume6(A2, B0, B1, B2);
       // Fractions of the reference volume (6 * volume / 1) and the linear integrals (volume * vertex mean).
       const double frac = w1 + w2 + w3;
       const double excess = w1 * (vA + vB) * 0.25 + w2 * vB * 0.25 + w3 * vB * 0.25;
@@ -60,9 +61,12 @@ double evaluateCapped(const PiecewiseLinear& g, double s, double cap) {
   const auto& xs = g.s;
   const size_t k = size_t(std::upper_bound(xs.begin(), xs.end(), s) - xs.begin());
   double v;
-  if (k == 0) v = g.g.front();
-  else if (k == xs.size()) v = g.g.back();
-  else v = g.g[k - 1] + (s - xs[k - 1]) / (xs[k] - xs[k - 1]) * (g.g[k] - g.g[k - 1]);
+  if (k == 0)
+    v = g.g.front();
+  else if (k == xs.size())
+    v = g.g.back();
+  else
+    v = g.g[k - 1] + (s - xs[k - 1]) / (xs[k] - xs[k - 1]) * (g.g[k] - g.g[k - 1]);
   return std::min(v, cap);
 }
 
@@ -81,7 +85,8 @@ double tetMean(const double values[4], const PiecewiseLinear& g, double cap) {
   std::vector<Point> heap;
   size_t n = 0;
   auto push = [&](double s, double v) {
-    if (n < 64) buf[n] = {s, v};
+    if (n < 64)
+      buf[n] = {s, v};
     else {
       if (heap.empty()) heap.assign(buf, buf + 64);
       heap.push_back({s, v});
@@ -114,9 +119,12 @@ double tetMean(const double values[4], const PiecewiseLinear& g, double cap) {
   {
     double v_hi;
     const size_t kh = size_t(std::upper_bound(xs.begin(), xs.end(), hi) - xs.begin());
-    if (kh == 0) v_hi = gs.front();
-    else if (kh == xs.size()) v_hi = gs.back();
-    else v_hi = gs[kh - 1] + (hi - xs[kh - 1]) / (xs[kh] - xs[kh - 1]) * (gs[kh] - gs[kh - 1]);
+    if (kh == 0)
+      v_hi = gs.front();
+    else if (kh == xs.size())
+      v_hi = gs.back();
+    else
+      v_hi = gs[kh - 1] + (hi - xs[kh - 1]) / (xs[kh] - xs[kh - 1]) * (gs[kh] - gs[kh - 1]);
     // A jump exactly at hi has zero measure; interpolating from the left keeps the function continuous here.
     if (k < xs.size() && xs[k] == hi && k > 0 && xs[k - 1] < hi)
       v_hi = gs[k - 1] + (hi - xs[k - 1]) / (xs[k] - xs[k - 1]) * (gs[k] - gs[k - 1]);

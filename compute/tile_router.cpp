@@ -8,9 +8,15 @@ SubpixelBuffer makeTileBuffer(const wall::TileLayout& layout, int tile, int leve
                         int64_t(r.height) * level);
 }
 
-TileRouter::TileRouter(const View& view, int level, const TransferFunction& tf, const wall::TileLayout& layout)
-    : view_(view), level_(level), tf_(tf), layout_(layout), overlaps_(layout.hasOverlaps()),
-      canvas_w_(int64_t(layout.canvasWidth()) * level), canvas_h_(int64_t(layout.canvasHeight()) * level),
+TileRouter::TileRouter(const View& view, int level, const TransferFunction& tf,
+                       const wall::TileLayout& layout)
+    : view_(view),
+      level_(level),
+      tf_(tf),
+      layout_(layout),
+      overlaps_(layout.hasOverlaps()),
+      canvas_w_(int64_t(layout.canvasWidth()) * level),
+      canvas_h_(int64_t(layout.canvasHeight()) * level),
       buffers_(size_t(layout.tileCount())) {}
 
 std::unique_ptr<SubpixelBuffer> TileRouter::makeBuffer(int tile) const {

@@ -36,7 +36,8 @@ class TileRouter {
       return;
     }
     // Overlapping tiles (projector blend zones): every tile covering the pixel shows the particle.
-    for (wall::TileId t : layout_.tilesCoveringPixel(int(sx / level_), int(sy / level_))) bufferFor(t.value).splat(sx, sy, z, rgb);
+    for (wall::TileId t : layout_.tilesCoveringPixel(int(sx / level_), int(sy / level_)))
+      bufferFor(t.value).splat(sx, sy, z, rgb);
   }
 
   // Bytes held by the tile buffers now.

@@ -11,6 +11,7 @@ namespace tessera {
 // Calls body(comm, rank) on its own thread for every rank of a group of `size`. The first exception
 // (other than the GroupAborted that follows it on the other ranks) aborts the group, so no rank is
 // left waiting, and is rethrown here with the rank that threw it in `failed_rank`.
-void runLocalJob(int size, const std::function<void(Communicator& comm, int rank)>& body, int* failed_rank = nullptr);
+void runLocalJob(int size, const std::function<void(Communicator& comm, int rank)>& body,
+                 int* failed_rank = nullptr);
 
 }  // namespace tessera

@@ -9,14 +9,16 @@
 #include <vector>
 
 #include "common/error.h"
+#include "common/subpixel_buffer.h"
 #include "compute/optical_depth_table.h"
 #include "compute/projector.h"
-#include "common/subpixel_buffer.h"
 #include "display/pixel_accumulator.h"
 
 namespace tessera {
 
-uint32_t backgroundRgb(const glm::dvec3& background) { return packColor(background); }
+uint32_t backgroundRgb(const glm::dvec3& background) {
+  return packColor(background);
+}
 
 PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& tf, const View& view,
                       const glm::dvec3& background, const PbvrOptions& options) {
@@ -30,7 +32,8 @@ PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& 
   const ParticleGenerator generator(tau, view, gs);
   const Projector projector(view, options.level, tf);
   const int L = options.level;
-  const int threads = std::max(1, options.threads > 0 ? options.threads : int(std::thread::hardware_concurrency()));
+  const int threads =
+      std::max(1, options.threads > 0 ? options.threads : int(std::thread::hardware_concurrency()));
 
   // Work items: chunks of cells over all partitions.
   struct Chunk {
@@ -45,7 +48,8 @@ PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& 
   PixelAccumulator acc(0, 0, view.width(), view.height(), L);
   std::vector<std::unique_ptr<SubpixelBuffer>> buffers;
   for (int t = 0; t < threads; ++t)
-    buffers.push_back(std::make_unique<SubpixelBuffer>(0, 0, int64_t(view.width()) * L, int64_t(view.height()) * L));
+    buffers.push_back(
+        std::make_unique<SubpixelBuffer>(0, 0, int64_t(view.width()) * L, int64_t(view.height()) * L));
 
   PbvrResult result;
   for (int rep = 0; rep < options.repetitions; ++rep) {
@@ -85,8 +89,10 @@ PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& 
     acc.add(*buffers[0]);
     buffers[0]->clear();
     for (const auto& s : stats) {
-      if (rep == 0) result.stats.add(s);
-      else result.stats.particles += s.particles;
+      if (rep == 0)
+        result.stats.add(s);
+      else
+        result.stats.particles += s.particles;
     }
     result.seconds_generate_project += std::chrono::duration<double>(t1 - t0).count();
     result.seconds_resolve += std::chrono::duration<double>(Clock::now() - t1).count();

@@ -20,11 +20,11 @@
 namespace tessera {
 
 struct PbvrOptions {
-  int level = 1;       // sub-pixel level L
-  int repetitions = 1; // R
+  int level = 1;        // sub-pixel level L
+  int repetitions = 1;  // R
   uint64_t seed = 1;
   double dt = 1;
-  int threads = 0;     // 0: hardware concurrency
+  int threads = 0;  // 0: hardware concurrency
 };
 
 struct PbvrResult {

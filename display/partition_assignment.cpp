@@ -29,7 +29,8 @@ std::vector<std::vector<size_t>> balance(const std::vector<uint64_t>& weights, i
 
 }  // namespace
 
-std::vector<std::vector<uint32_t>> balancePartitions(const std::vector<uint64_t>& cell_counts, int compute_ranks) {
+std::vector<std::vector<uint32_t>> balancePartitions(const std::vector<uint64_t>& cell_counts,
+                                                     int compute_ranks) {
   std::vector<std::vector<uint32_t>> out;
   for (const auto& items : balance(cell_counts, compute_ranks)) {
     out.emplace_back();

@@ -20,7 +20,8 @@ struct WorkUnit {
 // Greedy longest-processing-time assignment: partitions in decreasing cell count, each to the compute
 // rank with the fewest cells so far (ties: lowest rank, then lowest partition index). Deterministic.
 // Returns, per compute rank, its partition indices in increasing order.
-std::vector<std::vector<uint32_t>> balancePartitions(const std::vector<uint64_t>& cell_counts, int compute_ranks);
+std::vector<std::vector<uint32_t>> balancePartitions(const std::vector<uint64_t>& cell_counts,
+                                                     int compute_ranks);
 
 // The balanced table over work units: whole partitions when there are at least as many partitions as
 // compute ranks; otherwise partition p is cut into ceil(compute_ranks * cells_p / total) equal cell

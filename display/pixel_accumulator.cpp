@@ -5,8 +5,13 @@
 namespace tessera {
 
 PixelAccumulator::PixelAccumulator(int x0, int y0, int width, int height, int level)
-    : x0_(x0), y0_(y0), width_(width), height_(height), level_(level),
-      sum_(size_t(width) * size_t(height) * 3, 0), active_(size_t(width) * size_t(height), 0) {
+    : x0_(x0),
+      y0_(y0),
+      width_(width),
+      height_(height),
+      level_(level),
+      sum_(size_t(width) * size_t(height) * 3, 0),
+      active_(size_t(width) * size_t(height), 0) {
   TESSERA_CHECK(width > 0 && height > 0 && level > 0);
 }
 

@@ -31,7 +31,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 uint64_t peakRssBytes() {
   rusage u{};
@@ -59,7 +61,8 @@ std::vector<std::vector<WorkUnit>> workTable(const WallJobSpec& spec, int comput
 // ----------------------------------------------------------------------------------------------------
 // Compute rank.
 
-void runCompute(Communicator& comm, const WallJobSpec& spec, const wall::RankLayout& ranks, int compute_index) {
+void runCompute(Communicator& comm, const WallJobSpec& spec, const wall::RankLayout& ranks,
+                int compute_index) {
   const wall::TileLayout layout(spec.wall);
   FrameStats stats;
   stats.rank = comm.rank();
@@ -81,7 +84,8 @@ void runCompute(Communicator& comm, const WallJobSpec& spec, const wall::RankLay
     summary.cells += p.cellCount();
     summary.memory_bytes += p.memoryBytes();
     for (float v : p.scalars)
-      if (std::isfinite(v)) summary.smin = std::min(summary.smin, double(v)), summary.smax = std::max(summary.smax, double(v));
+      if (std::isfinite(v))
+        summary.smin = std::min(summary.smin, double(v)), summary.smax = std::max(summary.smax, double(v));
   }
   summary.partitions = parts.size();
   for (int a = 0; a < 3; ++a) summary.lo[a] = bounds.lo[a], summary.hi[a] = bounds.hi[a];
@@ -172,7 +176,8 @@ void runCompute(Communicator& comm, const WallJobSpec& spec, const wall::RankLay
 // ----------------------------------------------------------------------------------------------------
 // Display rank.
 
-void runDisplay(Communicator& comm, const WallJobSpec& spec, const wall::RankLayout& ranks, int display_index) {
+void runDisplay(Communicator& comm, const WallJobSpec& spec, const wall::RankLayout& ranks,
+                int display_index) {
   const wall::TileLayout layout(spec.wall);
   FrameStats stats;
   stats.rank = comm.rank();
@@ -207,8 +212,8 @@ void runDisplay(Communicator& comm, const WallJobSpec& spec, const wall::RankLay
   while (resolved_reps < frame.repetitions) {
     const Message m = receiveOrFail(comm, kTagTileData, spec.timeout_s,
                                     "tile data of frame " + std::to_string(frame.frame_id) + " (" +
-                                        std::to_string(resolved_reps) + " of " + std::to_string(frame.repetitions) +
-                                        " repetitions complete)");
+                                        std::to_string(resolved_reps) + " of " +
+                                        std::to_string(frame.repetitions) + " repetitions complete)");
     const auto t0 = Clock::now();
     const MessageKind kind = peekMessageKind(m.payload);
     if (kind == MessageKind::TileRuns) {
@@ -216,9 +221,9 @@ void runDisplay(Communicator& comm, const WallJobSpec& spec, const wall::RankLay
       const auto it = slot.find(int(h.tile));
       if (it == slot.end() || h.frame_id != frame.frame_id || h.repetition >= uint32_t(frame.repetitions))
         throw RuntimeError("display rank " + std::to_string(comm.rank()) + " received runs for tile " +
-                           std::to_string(h.tile) + ", frame " + std::to_string(h.frame_id) + ", repetition " +
-                           std::to_string(h.repetition) + " from rank " + std::to_string(m.source) +
-                           ", which it does not own or expect");
+                           std::to_string(h.tile) + ", frame " + std::to_string(h.frame_id) +
+                           ", repetition " + std::to_string(h.repetition) + " from rank " +
+                           std::to_string(m.source) + ", which it does not own or expect");
       Pending& p = pending[h.repetition];
       if (p.tiles.empty()) p.tiles.resize(my_tiles.size());
       auto& buf = p.tiles[it->second];
@@ -232,8 +237,10 @@ void runDisplay(Communicator& comm, const WallJobSpec& spec, const wall::RankLay
         const auto t1 = Clock::now();
         if (p.tiles.empty()) p.tiles.resize(my_tiles.size());
         for (size_t i = 0; i < my_tiles.size(); ++i) {
-          if (p.tiles[i]) acc[i].add(*p.tiles[i]);
-          else acc[i].add(makeTileBuffer(layout, my_tiles[i].value, L));  // nothing landed: all background
+          if (p.tiles[i])
+            acc[i].add(*p.tiles[i]);
+          else
+            acc[i].add(makeTileBuffer(layout, my_tiles[i].value, L));  // nothing landed: all background
         }
         pending.erase(e.repetition);
         ++resolved_reps;
@@ -259,11 +266,13 @@ void runDisplay(Communicator& comm, const WallJobSpec& spec, const wall::RankLay
   done.tiles = uint32_t(my_tiles.size());
   comm.send(0, kTagToMaster, done.encode());
   if (spec.wall.swap == wall::SwapMode::Barrier) {
-    const Message m = receiveOrFail(comm, kTagToDisplay, spec.timeout_s, "the swap of frame " + std::to_string(frame.frame_id));
+    const Message m = receiveOrFail(comm, kTagToDisplay, spec.timeout_s,
+                                    "the swap of frame " + std::to_string(frame.frame_id));
     const Swap swap = Swap::decode(m.payload);
     if (swap.frame_id != frame.frame_id)
       throw RuntimeError("display rank " + std::to_string(comm.rank()) + " got the swap of frame " +
-                         std::to_string(swap.frame_id) + " while showing frame " + std::to_string(frame.frame_id));
+                         std::to_string(swap.frame_id) + " while showing frame " +
+                         std::to_string(frame.frame_id));
   }
   t0 = Clock::now();
   if (presenter) presenter->present();
@@ -291,7 +300,8 @@ void runDisplay(Communicator& comm, const WallJobSpec& spec, const wall::RankLay
     for (const wall::PosterPiece& piece : poster.pieces) {
       const auto it = slot.find(piece.tile.value);
       if (it == slot.end()) continue;
-      const int y0 = std::max(req.y0, piece.dest_y), y1 = std::min(req.y1, piece.dest_y + piece.source.height);
+      const int y0 = std::max(req.y0, piece.dest_y),
+                y1 = std::min(req.y1, piece.dest_y + piece.source.height);
       if (y0 >= y1) continue;
       const Image& img = images[it->second];
       PosterRows rows;
@@ -305,7 +315,8 @@ void runDisplay(Communicator& comm, const WallJobSpec& spec, const wall::RankLay
       for (int y = y0; y < y1; ++y) {
         // piece.source is in tile-local pixels.
         const int ty = piece.source.y + (y - piece.dest_y), tx = piece.source.x;
-        std::copy_n(img.pixel(tx, ty), size_t(rows.width) * 3, rows.rgb.data() + size_t(y - y0) * size_t(rows.width) * 3);
+        std::copy_n(img.pixel(tx, ty), size_t(rows.width) * 3,
+                    rows.rgb.data() + size_t(y - y0) * size_t(rows.width) * 3);
       }
       comm.send(0, kTagToMaster, rows.encode());
     }
@@ -324,9 +335,9 @@ void writeStatsCsv(const std::string& path, const std::vector<FrameStats>& stats
          "particles,active_subpixels,bytes_sent,bytes_received,peak_rss_mb\n";
   for (const FrameStats& s : stats) {
     const StageSeconds& t = s.seconds;
-    out << s.frame_id << ',' << s.rank << ',' << rankRoleName(s.role) << ',' << t.load << ',' << t.generate << ','
-        << t.project << ',' << t.encode << ',' << t.send << ',' << t.composite << ',' << t.resolve << ','
-        << t.present << ',' << s.particles << ',' << s.active_subpixels << ',' << s.bytes_sent << ','
+    out << s.frame_id << ',' << s.rank << ',' << rankRoleName(s.role) << ',' << t.load << ',' << t.generate
+        << ',' << t.project << ',' << t.encode << ',' << t.send << ',' << t.composite << ',' << t.resolve
+        << ',' << t.present << ',' << s.particles << ',' << s.active_subpixels << ',' << s.bytes_sent << ','
         << s.bytes_received << ',' << double(s.peak_rss_bytes) / (1 << 20) << '\n';
   }
   if (!out.flush()) throw RuntimeError("cannot write the statistics file " + path);
@@ -345,7 +356,8 @@ WallJobReport runMaster(Communicator& comm, const WallJobSpec& spec, const wall:
   double smin = INFINITY, smax = -INFINITY;
   std::vector<Message> early;  // messages for a later phase that arrived first
   for (int received = 0; received < ranks.computeCount();) {
-    Message m = receiveOrFail(comm, kTagToMaster, spec.timeout_s, "the compute ranks to load their partitions");
+    Message m =
+        receiveOrFail(comm, kTagToMaster, spec.timeout_s, "the compute ranks to load their partitions");
     if (peekMessageKind(m.payload) != MessageKind::DataSummary) {
       early.push_back(std::move(m));
       continue;
@@ -364,17 +376,19 @@ WallJobReport runMaster(Communicator& comm, const WallJobSpec& spec, const wall:
   frame.tf.resolveRange(smin, smax);
   const double aspect = double(layout.canvasWidth()) / double(layout.canvasHeight());
   frame.camera = spec.camera ? *spec.camera
-                             : Camera::framing(bounds, aspect, spec.azimuth, spec.elevation, spec.zoom, spec.orthographic);
+                             : Camera::framing(bounds, aspect, spec.azimuth, spec.elevation, spec.zoom,
+                                               spec.orthographic);
   // Every rank must use the same near plane; View derives it from the scene, which only the master knows.
   if (frame.camera.near_dist == 0 && !frame.camera.orthographic)
-    frame.camera.near_dist = View(frame.camera, layout.canvasWidth(), layout.canvasHeight(), bounds).nearDistance();
+    frame.camera.near_dist =
+        View(frame.camera, layout.canvasWidth(), layout.canvasHeight(), bounds).nearDistance();
   frame.field = spec.field;
   frame.level = spec.level;
   frame.repetitions = spec.repetitions;
   frame.seed = spec.seed;
   frame.dt = spec.dt > 0 ? spec.dt : frame.tf.dt > 0 ? frame.tf.dt : bounds.diagonal() / 100.0;
   if (!(frame.dt > 0)) frame.dt = 1.0;
-  frame.background = spec.background  ? *spec.background
+  frame.background = spec.background       ? *spec.background
                      : frame.tf.background ? *frame.tf.background
                                            : glm::dvec3(spec.wall.background[0], spec.wall.background[1],
                                                         spec.wall.background[2]);
@@ -416,9 +430,8 @@ WallJobReport runMaster(Communicator& comm, const WallJobSpec& spec, const wall:
   if (!spec.poster_path.empty()) {
     const auto t0 = Clock::now();
     const wall::PosterLayout poster = wall::posterLayout(layout, spec.wall.poster_bezels);
-    const int strip = spec.poster_strip_rows > 0
-                          ? spec.poster_strip_rows
-                          : std::max(1, int((64u << 20) / (size_t(poster.width) * 3)));
+    const int strip = spec.poster_strip_rows > 0 ? spec.poster_strip_rows
+                                                 : std::max(1, int((64u << 20) / (size_t(poster.width) * 3)));
     PngStripWriter writer(spec.poster_path, poster.width, poster.height);
     const uint8_t bg[3] = {uint8_t((backgroundRgb(frame.background) >> 16) & 0xff),
                            uint8_t((backgroundRgb(frame.background) >> 8) & 0xff),
@@ -437,7 +450,8 @@ WallJobReport runMaster(Communicator& comm, const WallJobSpec& spec, const wall:
       }
       PosterRequest req{frame.frame_id, y0, y1};
       for (int d = 0; d < ranks.displayCount(); ++d)
-        if (asked[size_t(d)]) comm.send(ranks.displayRank(wall::DisplayIndex{d}).value, kTagToDisplay, req.encode());
+        if (asked[size_t(d)])
+          comm.send(ranks.displayRank(wall::DisplayIndex{d}).value, kTagToDisplay, req.encode());
       for (int got = 0; got < expected; ++got) {
         const Message m = receiveOrFail(comm, kTagToMaster, spec.timeout_s, "poster rows");
         const PosterRows r = PosterRows::decode(m.payload);
@@ -453,7 +467,8 @@ WallJobReport runMaster(Communicator& comm, const WallJobSpec& spec, const wall:
     own.seconds.present = since(t0);
   }
   const auto end = PosterRequest::end(frame.frame_id).encode();
-  for (int d = 0; d < ranks.displayCount(); ++d) comm.send(ranks.displayRank(wall::DisplayIndex{d}).value, kTagToDisplay, end);
+  for (int d = 0; d < ranks.displayCount(); ++d)
+    comm.send(ranks.displayRank(wall::DisplayIndex{d}).value, kTagToDisplay, end);
   comm.flushSends();
 
   own.frame_id = frame.frame_id;
@@ -461,7 +476,8 @@ WallJobReport runMaster(Communicator& comm, const WallJobSpec& spec, const wall:
   own.bytes_received = comm.bytesReceived();
   own.peak_rss_bytes = peakRssBytes();
   stats.push_back(own);
-  std::sort(stats.begin(), stats.end(), [](const FrameStats& a, const FrameStats& b) { return a.rank < b.rank; });
+  std::sort(stats.begin(), stats.end(),
+            [](const FrameStats& a, const FrameStats& b) { return a.rank < b.rank; });
   for (const FrameStats& s : stats)
     if (s.role == RankRole::Compute) report.particles += s.particles;
   if (!spec.stats_path.empty()) writeStatsCsv(spec.stats_path, stats);
@@ -479,8 +495,10 @@ WallJobReport runWallRank(Communicator& comm, const WallJobSpec& spec) {
                      " display rank(s) and at least one compute rank");
   const wall::RankRoles roles = ranks.rolesOf(wall::Rank{comm.rank()});
   if (roles.master) return runMaster(comm, spec, ranks);
-  if (roles.display()) runDisplay(comm, spec, ranks, roles.displays.front().value);
-  else runCompute(comm, spec, ranks, roles.compute_index);
+  if (roles.display())
+    runDisplay(comm, spec, ranks, roles.displays.front().value);
+  else
+    runCompute(comm, spec, ranks, roles.compute_index);
   return {};
 }
 

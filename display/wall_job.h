@@ -41,13 +41,13 @@ struct WallJobSpec {
   // splitting partitions into cell ranges when there are fewer than compute ranks.
   std::vector<std::vector<uint32_t>> partition_map;
 
-  TransferFunction tf;   // resolved over the field's range at the master unless already in data units
+  TransferFunction tf;  // resolved over the field's range at the master unless already in data units
   std::string field;
   // The camera; if absent the master frames the data's bounds with these.
   std::optional<Camera> camera;
   double azimuth = 0, elevation = 0, zoom = 1;
   bool orthographic = false;
-  double dt = 0;  // 0: the TF's dt, else bounding-box diagonal / 100
+  double dt = 0;                         // 0: the TF's dt, else bounding-box diagonal / 100
   std::optional<glm::dvec3> background;  // default: the TF's, else the wall config's
 
   int level = 1, repetitions = 1;
@@ -60,9 +60,9 @@ struct WallJobSpec {
   std::function<std::unique_ptr<TilePresenter>(int display_index)> make_presenter;
   double hold_s = 0;  // display ranks keep their windows up this long after the last frame
 
-  double timeout_s = 300;              // longest wait for any message before the job gives up
+  double timeout_s = 300;                   // longest wait for any message before the job gives up
   size_t compute_buffer_bytes = 64u << 20;  // a compute rank flushes its tile buffers beyond this
-  int poster_strip_rows = 0;           // 0: as many rows as fit in 64 MB
+  int poster_strip_rows = 0;                // 0: as many rows as fit in 64 MB
 };
 
 // What the master knows at the end (for the command line and tests).

@@ -11,7 +11,8 @@
 namespace tessera::test {
 
 // Writes <name>-result.png, <name>-reference.png and <name>-diff.png into build/test-output/.
-inline std::string saveImagesForInspection(const std::string& name, const Image& result, const Image& reference) {
+inline std::string saveImagesForInspection(const std::string& name, const Image& result,
+                                           const Image& reference) {
   const std::string dir = binaryPath("test-output");
   std::filesystem::create_directories(dir);
   writePng(dir + "/" + name + "-result.png", result);

@@ -4,8 +4,12 @@
 #include <string>
 
 namespace tessera::test {
-inline std::string sourcePath(const std::string& rel) { return std::string(TESSERA_SOURCE_DIR) + "/" + rel; }
-inline std::string binaryPath(const std::string& rel) { return std::string(TESSERA_BINARY_DIR) + "/" + rel; }
+inline std::string sourcePath(const std::string& rel) {
+  return std::string(TESSERA_SOURCE_DIR) + "/" + rel;
+}
+inline std::string binaryPath(const std::string& rel) {
+  return std::string(TESSERA_BINARY_DIR) + "/" + rel;
+}
 // The read-only real datasets in ../shared/data (see its README).
 inline std::string sharedData(const std::string& rel) {
   return std::string(TESSERA_SOURCE_DIR) + "/../shared/data/" + rel;

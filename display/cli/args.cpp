@@ -46,7 +46,8 @@ bool Args::parse(int argc, char** argv, int first) {
       if (it == options_.end()) {
         std::string valid;
         for (const auto& o : order_) valid += (valid.empty() ? "--" : ", --") + o;
-        throw InputError("tessera " + command_ + ": unknown option '--" + name + "'; valid options: " + valid);
+        throw InputError("tessera " + command_ + ": unknown option '--" + name +
+                         "'; valid options: " + valid);
       }
       if (name == "help") {
         std::fputs(help().c_str(), stdout);
@@ -72,12 +73,14 @@ bool Args::parse(int argc, char** argv, int first) {
     }
   }
   if (positionals_.size() < positional_help_.size())
-    throw InputError("tessera " + command_ + ": missing argument " + positional_help_[positionals_.size()].first +
-                     "\nusage: " + usage_);
+    throw InputError("tessera " + command_ + ": missing argument " +
+                     positional_help_[positionals_.size()].first + "\nusage: " + usage_);
   return true;
 }
 
-bool Args::has(const std::string& name) const { return values_.count(name) != 0; }
+bool Args::has(const std::string& name) const {
+  return values_.count(name) != 0;
+}
 
 std::string Args::get(const std::string& name) const {
   auto it = values_.find(name);
@@ -108,7 +111,8 @@ long long Args::getInt(const std::string& name) const {
   long long v = 0;
   auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (ec != std::errc() || p != s.data() + s.size())
-    throw InputError("tessera " + command_ + ": option '--" + name + "' expects an integer, found '" + s + "'");
+    throw InputError("tessera " + command_ + ": option '--" + name + "' expects an integer, found '" + s +
+                     "'");
   return v;
 }
 
@@ -116,9 +120,10 @@ std::pair<int, int> Args::getSize(const std::string& name) const {
   const std::string s = get(name);
   int w = 0, h = 0;
   char x = 0, extra = 0;
-  if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w <= 0 || h <= 0)
-    throw InputError("tessera " + command_ + ": option '--" + name + "' expects WIDTHxHEIGHT such as 1024x768, found '" +
-                     s + "'");
+  if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w <= 0 ||
+      h <= 0)
+    throw InputError("tessera " + command_ + ": option '--" + name +
+                     "' expects WIDTHxHEIGHT such as 1024x768, found '" + s + "'");
   return {w, h};
 }
 

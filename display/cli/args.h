@@ -27,7 +27,7 @@ class Args {
   // Throws InputError for unknown options, missing values and missing positionals.
   bool parse(int argc, char** argv, int first);
 
-  bool has(const std::string& name) const;  // given on the command line (or flag set)
+  bool has(const std::string& name) const;         // given on the command line (or flag set)
   std::string get(const std::string& name) const;  // value, or the declared default
   std::vector<std::string> getAll(const std::string& name) const;
   double getDouble(const std::string& name) const;

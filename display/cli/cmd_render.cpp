@@ -14,9 +14,12 @@
 namespace tessera::cli {
 
 int runRender(int argc, char** argv) {
-  Args args("render", "tessera render --data PATH [--field NAME] [--tf TF] [--size WxH] [--level L] [--repeat R] --out FILE",
-            "Renders the dataset with particle-based volume rendering (PBVR): each cell emits opaque particles whose\n"
-            "density follows the transfer function; L x L sub-pixels per pixel and R repetitions are averaged.");
+  Args args(
+      "render",
+      "tessera render --data PATH [--field NAME] [--tf TF] [--size WxH] [--level L] [--repeat R] --out FILE",
+      "Renders the dataset with particle-based volume rendering (PBVR): each cell emits opaque particles "
+      "whose\n"
+      "density follows the transfer function; L x L sub-pixels per pixel and R repetitions are averaged.");
   addSceneOptions(args);
   args.option("level", "L", "sub-pixel level: L x L sub-pixels per pixel, particle radius l/(2L)", "1")
       .option("repeat", "R", "repetitions (independent particle sets averaged)", "1")
@@ -25,11 +28,14 @@ int runRender(int argc, char** argv) {
       .flag("quiet", "print nothing but errors");
   addWallOptions(args);
   if (!args.parse(argc, argv, 2)) return 0;
-  const long long level = args.getInt("level"), repeat = args.getInt("repeat"), threads = args.getInt("threads");
-  if (level < 1 || level > 64) throw InputError("option '--level' expects an integer in [1, 64], found " + args.get("level"));
+  const long long level = args.getInt("level"), repeat = args.getInt("repeat"),
+                  threads = args.getInt("threads");
+  if (level < 1 || level > 64)
+    throw InputError("option '--level' expects an integer in [1, 64], found " + args.get("level"));
   if (repeat < 1 || repeat > 1000000)
     throw InputError("option '--repeat' expects an integer in [1, 1000000], found " + args.get("repeat"));
-  if (threads < 0) throw InputError("option '--threads' expects an integer >= 0, found " + args.get("threads"));
+  if (threads < 0)
+    throw InputError("option '--threads' expects an integer >= 0, found " + args.get("threads"));
   if (uint64_t(level * level) * uint64_t(repeat) > PixelAccumulator::kMaxSamplesPerPixel)
     throw InputError("--level " + args.get("level") + " with --repeat " + args.get("repeat") + " averages " +
                      std::to_string(level * level * repeat) + " samples per pixel; at most " +
@@ -54,13 +60,15 @@ int runRender(int argc, char** argv) {
   writePng(args.get("out"), r.image);
   if (!args.has("quiet")) {
     const auto& s = r.stats;
-    std::printf("wrote %s (%dx%d, L=%d, R=%d)\n", args.get("out").c_str(), scene.width, scene.height, opt.level,
-                opt.repetitions);
+    std::printf("wrote %s (%dx%d, L=%d, R=%d)\n", args.get("out").c_str(), scene.width, scene.height,
+                opt.level, opt.repetitions);
     std::printf("cells %llu: empty %llu, culled %llu, invalid %llu, non-finite %llu\n",
-                (unsigned long long)s.cells, (unsigned long long)s.cells_empty, (unsigned long long)s.cells_culled,
-                (unsigned long long)s.cells_invalid, (unsigned long long)s.cells_nonfinite);
-    std::printf("particles %llu (expected per repetition %.0f), given up %llu\n", (unsigned long long)s.particles,
-                s.expected_particles, (unsigned long long)s.particles_given_up);
+                (unsigned long long)s.cells, (unsigned long long)s.cells_empty,
+                (unsigned long long)s.cells_culled, (unsigned long long)s.cells_invalid,
+                (unsigned long long)s.cells_nonfinite);
+    std::printf("particles %llu (expected per repetition %.0f), given up %llu\n",
+                (unsigned long long)s.particles, s.expected_particles,
+                (unsigned long long)s.particles_given_up);
     std::printf("time: load %.3f s, generate+project %.3f s (%.1f M particles/s), resolve %.3f s\n", load_s,
                 r.seconds_generate_project, s.particles / std::max(1e-9, r.seconds_generate_project) * 1e-6,
                 r.seconds_resolve);

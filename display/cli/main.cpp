@@ -25,7 +25,8 @@ const Command kCommands[] = {
 };
 
 void printUsage(FILE* out) {
-  std::fprintf(out, "usage: tessera <command> [options]   (tessera <command> --help for its options)\n\ncommands:\n");
+  std::fprintf(
+      out, "usage: tessera <command> [options]   (tessera <command> --help for its options)\n\ncommands:\n");
   for (const auto& c : kCommands) std::fprintf(out, "  %-10s %s\n", c.name, c.summary);
 }
 

@@ -63,17 +63,22 @@ std::vector<std::vector<uint32_t>> loadPartitionMap(const std::string& path, siz
 }  // namespace
 
 void addWallOptions(Args& args) {
-  args.option("wall", "FILE", "wall configuration (JSON, docs/WALLCONFIG.md): render through the distributed pipeline")
-      .option("poster", "FILE", "with --wall: the assembled poster PNG of the whole canvas (written in strips)")
+  args.option("wall", "FILE",
+              "wall configuration (JSON, docs/WALLCONFIG.md): render through the distributed pipeline")
+      .option("poster", "FILE",
+              "with --wall: the assembled poster PNG of the whole canvas (written in strips)")
       .option("tiles-dir", "DIR", "with --wall: one PNG per tile (tile_000.png, ...)")
       .option("stats", "FILE", "with --wall: per-frame, per-rank statistics CSV")
       .option("timeout", "S", "with --wall: longest wait for any rank before the job gives up", "300")
       .option("ranks", "N", "with --wall in one process: compute threads (0: one per core)", "0")
-      .option("map", "FILE", "with --wall: explicit partition-to-compute-rank table {\"ranks\": [[0, 3], [1, 2]]}")
+      .option("map", "FILE",
+              "with --wall: explicit partition-to-compute-rank table {\"ranks\": [[0, 3], [1, 2]]}")
       .option("windows", "auto|on|off",
-              "with --wall: open the config's tile windows (auto: when a display is present and the config has windows)",
+              "with --wall: open the config's tile windows (auto: when a display is present and the config "
+              "has windows)",
               "auto")
-      .option("hold", "S", "with --wall and windows: keep the windows up S seconds after the frame (Escape closes)", "0");
+      .option("hold", "S",
+              "with --wall and windows: keep the windows up S seconds after the frame (Escape closes)", "0");
 }
 
 int runWallRender(const Args& args, int argc, char** argv) {
@@ -141,7 +146,8 @@ int runWallRender(const Args& args, int argc, char** argv) {
   if (open_windows && !session && spec.wall.displayCount() > 1) {
     if (args.get("windows") == "on")
       throw InputError("'--windows on' in one process needs a wall with one display rank; this one has " +
-                       std::to_string(spec.wall.displayCount()) + " (run it under mpirun to open its windows)");
+                       std::to_string(spec.wall.displayCount()) +
+                       " (run it under mpirun to open its windows)");
     open_windows = false;
   }
   if (open_windows)
@@ -157,7 +163,8 @@ int runWallRender(const Args& args, int argc, char** argv) {
   };
   auto report = [&](const WallJobReport& r) {
     if (args.has("quiet")) return;
-    std::printf("frame 0: %llu particles, %zu ranks, %.3f s", (unsigned long long)r.particles, r.stats.size(), r.seconds);
+    std::printf("frame 0: %llu particles, %zu ranks, %.3f s", (unsigned long long)r.particles, r.stats.size(),
+                r.seconds);
     if (!spec.poster_path.empty()) std::printf(", poster %s", spec.poster_path.c_str());
     if (!spec.tiles_dir.empty()) std::printf(", tiles in %s", spec.tiles_dir.c_str());
     if (!spec.stats_path.empty()) std::printf(", stats %s", spec.stats_path.c_str());
@@ -173,7 +180,8 @@ int runWallRender(const Args& args, int argc, char** argv) {
       if (comm.rank() == 0) report(r);
     } catch (const std::exception& e) {
       // One message naming the rank and the cause, then the whole job ends.
-      std::fprintf(stderr, "tessera: rank %d (%s): error: %s\n", comm.rank(), roleName(ranks, comm.rank()), e.what());
+      std::fprintf(stderr, "tessera: rank %d (%s): error: %s\n", comm.rank(), roleName(ranks, comm.rank()),
+                   e.what());
       std::fflush(stderr);
       comm.abort(dynamic_cast<const InputError*>(&e) ? kExitInputError : kExitRuntimeError);
     }

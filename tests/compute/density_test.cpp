@@ -20,8 +20,10 @@ TEST_CASE("density follows eq. 6 below the clamp and the clamp of eq. 7 above it
       const double rho = particleDensity(alpha, area, dt, rho_max);
       // Closed form in extended precision (the double expression loses digits for small alpha).
       const double closed = double(-std::log(1.0L - static_cast<long double>(alpha)) / (area * dt));
-      if (closed < rho_max) CHECK(rho == Approx(closed).epsilon(1e-9));
-      else CHECK(rho == rho_max);
+      if (closed < rho_max)
+        CHECK(rho == Approx(closed).epsilon(1e-9));
+      else
+        CHECK(rho == rho_max);
     }
   }
 }

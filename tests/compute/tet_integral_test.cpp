@@ -81,7 +81,8 @@ TEST_CASE("tetMean is exact for linear, stepped and spiked functions") {
   }
   SECTION("the cap clips the function") {
     const std::vector<double> xs = {0.0, 1.0}, gs = {0.0, 10.0};
-    checkAgainst(tetMean(s, {xs, gs}, 4.0), monteCarloMean(s, [](double v) { return std::min(10.0 * v, 4.0); }));
+    checkAgainst(tetMean(s, {xs, gs}, 4.0),
+                 monteCarloMean(s, [](double v) { return std::min(10.0 * v, 4.0); }));
   }
 }
 
@@ -90,7 +91,8 @@ TEST_CASE("tetMean is stable for equal and nearly equal vertex values") {
   const double equal[4] = {0.3, 0.3, 0.3, 0.3};
   CHECK(tetMean(equal, {xs, gs}, 1e9) == Approx(0.6));
   const double pairs[4] = {0.2, 0.2, 0.8, 0.8};
-  checkAgainst(tetMean(pairs, {xs, gs}, 1e9), monteCarloMean(pairs, [](double v) { return v < 0.5 ? 2 * v : 2 - 2 * v; }));
+  checkAgainst(tetMean(pairs, {xs, gs}, 1e9),
+               monteCarloMean(pairs, [](double v) { return v < 0.5 ? 2 * v : 2 - 2 * v; }));
   // Values 1e-15 apart must not blow up (divided differences would).
   const double close[4] = {0.4, 0.4 + 1e-15, 0.4 + 2e-15, 0.6};
   const double v = tetMean(close, {xs, gs}, 1e9);
@@ -110,6 +112,7 @@ TEST_CASE("tetMean agrees with a fine reference on random tetrahedra and functio
     }
     const double cap = 0.5 + 2.5 * rng.uniform();
     const PiecewiseLinear g{xs, gs};
-    checkAgainst(tetMean(s, g, cap), monteCarloMean(s, [&](double v) { return evaluateCapped(g, v, cap); }, 400000));
+    checkAgainst(tetMean(s, g, cap), monteCarloMean(
+                                         s, [&](double v) { return evaluateCapped(g, v, cap); }, 400000));
   }
 }

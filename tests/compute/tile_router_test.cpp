@@ -46,8 +46,8 @@ TEST_CASE("particles exactly on tile and bezel edges land in exactly one tile or
     int tile;  // -1: hidden
   };
   // Half-open edges at sub-pixel resolution: x = 10 is the first bezel sub-pixel, x = 13 tile 1's first.
-  for (const Case& k : {Case{0.0, 0}, Case{9.75, 0}, Case{9.999, 0}, Case{10.0, -1}, Case{12.5, -1}, Case{12.999, -1},
-                        Case{13.0, 1}, Case{22.75, 1}, Case{23.0, -1}, Case{-0.001, -1}}) {
+  for (const Case& k : {Case{0.0, 0}, Case{9.75, 0}, Case{9.999, 0}, Case{10.0, -1}, Case{12.5, -1},
+                        Case{12.999, -1}, Case{13.0, 1}, Case{22.75, 1}, Case{23.0, -1}, Case{-0.001, -1}}) {
     INFO("x = " << k.x);
     TileRouter router(view, L, tf, layout);
     router.route(Particle{{k.x, 3.0, 0.0}, 0.0});
@@ -71,7 +71,8 @@ TEST_CASE("tiles a rank does not touch get no buffer and no memory") {
   const TransferFunction tf = white();
   TileRouter router(view, 4, tf, layout);
   CHECK(router.memoryBytes() == 0);
-  for (int i = 0; i < 100; ++i) router.route(Particle{{70.0 + i * 0.5, 10.0 + i * 0.3, 0.0}, 0.0});  // all in tile 1
+  for (int i = 0; i < 100; ++i)
+    router.route(Particle{{70.0 + i * 0.5, 10.0 + i * 0.3, 0.0}, 0.0});  // all in tile 1
   std::vector<int> drained;
   router.drain([&](int t, const SubpixelBuffer&) { drained.push_back(t); });
   CHECK(drained == std::vector<int>{1});

@@ -41,8 +41,8 @@ Scene finish(Scene s, const std::string& tf_name) {
 }
 
 // RMSE of PBVR at each (L, R) against the reference; writes images when a bound fails.
-std::vector<double> sweep(const Scene& s, const Camera& cam, int w, int h, const std::vector<std::pair<int, int>>& lr,
-                          const std::string& name) {
+std::vector<double> sweep(const Scene& s, const Camera& cam, int w, int h,
+                          const std::vector<std::pair<int, int>>& lr, const std::string& name) {
   const View view(cam, w, h, s.bounds);
   ReferenceOptions ro;
   ro.supersample = 2;
@@ -71,7 +71,8 @@ TEST_CASE("PBVR converges to the reference on spx as L and R grow") {
   s = finish(std::move(s), "default");
   const Camera cam = Camera::framing(s.bounds, 1.0, 0, 0, 1.2);
   const std::vector<double> rmse = sweep(s, cam, 192, 192, kSweep, "convergence-spx");
-  for (size_t i = 0; i < rmse.size(); ++i) INFO("L,R = " << kSweep[i].first << "," << kSweep[i].second << " rmse " << rmse[i]);
+  for (size_t i = 0; i < rmse.size(); ++i)
+    INFO("L,R = " << kSweep[i].first << "," << kSweep[i].second << " rmse " << rmse[i]);
   for (size_t i = 1; i < rmse.size(); ++i) CHECK(rmse[i] < rmse[i - 1]);
   // Noise dominates: doubling L halves it (eq. 18), R = 4 halves it again.
   CHECK(rmse[1] < 0.65 * rmse[0]);
@@ -90,7 +91,8 @@ TEST_CASE("PBVR converges to the reference on the synthetic airflow hexahedra as
   s = finish(std::move(s), test::sourcePath("examples/tf/pressure.json"));
   const Camera cam = Camera::framing(s.bounds, 2.0, 30, 20);
   const std::vector<double> rmse = sweep(s, cam, 256, 128, kSweep, "convergence-airflow");
-  for (size_t i = 0; i < rmse.size(); ++i) INFO("L,R = " << kSweep[i].first << "," << kSweep[i].second << " rmse " << rmse[i]);
+  for (size_t i = 0; i < rmse.size(); ++i)
+    INFO("L,R = " << kSweep[i].first << "," << kSweep[i].second << " rmse " << rmse[i]);
   for (size_t i = 1; i < rmse.size(); ++i) CHECK(rmse[i] < rmse[i - 1]);
   // Measured 15.5, 7.7, 3.7, 1.84, 0.96 on 2026-12-12 (examples/tf/pressure.json of that day).
   CHECK(rmse.back() < 1.3);

@@ -14,7 +14,9 @@ using namespace tessera;
 
 namespace {
 
-double smoothField(const glm::dvec3& x) { return 0.5 + 0.45 * std::sin(4 * x.x) * std::cos(3 * x.y - x.z); }
+double smoothField(const glm::dvec3& x) {
+  return 0.5 + 0.45 * std::sin(4 * x.x) * std::cos(3 * x.y - x.z);
+}
 
 TransferFunction rampTf(double max_alpha) {
   TransferFunction tf = TransferFunction::preset("default");
@@ -40,8 +42,8 @@ double blockRmse(const Image& a, const Image& r, int b) {
   return std::sqrt(ss / n);
 }
 
-PbvrResult renderP(std::span<const Partition> parts, const TransferFunction& tf, const View& view, double dt, int L,
-                   int R) {
+PbvrResult renderP(std::span<const Partition> parts, const TransferFunction& tf, const View& view, double dt,
+                   int L, int R) {
   PbvrOptions o;
   o.level = L;
   o.repetitions = R;
@@ -52,7 +54,8 @@ PbvrResult renderP(std::span<const Partition> parts, const TransferFunction& tf,
 }  // namespace
 
 TEST_CASE("coordinates offset by 10^7 render the same image as the un-offset data") {
-  std::vector<Partition> base{test::boxMesh(test::BrickSplit::Mixed, {0, 0, 0}, {1, 1, 1}, {6, 6, 6}, smoothField, 0, 0.2)};
+  std::vector<Partition> base{
+      test::boxMesh(test::BrickSplit::Mixed, {0, 0, 0}, {1, 1, 1}, {6, 6, 6}, smoothField, 0, 0.2)};
   std::vector<Partition> moved = base;
   const glm::dvec3 offset(1e7, -1e7, 1e7);
   for (auto& p : moved[0].points) p += offset;
@@ -78,8 +81,8 @@ TEST_CASE("coordinates offset by 10^7 render the same image as the un-offset dat
 }
 
 TEST_CASE("a constant field renders as the reference does") {
-  std::vector<Partition> parts{
-      test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {1, 1, 0.2}, {4, 4, 2}, [](const glm::dvec3&) { return 3.0; })};
+  std::vector<Partition> parts{test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {1, 1, 0.2}, {4, 4, 2},
+                                             [](const glm::dvec3&) { return 3.0; })};
   TransferFunction tf = TransferFunction::preset("default");
   tf.resolveRange(3.0, 3.0);  // a degenerate range: the field sits at the TF's middle
   const Bounds b = parts[0].bounds();
@@ -97,7 +100,8 @@ TEST_CASE("a constant field renders as the reference does") {
 }
 
 TEST_CASE("alpha = 0 everywhere gives exactly the background and no particles") {
-  std::vector<Partition> parts{test::boxMesh(test::BrickSplit::Tetra, {0, 0, 0}, {1, 1, 1}, {3, 3, 3}, smoothField)};
+  std::vector<Partition> parts{
+      test::boxMesh(test::BrickSplit::Tetra, {0, 0, 0}, {1, 1, 1}, {3, 3, 3}, smoothField)};
   TransferFunction tf = rampTf(0.0);
   const Bounds b = parts[0].bounds();
   const View view(Camera::framing(b, 1.0), 32, 32, b);
@@ -114,7 +118,8 @@ TEST_CASE("alpha = 0 everywhere gives exactly the background and no particles") 
 }
 
 TEST_CASE("alpha = 1 is opaque, finite and matches the reference") {
-  std::vector<Partition> parts{test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {1, 1, 1}, {4, 4, 4}, smoothField)};
+  std::vector<Partition> parts{
+      test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {1, 1, 1}, {4, 4, 4}, smoothField)};
   TransferFunction tf = rampTf(1.0);
   for (auto& p : tf.opacity) p.alpha = 1.0;
   const Bounds b = parts[0].bounds();
@@ -132,7 +137,8 @@ TEST_CASE("alpha = 1 is opaque, finite and matches the reference") {
 }
 
 TEST_CASE("the camera inside the volume renders the part in front of it, like the reference") {
-  std::vector<Partition> parts{test::boxMesh(test::BrickSplit::Tetra, {0, 0, 0}, {1, 1, 1}, {6, 6, 6}, smoothField)};
+  std::vector<Partition> parts{
+      test::boxMesh(test::BrickSplit::Tetra, {0, 0, 0}, {1, 1, 1}, {6, 6, 6}, smoothField)};
   const TransferFunction tf = rampTf(0.3);
   Camera cam;
   cam.eye = {0.5, 0.5, 0.5};

@@ -21,10 +21,10 @@
 #include "x_screen.h"
 
 using Catch::Matchers::Contains;
-using tessera::test::XScreen;
 using tessera::Image;
 using tessera::TileWindow;
 using tessera::VideoSession;
+using tessera::test::XScreen;
 using tessera::wall::WindowMode;
 using tessera::wall::WindowPlacement;
 

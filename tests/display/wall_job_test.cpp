@@ -266,7 +266,6 @@ TEST_CASE("an error on one rank ends every rank with that error") {
   CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 10);
 }
 
-
 TEST_CASE("fewer partitions than compute ranks: partitions split into cell ranges give the same bits") {
   WallJobSpec spec = makeSpec(grid(2, 1, 80, 60, 0, 1));
   const Image expected = oracle(spec);
