@@ -62,4 +62,28 @@ mpi 6 "$bin" render "${common[@]}" --wall "$work/w32.json" --poster "$work/p32.p
 check "3x2 wall of 53x49 tiles, 2 display ranks owning 3 tiles each" "$work/single32.png" "$work/p32.png"
 rows=$(wc -l <"$work/s32.csv")
 if [ "$rows" -ne 7 ]; then echo "FAILED: stats CSV has $rows lines, expected a header and 6 rank rows"; fail=1; fi
+# With bezels (kept as background in the poster): the MPI job equals the in-process job, whose tiles
+# are the crops of the one-canvas render (tests/display/wall_job_test.cpp), tile PNGs included.
+cat >"$work/bezels.json" <<JSON
+{"grid": {"columns": 2, "rows": 2, "tile_width": 70, "tile_height": 44, "bezel_x": 9, "bezel_y": 5},
+ "windows": {"mode": "none"}, "display_ranks": {"count": 2}, "poster": {"bezels": "keep"}}
+JSON
+"$bin" render "${common[@]}" --wall "$work/bezels.json" --ranks 2 --poster "$work/bezels-local.png" --tiles-dir "$work/tiles-local"
+mpi 5 "$bin" render "${common[@]}" --wall "$work/bezels.json" --poster "$work/bezels-mpi.png" --tiles-dir "$work/tiles-mpi"
+check "2x2 wall with bezels under mpirun (against the in-process job)" "$work/bezels-local.png" "$work/bezels-mpi.png"
+for t in 0 1 2 3; do
+  check "tile $t with bezels" "$work/tiles-local/tile_00$t.png" "$work/tiles-mpi/tile_00$t.png"
+done
+
+# Blank tiles: a 4x1 wall zoomed out, one display rank per tile; the outer display ranks receive no
+# runs at all and must still complete the frame.
+cat >"$work/wide.json" <<JSON
+{"grid": {"columns": 4, "rows": 1, "tile_width": 60, "tile_height": 60, "bezel_x": 0, "bezel_y": 0},
+ "windows": {"mode": "none"}, "display_ranks": {"count": 4}}
+JSON
+"$bin" render "${common[@]}" --zoom 0.9 --size 240x60 --out "$work/single-wide.png"
+mpi 7 "$bin" render "${common[@]}" --zoom 0.9 --wall "$work/wide.json" --poster "$work/wide.png" --stats "$work/wide.csv"
+check "4x1 wall with blank outer tiles" "$work/single-wide.png" "$work/wide.png"
+idle=$(awk -F, '$3 == "display" && $13 == 0' "$work/wide.csv" | wc -l)
+if [ "$idle" -lt 1 ]; then echo "FAILED: expected a display rank that merged nothing"; fail=1; fi
 exit $fail
