@@ -46,7 +46,7 @@ bool Args::parse(int argc, char** argv, int first) {
       if (it == options_.end()) {
         std::string valid;
         for (const auto& o : order_) valid += (valid.empty() ? "--" : ", --") + o;
-        throw InputError("tessera " + command_ + ": unknown option '--" + name +
+        throw InputError(command_ + ": unknown option '--" + name +
                          "'; valid options: " + valid);
       }
       if (name == "help") {
@@ -54,26 +54,26 @@ bool Args::parse(int argc, char** argv, int first) {
         return false;
       }
       if (!it->second.takes_value) {
-        if (has_inline) throw InputError("tessera " + command_ + ": option '--" + name + "' takes no value");
+        if (has_inline) throw InputError(command_ + ": option '--" + name + "' takes no value");
         values_[name].push_back("1");
         continue;
       }
       if (!has_inline) {
         if (i + 1 >= argc)
-          throw InputError("tessera " + command_ + ": option '--" + name + "' needs a value (" +
+          throw InputError(command_ + ": option '--" + name + "' needs a value (" +
                            it->second.metavar + ")");
         value = argv[++i];
       }
       auto& v = values_[name];
       if (!v.empty() && !it->second.repeatable)
-        throw InputError("tessera " + command_ + ": option '--" + name + "' given more than once");
+        throw InputError(command_ + ": option '--" + name + "' given more than once");
       v.push_back(value);
     } else {
       positionals_.push_back(a);
     }
   }
   if (positionals_.size() < positional_help_.size())
-    throw InputError("tessera " + command_ + ": missing argument " +
+    throw InputError(command_ + ": missing argument " +
                      positional_help_[positionals_.size()].first + "\nusage: " + usage_);
   return true;
 }
@@ -103,7 +103,7 @@ double Args::getDouble(const std::string& name) const {
     if (used == s.size()) return v;
   } catch (const std::exception&) {
   }
-  throw InputError("tessera " + command_ + ": option '--" + name + "' expects a number, found '" + s + "'");
+  throw InputError(command_ + ": option '--" + name + "' expects a number, found '" + s + "'");
 }
 
 long long Args::getInt(const std::string& name) const {
@@ -111,7 +111,7 @@ long long Args::getInt(const std::string& name) const {
   long long v = 0;
   auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (ec != std::errc() || p != s.data() + s.size())
-    throw InputError("tessera " + command_ + ": option '--" + name + "' expects an integer, found '" + s +
+    throw InputError(command_ + ": option '--" + name + "' expects an integer, found '" + s +
                      "'");
   return v;
 }
@@ -122,7 +122,7 @@ std::pair<int, int> Args::getSize(const std::string& name) const {
   char x = 0, extra = 0;
   if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w <= 0 ||
       h <= 0)
-    throw InputError("tessera " + command_ + ": option '--" + name +
+    throw InputError(command_ + ": option '--" + name +
                      "' expects WIDTHxHEIGHT such as 1024x768, found '" + s + "'");
   return {w, h};
 }

@@ -21,17 +21,17 @@ int runCompare(int argc, char** argv) {
       .option("max-rmse", "X", "exit with status 1 when the RMSE exceeds X (for scripts and tests)");
   if (!args.parse(argc, argv, 2)) return 0;
   if (args.positionals().size() != 2)
-    throw InputError("tessera compare: expected two images A.png B.png, found " +
+    throw InputError("compare: expected two images A.png B.png, found " +
                      std::to_string(args.positionals().size()) + " arguments");
   const double gain = args.getDouble("gain");
   if (!(gain >= 0.0) || !std::isfinite(gain))
-    throw InputError("tessera compare: option '--gain' expects a non-negative number, found '" +
+    throw InputError("compare: option '--gain' expects a non-negative number, found '" +
                      args.get("gain") + "'");
   double max_rmse = -1.0;
   if (args.has("max-rmse")) {
     max_rmse = args.getDouble("max-rmse");
     if (!(max_rmse >= 0.0))
-      throw InputError("tessera compare: option '--max-rmse' expects a non-negative number, found '" +
+      throw InputError("compare: option '--max-rmse' expects a non-negative number, found '" +
                        args.get("max-rmse") + "'");
   }
 
@@ -40,7 +40,7 @@ int runCompare(int argc, char** argv) {
   const Image a = readPng(path_a);
   const Image b = readPng(path_b);
   if (a.width != b.width || a.height != b.height)
-    throw InputError("tessera compare: " + path_a + " is " + std::to_string(a.width) + "x" +
+    throw InputError("compare: " + path_a + " is " + std::to_string(a.width) + "x" +
                      std::to_string(a.height) + " but " + path_b + " is " + std::to_string(b.width) + "x" +
                      std::to_string(b.height));
   const ImageDifference d = compareImages(a, b);

@@ -17,7 +17,7 @@ AirflowCellType parseCellType(const std::string& s) {
   if (s == "hex") return AirflowCellType::Hex;
   if (s == "tet") return AirflowCellType::Tet;
   if (s == "mixed") return AirflowCellType::Mixed;
-  throw InputError("tessera generate: option '--cell-type' expects hex, tet or mixed, found '" + s + "'");
+  throw InputError("generate: option '--cell-type' expects hex, tet or mixed, found '" + s + "'");
 }
 
 }  // namespace
@@ -38,19 +38,19 @@ int runGenerate(int argc, char** argv) {
   if (!args.parse(argc, argv, 2)) return 0;
 
   if (args.get("kind") != "airflow")
-    throw InputError("tessera generate: option '--kind' expects airflow, found '" + args.get("kind") + "'");
-  if (!args.has("out")) throw InputError("tessera generate: option '--out DIR' is required");
+    throw InputError("generate: option '--kind' expects airflow, found '" + args.get("kind") + "'");
+  if (!args.has("out")) throw InputError("generate: option '--out DIR' is required");
   const long long cells = args.getInt("cells");
   if (cells < 1)
-    throw InputError("tessera generate: option '--cells' expects a positive count, found " +
+    throw InputError("generate: option '--cells' expects a positive count, found " +
                      std::to_string(cells));
   const long long parts = args.getInt("parts");
   const long long refine = args.getInt("refine");
   if (parts < 1 || parts > (1 << 24) - 1)
-    throw InputError("tessera generate: option '--parts' expects 1 to 16777215, found " +
+    throw InputError("generate: option '--parts' expects 1 to 16777215, found " +
                      std::to_string(parts));
   if (refine != 2 && refine != 3)
-    throw InputError("tessera generate: option '--refine' expects 2 or 3, found " + std::to_string(refine));
+    throw InputError("generate: option '--refine' expects 2 or 3, found " + std::to_string(refine));
 
   AirflowParams params;
   params.cells = uint64_t(cells);

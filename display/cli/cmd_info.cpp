@@ -73,7 +73,7 @@ int runInfo(int argc, char** argv) {
       .option("field", "NAME", "also read this field and print its min/max")
       .flag("allow-nonfinite", "count NaN/Inf field values instead of rejecting them");
   if (!args.parse(argc, argv, 2)) return 0;
-  if (!args.has("data")) throw InputError("tessera info: missing --data PATH\n" + args.help());
+  if (!args.has("data")) throw InputError("info: missing --data PATH\n" + args.help());
 
   const auto sources = resolveDataset(args.getAll("data"));
   ReadOptions options;
