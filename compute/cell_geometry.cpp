@@ -262,36 +262,39 @@ glm::dvec3 parametricCenter(CellType type) {
   return {0, 0, 0};
 }
 
+// det J has degree <= 2 in each of u, v, w for the trilinear hexahedron and the collapsed pyramid
+// (even with a non-planar base), so the 2x2x2 Gauss rule (degree 3 per axis) is exact. For the wedge
+// det J is linear in (u, v) and quadratic in w: the 3-point edge-midpoint triangle rule (degree 2)
+// times 2-point Gauss in w is exact, with a margin in (u, v). The tetrahedron's is constant.
+constexpr QuadraturePoint kTetRule[] = {{{0.25, 0.25, 0.25}, 1.0 / 6.0}};
+constexpr QuadraturePoint kCubeRule[] = {
+    {{kG0, kG0, kG0}, 0.125}, {{kG0, kG0, kG1}, 0.125}, {{kG0, kG1, kG0}, 0.125}, {{kG0, kG1, kG1}, 0.125},
+    {{kG1, kG0, kG0}, 0.125}, {{kG1, kG0, kG1}, 0.125}, {{kG1, kG1, kG0}, 0.125}, {{kG1, kG1, kG1}, 0.125}};
+// Triangle area 1/2 split in three, Gauss weights 1/2 each.
+constexpr double kWedgeWeight = (0.5 / 3.0) * 0.5;
+constexpr QuadraturePoint kWedgeRule[] = {{{0.5, 0.0, kG0}, kWedgeWeight}, {{0.5, 0.0, kG1}, kWedgeWeight},
+                                          {{0.5, 0.5, kG0}, kWedgeWeight}, {{0.5, 0.5, kG1}, kWedgeWeight},
+                                          {{0.0, 0.5, kG0}, kWedgeWeight}, {{0.0, 0.5, kG1}, kWedgeWeight}};
+
+std::span<const QuadraturePoint> volumeRule(CellType type) {
+  switch (type) {
+    case CellType::Tetra:
+      return kTetRule;
+    case CellType::Hexahedron:
+    case CellType::Pyramid:
+      return kCubeRule;
+    case CellType::Wedge:
+      return kWedgeRule;
+  }
+  return {};
+}
+
 double volume(CellType type, std::span<const glm::dvec3> global_nodes) {
   const LocalNodes local(type, global_nodes);
   const std::span<const glm::dvec3> nodes = local.nodes;
-  switch (type) {
-    case CellType::Tetra:
-      // Constant Jacobian.
-      return det(jacobian(type, nodes, {0, 0, 0})) / 6.0;
-    case CellType::Hexahedron:
-    case CellType::Pyramid: {
-      // det J has degree <= 2 in each of u, v, w for the trilinear hexahedron and the collapsed
-      // pyramid (even with a non-planar base), so the 2x2x2 Gauss rule (degree 3 per axis) is exact.
-      const double g[2] = {kG0, kG1};
-      double sum = 0;
-      for (double u : g)
-        for (double v : g)
-          for (double w : g) sum += det(jacobian(type, nodes, {u, v, w}));
-      return sum / 8.0;
-    }
-    case CellType::Wedge: {
-      // det J is linear in (u, v) and quadratic in w: the 3-point edge-midpoint triangle rule
-      // (degree 2) times 2-point Gauss in w is exact, with a margin in (u, v).
-      const glm::dvec2 tri[3] = {{0.5, 0.0}, {0.5, 0.5}, {0.0, 0.5}};
-      double sum = 0;
-      for (const auto& t : tri)
-        for (double w : {kG0, kG1}) sum += det(jacobian(type, nodes, {t.x, t.y, w}));
-      // Weights: triangle area 1/2 split in three, Gauss weights 1/2 each.
-      return sum * (0.5 / 3.0) * 0.5;
-    }
-  }
-  return 0;
+  double sum = 0;
+  for (const QuadraturePoint& q : volumeRule(type)) sum += q.weight * det(jacobian(type, nodes, q.p));
+  return sum;
 }
 
 bool isValid(CellType type, std::span<const glm::dvec3> global_nodes) {

@@ -37,6 +37,15 @@ bool insideParametric(CellType type, const glm::dvec3& p, double tol = 1e-9);
 // Parametric centre (centroid of the domain).
 glm::dvec3 parametricCenter(CellType type);
 
+// A quadrature point in the parametric domain.
+struct QuadraturePoint {
+  glm::dvec3 p;
+  double weight;
+};
+// The rule volume() integrates det J with (exact for these cells); the weights sum to
+// parametricVolume(). Integrating det J * f with it gives the volume integral of f.
+std::span<const QuadraturePoint> volumeRule(CellType type);
+
 // Physical volume by Gauss quadrature of det J (exact for the trilinear hexahedron map).
 // Negative for inverted cells; zero for degenerate ones.
 double volume(CellType type, std::span<const glm::dvec3> nodes);

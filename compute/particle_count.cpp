@@ -71,24 +71,13 @@ double chordDeviation(const OpticalDepthTable& tau, const PiecewiseLinear& g, do
   return dev;
 }
 
-// Volume-weighted mean of s over the cell, by the same Gauss rule as the volume (2x2x2 / 3-point x 2).
+// Volume mean of s over the cell by the volume rule (cell_geometry.h).
 double meanScalar(CellType type, std::span<const glm::dvec3> nodes, std::span<const double> values) {
-  if (type == CellType::Tetra) return 0.25 * (values[0] + values[1] + values[2] + values[3]);
-  const double g = 0.5 - 0.5 / std::sqrt(3.0), h = 1.0 - g;
   double sum = 0, wsum = 0;
-  auto acc = [&](const glm::dvec3& p, double w) {
-    const double j = std::abs(glm::determinant(geom::jacobian(type, nodes, p))) * w;
-    sum += j * geom::interpolate(type, values, p);
+  for (const geom::QuadraturePoint& q : geom::volumeRule(type)) {
+    const double j = q.weight * glm::determinant(geom::jacobian(type, nodes, q.p));
+    sum += j * geom::interpolate(type, values, q.p);
     wsum += j;
-  };
-  if (type == CellType::Wedge) {
-    const double tri[3][2] = {{1.0 / 6, 1.0 / 6}, {2.0 / 3, 1.0 / 6}, {1.0 / 6, 2.0 / 3}};
-    for (const auto& q : tri)
-      for (double w : {g, h}) acc({q[0], q[1], w}, 1.0);
-  } else {
-    for (double u : {g, h})
-      for (double v : {g, h})
-        for (double w : {g, h}) acc({u, v, w}, 1.0);
   }
   return wsum > 0 ? sum / wsum : 0.0;
 }
@@ -120,6 +109,14 @@ double hexMean(std::span<const glm::dvec3> nodes, std::span<const double> values
 
 double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, std::span<const double> values,
                              double volume, const OpticalDepthTable& tau, const DensityParams& density) {
+  const double mean_scalar = type == CellType::Tetra ? 0.25 * (values[0] + values[1] + values[2] + values[3])
+                                                     : meanScalar(type, nodes, values);
+  return expectedParticleCount(type, nodes, values, volume, mean_scalar, tau, density);
+}
+
+double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, std::span<const double> values,
+                             double volume, double mean_scalar, const OpticalDepthTable& tau,
+                             const DensityParams& density) {
   const PiecewiseLinear g{tau.knots(), tau.values()};
   const double cap = density.tau_cap;
   const double per_depth =
@@ -136,8 +133,7 @@ double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, s
   // E[s] (the chord is linear, so its mean is exact): use that when the error is negligible in particles.
   double glo, ghi;
   const double dev = chordDeviation(tau, g, lo, hi, cap, glo, ghi);
-  const double mean_s = meanScalar(type, nodes, values);
-  const double linear = std::max(0.0, glo + (mean_s - lo) / (hi - lo) * (ghi - glo));
+  const double linear = std::max(0.0, glo + (mean_scalar - lo) / (hi - lo) * (ghi - glo));
   const double to_particles = volume * per_depth;
   if (dev * to_particles <= std::max(kCountTolerance, kRelativeCountTolerance * linear * to_particles))
     return linear * to_particles;

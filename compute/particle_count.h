@@ -35,6 +35,10 @@ inline constexpr int kMaxHexSubdivision = 8;
 // Expected particle count of one cell (eq. 8). `volume` is the cell's physical volume (> 0).
 double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, std::span<const double> values,
                              double volume, const OpticalDepthTable& tau, const DensityParams& density);
+// The same with the volume mean of the scalar over the cell already known (the generator has it).
+double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, std::span<const double> values,
+                             double volume, double mean_scalar, const OpticalDepthTable& tau,
+                             const DensityParams& density);
 
 // Eq. 9: floor(N) + 1 with probability N - floor(N). `u` is uniform in (0, 1). 64-bit: a big cell at
 // high opacity and L = 16 can need more than 2^31 particles.

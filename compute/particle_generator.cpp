@@ -246,7 +246,22 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, CellRandom& rng
   glm::dvec3 centroid(0);
   for (int i = 0; i < p.n; ++i) centroid += p.nodes[i];
   centroid /= double(p.n);
-  const double volume = geom::volume(p.type, nodes);
+  // One pass of the volume rule (cell_geometry.h) gives the volume, the volume mean of the scalar
+  // (used by eq. 8 when the density is linear in s) and the quadrature points for the footprint weight.
+  // Jacobians from node-0-relative positions keep tiny cells far from the origin accurate.
+  std::array<glm::dvec3, geom::kMaxNodes> local{};
+  for (int i = 0; i < p.n; ++i) local[size_t(i)] = p.nodes[size_t(i)] - p.nodes[0];
+  const std::span<const glm::dvec3> local_nodes(local.data(), size_t(p.n));
+  const auto rule = geom::volumeRule(p.type);
+  std::array<double, 8> det_w{};
+  std::array<glm::dvec3, 8> rule_x{};
+  double volume = 0, scalar_sum = 0;
+  for (size_t k = 0; k < rule.size(); ++k) {
+    det_w[k] = rule[k].weight * glm::determinant(geom::jacobian(p.type, local_nodes, rule[k].p));
+    rule_x[k] = p.nodes[0] + geom::toPhysical(p.type, local_nodes, rule[k].p);
+    volume += det_w[k];
+    scalar_sum += det_w[k] * geom::interpolate(p.type, values, rule[k].p);
+  }
   if (!(volume > 0)) {
     ++stats.cells_invalid;
     return false;
@@ -273,36 +288,29 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, CellRandom& rng
   double w_mean = 1.0, w_max = 1.0;
   p.weighted = !view_.orthographic();
   if (p.weighted) {
-    double sum = 0, wsum = 0;
+    double sum = 0;
     w_max = 0;
-    // Quadrature points: 2x2x2 Gauss (hexahedron, pyramid), 3-point triangle x 2 Gauss (wedge), the
-    // 4-point degree-2 rule (tetrahedron); weighted by |det J|.
-    const double g = 0.5 - 0.5 / std::sqrt(3.0), h = 1.0 - g;
-    std::vector<glm::dvec3> points;
     if (p.type == CellType::Tetra) {
+      // The 4-point degree-2 rule (the volume rule's single point would ignore the variation).
       const double a = 0.5854101966249685, b = 0.1381966011250105;
-      points = {{b, b, b}, {a, b, b}, {b, a, b}, {b, b, a}};
-    } else if (p.type == CellType::Wedge) {
-      for (const auto& t :
-           {glm::dvec2(1.0 / 6, 1.0 / 6), glm::dvec2(2.0 / 3, 1.0 / 6), glm::dvec2(1.0 / 6, 2.0 / 3)})
-        for (double c : {g, h}) points.push_back({t.x, t.y, c});
+      for (const glm::dvec3 q :
+           {glm::dvec3(b, b, b), glm::dvec3(a, b, b), glm::dvec3(b, a, b), glm::dvec3(b, b, a)})
+        sum += 0.25 * volume * p.footprint_center / view_.pixelFootprint(geom::toPhysical(p.type, nodes, q));
     } else {
-      for (double a : {g, h})
-        for (double b : {g, h})
-          for (double c : {g, h}) points.push_back({a, b, c});
+      for (size_t k = 0; k < rule.size(); ++k)
+        sum += det_w[k] * p.footprint_center / view_.pixelFootprint(rule_x[k]);
     }
-    for (const glm::dvec3& q : points) {
-      const double j =
-          hasConstantJacobian(p.type) ? 1.0 : std::abs(glm::determinant(geom::jacobian(p.type, nodes, q)));
-      sum += j * p.footprint_center / view_.pixelFootprint(geom::toPhysical(p.type, nodes, q));
-      wsum += j;
-    }
+    const double wsum = volume;
     w_mean = wsum > 0 ? sum / wsum : 1.0;
     for (int i = 0; i < p.n; ++i)
       w_max = std::max(w_max, p.footprint_center / view_.pixelFootprint(p.nodes[i]));
     w_max *= kWeightMargin;
   }
-  const double expected = expectedParticleCount(p.type, nodes, values, volume, tau_, dp) * w_mean;
+  const double mean_scalar = p.type == CellType::Tetra
+                                 ? 0.25 * (p.values[0] + p.values[1] + p.values[2] + p.values[3])
+                                 : scalar_sum / volume;
+  const double expected =
+      expectedParticleCount(p.type, nodes, values, volume, mean_scalar, tau_, dp) * w_mean;
   stats.expected_particles += expected;
   p.count = roundStochastically(expected, rng.uniform());  // eq. 9: the cell's first random number
   if (p.count == 0) return false;
