@@ -133,8 +133,8 @@ TEST_CASE("the poster example opens no window and spreads the centre tiles over 
   CHECK(cfg.canvas_width == 16384);
   CHECK(cfg.canvas_height == 16384);
   CHECK(cfg.windows.mode == WindowMode::None);
-  CHECK(cfg.displays.kind() == AssignmentKind::RoundRobin);
-  REQUIRE(cfg.displayCount() == 8);
+  CHECK(cfg.displays.kind() == AssignmentKind::Explicit);
+  REQUIRE(cfg.displayCount() == 4);
   for (int t : {5, 6, 9, 10})
     for (int u : {5, 6, 9, 10})
       if (t != u) CHECK(cfg.displays.ownerOf(TileId{t}) != cfg.displays.ownerOf(TileId{u}));
