@@ -1,5 +1,7 @@
 #include "common/array_cursor.h"
 
+#include "common/base64.h"
+
 #include <zlib.h>
 
 #include <algorithm>
@@ -19,15 +21,6 @@ constexpr size_t kDropBytes = size_t(16) << 20;
 
 bool isSpace(char c) {
   return c == ' ' || c == '\n' || c == '\r' || c == '\t' || c == '\f' || c == '\v';
-}
-
-int base64Value(char c) {
-  if (c >= 'A' && c <= 'Z') return c - 'A';
-  if (c >= 'a' && c <= 'z') return c - 'a' + 26;
-  if (c >= '0' && c <= '9') return c - '0' + 52;
-  if (c == '+') return 62;
-  if (c == '/') return 63;
-  return -1;
 }
 
 std::string printable(std::string_view tok) {
@@ -171,29 +164,17 @@ void ArrayCursor::readEncoded(size_t n, unsigned char* out) {
     std::memcpy(out, readRaw(n), n);
     return;
   }
-  size_t k = 0;
-  while (k < n) {
-    if (src_ == src_end_)
-      failAtByte(size_t(src_ - file_->data()), "truncated " + what_ + ": expected " + std::to_string(n - k) +
-                                                   " more bytes, the file ends first");
-    const char ch = *src_++;
-    const int v = base64Value(ch);
-    if (v >= 0) {
-      acc_ = (acc_ << 6) | uint32_t(v);
-      bits_ += 6;
-      if (bits_ >= 8) {
-        bits_ -= 8;
-        out[k++] = static_cast<unsigned char>(acc_ >> bits_);
-        acc_ &= (1u << bits_) - 1;
-      }
-    } else if (ch == '=') {
-      acc_ = 0;
-      bits_ = 0;
-    } else if (!(ch == ' ' || ch == '\n' || ch == '\r' || ch == '\t')) {
-      failAtByte(size_t(src_ - 1 - file_->data()),
-                 what_ + ": invalid base64 character '" + std::string(1, ch) + "'");
-    }
-  }
+  Base64Reader b64(src_, src_end_, acc_, bits_);
+  const bool ok = b64.read(n, out);
+  if (!ok && b64.badCharacter())
+    failAtByte(size_t(b64.badCharacter() - file_->data()),
+               what_ + ": invalid base64 character '" + std::string(1, *b64.badCharacter()) + "'");
+  if (!ok)
+    failAtByte(size_t(src_end_ - file_->data()),
+               "truncated " + what_ + ": the file ends before the base64 data does");
+  src_ = b64.position();
+  acc_ = b64.pendingBits();
+  bits_ = b64.pendingBitCount();
 }
 
 const unsigned char* ArrayCursor::readRaw(size_t n) {
