@@ -18,20 +18,34 @@ namespace tessera {
 // The transfer function's colour as packed 8-bit RGB.
 uint32_t packColor(const glm::dvec3& rgb);
 
+// A particle projected to a canvas sub-pixel.
+struct ProjectedParticle {
+  int64_t sx, sy;  // canvas sub-pixel
+  float depth;
+  uint32_t rgb;
+};
+
 class Projector {
  public:
   Projector(const View& view, int level, const TransferFunction& tf) : view_(view), level_(level), tf_(tf) {}
 
+  // The sub-pixel a particle lands in, if it is in front of the near plane and inside the canvas
+  // sub-pixel rectangle [x0, x1) x [y0, y1) (far-off points are dropped before converting to integers).
+  bool locate(const Particle& p, int64_t x0, int64_t y0, int64_t x1, int64_t y1,
+              ProjectedParticle& out) const {
+    double px, py, depth;
+    if (!view_.project(p.position, px, py, depth)) return false;  // behind the near plane
+    const double sx = std::floor(px * level_), sy = std::floor(py * level_);
+    if (!(sx >= double(x0) && sy >= double(y0) && sx < double(x1) && sy < double(y1))) return false;
+    out = {int64_t(sx), int64_t(sy), float(depth), packColor(tf_.colorAt(p.scalar))};
+    return true;
+  }
+
   // Projects into `buffer` (which covers some rectangle of the canvas sub-pixel grid).
   void project(const Particle& p, SubpixelBuffer& buffer) const {
-    double px, py, depth;
-    if (!view_.project(p.position, px, py, depth)) return;  // behind the near plane
-    const double sx = std::floor(px * level_), sy = std::floor(py * level_);
-    // Drop far-off points before converting to integers.
-    if (!(sx >= double(buffer.x0()) && sy >= double(buffer.y0()) &&
-          sx < double(buffer.x0() + buffer.width()) && sy < double(buffer.y0() + buffer.height())))
-      return;
-    buffer.splat(int64_t(sx), int64_t(sy), float(depth), packColor(tf_.colorAt(p.scalar)));
+    ProjectedParticle q;
+    if (locate(p, buffer.x0(), buffer.y0(), buffer.x0() + buffer.width(), buffer.y0() + buffer.height(), q))
+      buffer.splat(q.sx, q.sy, q.depth, q.rgb);
   }
 
   int level() const { return level_; }

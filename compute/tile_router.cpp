@@ -10,9 +10,8 @@ SubpixelBuffer makeTileBuffer(const wall::TileLayout& layout, int tile, int leve
 
 TileRouter::TileRouter(const View& view, int level, const TransferFunction& tf,
                        const wall::TileLayout& layout)
-    : view_(view),
+    : projector_(view, level, tf),
       level_(level),
-      tf_(tf),
       layout_(layout),
       overlaps_(layout.hasOverlaps()),
       canvas_w_(int64_t(layout.canvasWidth()) * level),

@@ -23,21 +23,17 @@ class TileRouter {
   TileRouter(const View& view, int level, const TransferFunction& tf, const wall::TileLayout& layout);
 
   void route(const Particle& p) {
-    double px, py, depth;
-    if (!view_.project(p.position, px, py, depth)) return;
-    const double fx = std::floor(px * level_), fy = std::floor(py * level_);
-    if (!(fx >= 0 && fy >= 0 && fx < double(canvas_w_) && fy < double(canvas_h_))) return;
-    const int64_t sx = int64_t(fx), sy = int64_t(fy);
-    const uint32_t rgb = packColor(tf_.colorAt(p.scalar));
-    const float z = float(depth);
+    ProjectedParticle q;
+    if (!projector_.locate(p, 0, 0, canvas_w_, canvas_h_, q)) return;
+    const int px = int(q.sx / level_), py = int(q.sy / level_);
     if (!overlaps_) {
-      const int owner = layout_.ownerIndex(int(sx / level_), int(sy / level_));
-      if (owner >= 0) bufferFor(owner).splat(sx, sy, z, rgb);
+      const int owner = layout_.ownerIndex(px, py);
+      if (owner >= 0) bufferFor(owner).splat(q.sx, q.sy, q.depth, q.rgb);
       return;
     }
     // Overlapping tiles (projector blend zones): every tile covering the pixel shows the particle.
-    for (wall::TileId t : layout_.tilesCoveringPixel(int(sx / level_), int(sy / level_)))
-      bufferFor(t.value).splat(sx, sy, z, rgb);
+    for (wall::TileId t : layout_.tilesCoveringPixel(px, py))
+      bufferFor(t.value).splat(q.sx, q.sy, q.depth, q.rgb);
   }
 
   // Bytes held by the tile buffers now.
@@ -61,9 +57,8 @@ class TileRouter {
   }
   std::unique_ptr<SubpixelBuffer> makeBuffer(int tile) const;
 
-  const View& view_;
+  Projector projector_;
   int level_;
-  const TransferFunction& tf_;
   const wall::TileLayout& layout_;
   bool overlaps_;
   int64_t canvas_w_, canvas_h_;
