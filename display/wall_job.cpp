@@ -232,6 +232,12 @@ void runDisplay(Communicator& comm, const WallJobSpec& spec, const wall::RankLay
       stats.seconds.composite += since(t0);
     } else if (kind == MessageKind::EndOfRepetition) {
       const EndOfRepetition e = EndOfRepetition::decode(m.payload);
+      if (e.frame_id != frame.frame_id || e.repetition >= uint32_t(frame.repetitions))
+        throw RuntimeError("display rank " + std::to_string(comm.rank()) +
+                           " received the end of repetition " + std::to_string(e.repetition) + " of frame " +
+                           std::to_string(e.frame_id) + " from rank " + std::to_string(m.source) +
+                           " while rendering frame " + std::to_string(frame.frame_id) + " with " +
+                           std::to_string(frame.repetitions) + " repetitions");
       Pending& p = pending[e.repetition];
       if (++p.ends == computes) {
         const auto t1 = Clock::now();

@@ -69,7 +69,10 @@ void addWallOptions(Args& args) {
               "with --wall: the assembled poster PNG of the whole canvas (written in strips)")
       .option("tiles-dir", "DIR", "with --wall: one PNG per tile (tile_000.png, ...)")
       .option("stats", "FILE", "with --wall: per-frame, per-rank statistics CSV")
-      .option("timeout", "S", "with --wall: longest wait for any rank before the job gives up", "300")
+      .option("timeout", "S",
+              "with --wall: longest wait for any message before the job gives up (raise it for frames whose "
+              "repetitions take longer)",
+              "1800")
       .option("ranks", "N", "with --wall in one process: compute threads (0: one per core)", "0")
       .option("map", "FILE",
               "with --wall: explicit partition-to-compute-rank table {\"ranks\": [[0, 3], [1, 2]]}")
