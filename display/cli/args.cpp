@@ -46,8 +46,7 @@ bool Args::parse(int argc, char** argv, int first) {
       if (it == options_.end()) {
         std::string valid;
         for (const auto& o : order_) valid += (valid.empty() ? "--" : ", --") + o;
-        throw InputError(command_ + ": unknown option '--" + name +
-                         "'; valid options: " + valid);
+        throw InputError(command_ + ": unknown option '--" + name + "'; valid options: " + valid);
       }
       if (name == "help") {
         std::fputs(help().c_str(), stdout);
@@ -60,8 +59,7 @@ bool Args::parse(int argc, char** argv, int first) {
       }
       if (!has_inline) {
         if (i + 1 >= argc)
-          throw InputError(command_ + ": option '--" + name + "' needs a value (" +
-                           it->second.metavar + ")");
+          throw InputError(command_ + ": option '--" + name + "' needs a value (" + it->second.metavar + ")");
         value = argv[++i];
       }
       auto& v = values_[name];
@@ -73,8 +71,8 @@ bool Args::parse(int argc, char** argv, int first) {
     }
   }
   if (positionals_.size() < positional_help_.size())
-    throw InputError(command_ + ": missing argument " +
-                     positional_help_[positionals_.size()].first + "\nusage: " + usage_);
+    throw InputError(command_ + ": missing argument " + positional_help_[positionals_.size()].first +
+                     "\nusage: " + usage_);
   return true;
 }
 
@@ -111,8 +109,7 @@ long long Args::getInt(const std::string& name) const {
   long long v = 0;
   auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (ec != std::errc() || p != s.data() + s.size())
-    throw InputError(command_ + ": option '--" + name + "' expects an integer, found '" + s +
-                     "'");
+    throw InputError(command_ + ": option '--" + name + "' expects an integer, found '" + s + "'");
   return v;
 }
 
@@ -122,8 +119,8 @@ std::pair<int, int> Args::getSize(const std::string& name) const {
   char x = 0, extra = 0;
   if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w <= 0 ||
       h <= 0)
-    throw InputError(command_ + ": option '--" + name +
-                     "' expects WIDTHxHEIGHT such as 1024x768, found '" + s + "'");
+    throw InputError(command_ + ": option '--" + name + "' expects WIDTHxHEIGHT such as 1024x768, found '" +
+                     s + "'");
   return {w, h};
 }
 

@@ -25,8 +25,8 @@ int runCompare(int argc, char** argv) {
                      std::to_string(args.positionals().size()) + " arguments");
   const double gain = args.getDouble("gain");
   if (!(gain >= 0.0) || !std::isfinite(gain))
-    throw InputError("compare: option '--gain' expects a non-negative number, found '" +
-                     args.get("gain") + "'");
+    throw InputError("compare: option '--gain' expects a non-negative number, found '" + args.get("gain") +
+                     "'");
   double max_rmse = -1.0;
   if (args.has("max-rmse")) {
     max_rmse = args.getDouble("max-rmse");

@@ -42,13 +42,11 @@ int runGenerate(int argc, char** argv) {
   if (!args.has("out")) throw InputError("generate: option '--out DIR' is required");
   const long long cells = args.getInt("cells");
   if (cells < 1)
-    throw InputError("generate: option '--cells' expects a positive count, found " +
-                     std::to_string(cells));
+    throw InputError("generate: option '--cells' expects a positive count, found " + std::to_string(cells));
   const long long parts = args.getInt("parts");
   const long long refine = args.getInt("refine");
   if (parts < 1 || parts > (1 << 24) - 1)
-    throw InputError("generate: option '--parts' expects 1 to 16777215, found " +
-                     std::to_string(parts));
+    throw InputError("generate: option '--parts' expects 1 to 16777215, found " + std::to_string(parts));
   if (refine != 2 && refine != 3)
     throw InputError("generate: option '--refine' expects 2 or 3, found " + std::to_string(refine));
 
