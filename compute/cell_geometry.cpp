@@ -276,6 +276,30 @@ constexpr QuadraturePoint kWedgeRule[] = {{{0.5, 0.0, kG0}, kWedgeWeight}, {{0.5
                                           {{0.5, 0.5, kG0}, kWedgeWeight}, {{0.5, 0.5, kG1}, kWedgeWeight},
                                           {{0.0, 0.5, kG0}, kWedgeWeight}, {{0.0, 0.5, kG1}, kWedgeWeight}};
 
+constexpr TetCorners kTetSelf[] = {{0, 1, 2, 3}};
+constexpr TetCorners kHexTets[] = {{0, 1, 2, 6}, {0, 2, 3, 6}, {0, 3, 7, 6},
+                                   {0, 7, 4, 6}, {0, 4, 5, 6}, {0, 5, 1, 6}};
+constexpr TetCorners kWedgeTets[] = {{0, 1, 2, 3}, {1, 2, 3, 4}, {2, 3, 4, 5}};
+constexpr TetCorners kPyramidTets[] = {{0, 1, 2, 4}, {0, 2, 3, 4}};
+
+std::span<const TetCorners> tetDecomposition(CellType type) {
+  switch (type) {
+    case CellType::Tetra:
+      return kTetSelf;
+    case CellType::Hexahedron:
+      return kHexTets;
+    case CellType::Wedge:
+      return kWedgeTets;
+    case CellType::Pyramid:
+      return kPyramidTets;
+  }
+  return {};
+}
+
+double tetVolume(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, const glm::dvec3& d) {
+  return std::abs(glm::dot(b - a, glm::cross(c - a, d - a))) / 6.0;
+}
+
 std::span<const QuadraturePoint> volumeRule(CellType type) {
   switch (type) {
     case CellType::Tetra:

@@ -6,6 +6,7 @@
 // pyramid [0,1]^2 base (nodes 0-3) at w = 0, apex (node 4) at w = 1.
 #pragma once
 
+#include <array>
 #include <span>
 
 #include <glm/mat3x3.hpp>
@@ -36,6 +37,14 @@ double parametricVolume(CellType type);
 bool insideParametric(CellType type, const glm::dvec3& p, double tol = 1e-9);
 // Parametric centre (centroid of the domain).
 glm::dvec3 parametricCenter(CellType type);
+
+// Local node numbers of one tetrahedron of a cell's split.
+using TetCorners = std::array<int, 4>;
+// The cell split into tetrahedra (flat faces): a hexahedron into 6 around its 0-6 diagonal, a wedge
+// into 3, a pyramid into 2, a tetrahedron into itself.
+std::span<const TetCorners> tetDecomposition(CellType type);
+// Unsigned volume of the tetrahedron (a, b, c, d).
+double tetVolume(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, const glm::dvec3& d);
 
 // A quadrature point in the parametric domain.
 struct QuadraturePoint {

@@ -12,23 +12,12 @@ namespace tessera {
 
 namespace {
 
-double tetVolume(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, const glm::dvec3& d) {
-  return std::abs(glm::dot(b - a, glm::cross(c - a, d - a))) / 6.0;
-}
-
-// Sub-tetrahedra of the linear cells, in local node numbers.
-constexpr int kHexTets[6][4] = {{0, 1, 2, 6}, {0, 2, 3, 6}, {0, 3, 7, 6},
-                                {0, 7, 4, 6}, {0, 4, 5, 6}, {0, 5, 1, 6}};
-constexpr int kWedgeTets[3][4] = {{0, 1, 2, 3}, {1, 2, 3, 4}, {2, 3, 4, 5}};
-constexpr int kPyramidTets[2][4] = {{0, 1, 2, 4}, {0, 2, 3, 4}};
-
 struct TetSum {
   double volume = 0, integral = 0;
-  void add(const glm::dvec3* x, const double* s, const int (*tets)[4], int count, const PiecewiseLinear& g,
-           double cap) {
-    for (int t = 0; t < count; ++t) {
-      const int* i = tets[t];
-      const double v = tetVolume(x[i[0]], x[i[1]], x[i[2]], x[i[3]]);
+  // Adds the tetrahedra of `type`'s split of the cell with corners x and values s.
+  void add(CellType type, const glm::dvec3* x, const double* s, const PiecewiseLinear& g, double cap) {
+    for (const geom::TetCorners& i : geom::tetDecomposition(type)) {
+      const double v = geom::tetVolume(x[i[0]], x[i[1]], x[i[2]], x[i[3]]);
       if (!(v > 0)) continue;
       const double vals[4] = {s[i[0]], s[i[1]], s[i[2]], s[i[3]]};
       volume += v;
@@ -100,7 +89,7 @@ double hexMean(std::span<const glm::dvec3> nodes, std::span<const double> values
           x[i] = geom::toPhysical(CellType::Hexahedron, nodes, p);
           s[i] = geom::interpolate(CellType::Hexahedron, values, p);
         }
-        sum.add(x, s, kHexTets, 6, g, cap);
+        sum.add(CellType::Hexahedron, x, s, g, cap);
       }
   return sum.volume > 0 ? sum.integral / sum.volume : 0.0;
 }
@@ -153,12 +142,8 @@ double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, s
     }
     return std::max(mean, 0.0) * to_particles;
   }
-  TetSum sum;
-  if (type == CellType::Wedge) {
-    sum.add(nodes.data(), values.data(), kWedgeTets, 3, g, cap);
-  } else {
-    sum.add(nodes.data(), values.data(), kPyramidTets, 2, g, cap);
-  }
+  TetSum sum;  // wedges and pyramids
+  sum.add(type, nodes.data(), values.data(), g, cap);
   if (!(sum.volume > 0)) return 0.0;
   return (sum.integral / sum.volume) * to_particles;
 }

@@ -30,6 +30,17 @@ ParticleGenerator::ParticleGenerator(const OpticalDepthTable& tau, const View& v
 
 namespace {
 
+// The rejection test: accept the candidate (x, s) with probability weight / bound (u uniform).
+bool accept(double u, double weight, double bound, const glm::dvec3& x, double s, Particle& out,
+            GenerationStats& stats) {
+  if (!(u * bound < weight)) return false;
+  if (weight > bound) ++stats.bound_exceeded;  // the bound was an underestimate here
+  out.position = x;
+  out.scalar = s;
+  ++stats.particles;
+  return true;
+}
+
 // Parametric points where |det J| is evaluated to bound it: corners, edge and face midpoints, centre.
 double jacobianBound(CellType type, std::span<const glm::dvec3> nodes) {
   double m = 0;
@@ -60,11 +71,6 @@ DensityParams ParticleGenerator::densityAt(const glm::dvec3& x) const {
 
 namespace {
 
-constexpr int kHexTets[6][4] = {{0, 1, 2, 6}, {0, 2, 3, 6}, {0, 3, 7, 6},
-                                {0, 7, 4, 6}, {0, 4, 5, 6}, {0, 5, 1, 6}};
-constexpr int kWedgeTets[3][4] = {{0, 1, 2, 3}, {1, 2, 3, 4}, {2, 3, 4, 5}};
-constexpr int kPyramidTets[2][4] = {{0, 1, 2, 4}, {0, 2, 3, 4}};
-constexpr int kTetSelf[1][4] = {{0, 1, 2, 3}};
 // Refinement depth bound of the near-eye split: at most 8^5 pieces per tetrahedron of the cell.
 constexpr int kMaxSplitDepth = 5;
 
@@ -100,38 +106,19 @@ void refineTet(const Tet& t, Tet out[8]) {
   mk(7, {0, 1, 1, 2}, {2, 2, 3, 3});
 }
 
-double tetVolume(const Tet& t) {
-  return std::abs(glm::dot(t.x[1] - t.x[0], glm::cross(t.x[2] - t.x[0], t.x[3] - t.x[0]))) / 6.0;
-}
-
 }  // namespace
 
 void ParticleGenerator::planSplit(CellPlan& p, CellRandom& rng, GenerationStats& stats) const {
   p.split = true;
   p.pieces.clear();
-  const int(*tets)[4] = kTetSelf;
-  int count = 1;
-  switch (p.type) {
-    case CellType::Hexahedron:
-      tets = kHexTets, count = 6;
-      break;
-    case CellType::Wedge:
-      tets = kWedgeTets, count = 3;
-      break;
-    case CellType::Pyramid:
-      tets = kPyramidTets, count = 2;
-      break;
-    case CellType::Tetra:
-      break;
-  }
   const PiecewiseLinear g{tau_.knots(), tau_.values()};
   const double near = view_.nearDistance();
   std::vector<std::pair<Tet, int>> stack;
-  for (int t = 0; t < count; ++t) {
+  for (const geom::TetCorners& corners : geom::tetDecomposition(p.type)) {
     Tet tet;
     for (int v = 0; v < 4; ++v) {
-      tet.x[size_t(v)] = p.nodes[size_t(tets[t][v])];
-      tet.s[size_t(v)] = p.values[size_t(tets[t][v])];
+      tet.x[size_t(v)] = p.nodes[size_t(corners[size_t(v)])];
+      tet.s[size_t(v)] = p.values[size_t(corners[size_t(v)])];
     }
     stack.push_back({tet, 0});
   }
@@ -154,7 +141,7 @@ void ParticleGenerator::planSplit(CellPlan& p, CellRandom& rng, GenerationStats&
       for (int c = 7; c >= 0; --c) stack.push_back({children[c], level + 1});
       continue;
     }
-    const double volume = tetVolume(tet);
+    const double volume = geom::tetVolume(tet.x[0], tet.x[1], tet.x[2], tet.x[3]);
     if (!(volume > 0)) continue;
     const glm::dvec3 centroid = 0.25 * (tet.x[0] + tet.x[1] + tet.x[2] + tet.x[3]);
     const DensityParams dp = densityAt(centroid);
@@ -196,13 +183,7 @@ bool ParticleGenerator::drawInPiece(const TetPiece& piece, CellRandom& rng, Part
     const glm::dvec3 x = w0 * piece.x[0] + q.x * piece.x[1] + q.y * piece.x[2] + q.z * piece.x[3];
     const double w = piece.footprint_center / view_.pixelFootprint(x);
     const double weight = evaluateCapped(g, s, piece.tau_cap) * w;
-    if (u * piece.accept_max < weight) {
-      if (weight > piece.accept_max) ++stats.bound_exceeded;
-      out.position = x;
-      out.scalar = s;
-      ++stats.particles;
-      return true;
-    }
+    if (accept(u, weight, piece.accept_max, x, s, out, stats)) return true;
   }
   ++stats.particles_given_up;
   return false;
@@ -335,13 +316,7 @@ bool ParticleGenerator::draw(const CellPlan& p, CellRandom& rng, Particle& out,
     if (!constant_j) weight *= std::abs(glm::determinant(geom::jacobian(p.type, nodes, q)));
     const glm::dvec3 x = geom::toPhysical(p.type, nodes, q);
     if (p.weighted) weight *= p.footprint_center / view_.pixelFootprint(x);
-    if (u * p.accept_max < weight) {
-      if (weight > p.accept_max) ++stats.bound_exceeded;
-      out.position = x;
-      out.scalar = s;
-      ++stats.particles;
-      return true;
-    }
+    if (accept(u, weight, p.accept_max, x, s, out, stats)) return true;
   }
   ++stats.particles_given_up;
   return false;

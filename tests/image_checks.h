@@ -2,6 +2,8 @@
 // result and their difference written as PNGs next to the test output (build/test-output/).
 #pragma once
 
+#include <algorithm>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
@@ -9,6 +11,15 @@
 #include "test_paths.h"
 
 namespace tessera::test {
+
+// Number of pixels that differ (SIZE_MAX when the sizes differ): a readable failure for exact image
+// comparisons instead of a dump of bytes.
+inline size_t differingPixels(const Image& a, const Image& b) {
+  if (a.width != b.width || a.height != b.height) return SIZE_MAX;
+  size_t n = 0;
+  for (size_t i = 0; i < a.rgb.size(); i += 3) n += !std::equal(&a.rgb[i], &a.rgb[i] + 3, &b.rgb[i]);
+  return n;
+}
 
 // Writes <name>-result.png, <name>-reference.png and <name>-diff.png into build/test-output/.
 inline std::string saveImagesForInspection(const std::string& name, const Image& result,

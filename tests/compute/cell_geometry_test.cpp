@@ -63,7 +63,7 @@ std::vector<glm::dvec3> distortedCell(CellType type, std::mt19937_64& rng, doubl
   return nodes;
 }
 
-double tetVolume(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, const glm::dvec3& d) {
+double signedTetVolume(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, const glm::dvec3& d) {
   return glm::dot(glm::cross(b - a, c - a), d - a) / 6.0;
 }
 
@@ -193,9 +193,9 @@ TEST_CASE("Affine images of straight-sided cells have volume det(A) times the un
                                     {0.2, 0.1, 1}, {0.2, 2.1, 1}, {1.2, 0.1, 1}};
     // A prism with translated (planar, parallel) ends is exactly three tetrahedra; its volume is
     // also base area (1) x height (1).
-    const double ref = std::abs(tetVolume(n[0], n[1], n[2], n[3])) +
-                       std::abs(tetVolume(n[1], n[2], n[3], n[4])) +
-                       std::abs(tetVolume(n[2], n[3], n[4], n[5]));
+    const double ref = std::abs(signedTetVolume(n[0], n[1], n[2], n[3])) +
+                       std::abs(signedTetVolume(n[1], n[2], n[3], n[4])) +
+                       std::abs(signedTetVolume(n[2], n[3], n[4], n[5]));
     CHECK(ref == Approx(1.0).epsilon(1e-14));
     CHECK(volume(CellType::Wedge, n) == Approx(ref).epsilon(1e-13));
   }
@@ -220,9 +220,9 @@ TEST_CASE("A distorted hexahedron's volume matches a fine tetrahedral subdivisio
               at(i, j, k),     at(i + 1, j, k),     at(i + 1, j + 1, k),     at(i, j + 1, k),
               at(i, j, k + 1), at(i + 1, j, k + 1), at(i + 1, j + 1, k + 1), at(i, j + 1, k + 1)};
           // Six tetrahedra around the diagonal 0-6.
-          sum += tetVolume(c[0], c[1], c[2], c[6]) + tetVolume(c[0], c[2], c[3], c[6]) +
-                 tetVolume(c[0], c[3], c[7], c[6]) + tetVolume(c[0], c[7], c[4], c[6]) +
-                 tetVolume(c[0], c[4], c[5], c[6]) + tetVolume(c[0], c[5], c[1], c[6]);
+          sum += signedTetVolume(c[0], c[1], c[2], c[6]) + signedTetVolume(c[0], c[2], c[3], c[6]) +
+                 signedTetVolume(c[0], c[3], c[7], c[6]) + signedTetVolume(c[0], c[7], c[4], c[6]) +
+                 signedTetVolume(c[0], c[4], c[5], c[6]) + signedTetVolume(c[0], c[5], c[1], c[6]);
         }
     return sum;
   };
@@ -320,5 +320,23 @@ TEST_CASE("toParametric rejects points outside the cell", "[cell_geometry]") {
       CHECK_FALSE(toParametric(type, nodes, glm::dvec3(100, -50, 30), q));
       CHECK_FALSE(toParametric(type, nodes, glm::dvec3(1e9, 1e9, 1e9), q));
     }
+  }
+}
+
+TEST_CASE("The tetrahedra of a cell's split fill an affine cell exactly", "[cell_geometry]") {
+  const glm::dmat3 a(2.0, 0.3, 0.1, -0.4, 1.5, 0.2, 0.3, 0.1, 0.7);
+  for (CellType type : kAllTypes) {
+    INFO(cellTypeName(type));
+    auto nodes = unitCell(type);
+    for (auto& n : nodes) n = a * n + glm::dvec3(1e3, -2, 7);
+    double sum = 0;
+    for (const TetCorners& t : tetDecomposition(type)) {
+      const double v =
+          signedTetVolume(nodes[size_t(t[0])], nodes[size_t(t[1])], nodes[size_t(t[2])], nodes[size_t(t[3])]);
+      CHECK(std::abs(v) == Approx(tetVolume(nodes[size_t(t[0])], nodes[size_t(t[1])], nodes[size_t(t[2])],
+                                            nodes[size_t(t[3])])));
+      sum += std::abs(v);
+    }
+    CHECK(sum == Approx(volume(type, nodes)).epsilon(1e-12));
   }
 }

@@ -15,6 +15,7 @@
 #include "common/image.h"
 #include "display/local_job.h"
 #include "display/local_renderer.h"
+#include "image_checks.h"
 #include "test_paths.h"
 #include "wallconfig/tile_layout.h"
 
@@ -93,14 +94,6 @@ Image oracle(const WallJobSpec& spec) {
   return renderPbvr(d.parts, spec.tf, view, *spec.background, o).image;
 }
 
-// Number of differing pixels (SIZE_MAX when the sizes differ): a readable failure instead of a byte dump.
-size_t differingPixels(const Image& a, const Image& b) {
-  if (a.width != b.width || a.height != b.height) return SIZE_MAX;
-  size_t n = 0;
-  for (size_t i = 0; i < a.rgb.size(); i += 3) n += !std::equal(&a.rgb[i], &a.rgb[i] + 3, &b.rgb[i]);
-  return n;
-}
-
 std::string tempDir(const std::string& name) {
   const std::string dir = test::binaryPath("test-output/" + name);
   std::filesystem::remove_all(dir);
@@ -134,7 +127,7 @@ TEST_CASE("the poster is bit-identical to the single-process render for 1, 2, 3 
     spec.poster_path = dir + "/poster-" + std::to_string(computes) + ".png";
     const WallJobReport report = runInProcess(spec, 2 + computes);
     const Image poster = readPng(spec.poster_path);
-    CHECK(differingPixels(poster, expected) == 0);
+    CHECK(test::differingPixels(poster, expected) == 0);
     CHECK(report.particles > 0);
     CHECK(int(report.stats.size()) == 2 + computes);
   }
@@ -150,7 +143,7 @@ TEST_CASE("different partition-to-rank tables give the same bits") {
     spec.partition_map = map;
     spec.poster_path = dir + "/poster.png";
     runInProcess(spec, 4);
-    CHECK(differingPixels(readPng(spec.poster_path), expected) == 0);
+    CHECK(test::differingPixels(readPng(spec.poster_path), expected) == 0);
   }
 }
 
@@ -165,13 +158,13 @@ TEST_CASE("walls of odd tile sizes without bezels assemble to the one-canvas ima
     spec.tiles_dir = dir + "/tiles";
     spec.stats_path = dir + "/stats.csv";
     runInProcess(spec, 1 + displays + 3);
-    CHECK(differingPixels(readPng(spec.poster_path), expected) == 0);
+    CHECK(test::differingPixels(readPng(spec.poster_path), expected) == 0);
     // Every tile PNG is the matching crop, and the statistics have one row per rank.
     const wall::TileLayout layout(spec.wall);
     for (int t = 0; t < layout.tileCount(); ++t) {
       char name[32];
       std::snprintf(name, sizeof name, "/tile_%03d.png", t);
-      CHECK(differingPixels(readPng(spec.tiles_dir + name), crop(expected, layout.tileRectAt(t))) == 0);
+      CHECK(test::differingPixels(readPng(spec.tiles_dir + name), crop(expected, layout.tileRectAt(t))) == 0);
     }
     std::ifstream csv(spec.stats_path);
     int lines = 0;
@@ -216,7 +209,7 @@ TEST_CASE("with bezels each tile equals the crop of the whole-canvas render, bez
   for (int t = 0; t < 4; ++t) {
     const wall::PixelRect r = layout.tileRectAt(t);
     const wall::PixelRect dest{(t % 2) * 70, (t / 2) * 44, 70, 44};
-    CHECK(differingPixels(crop(cropped, dest), crop(canvas, r)) == 0);
+    CHECK(test::differingPixels(crop(cropped, dest), crop(canvas, r)) == 0);
   }
 }
 
@@ -230,7 +223,7 @@ TEST_CASE("blank tiles are exactly background and display ranks that receive not
   spec.tiles_dir = dir;
   spec.poster_path = dir + "/poster.png";
   const WallJobReport report = runInProcess(spec, 1 + 4 + 2);
-  CHECK(differingPixels(readPng(spec.poster_path), expected) == 0);
+  CHECK(test::differingPixels(readPng(spec.poster_path), expected) == 0);
   const uint32_t bg = backgroundRgb(*spec.background);
   for (int t : {0, 3}) {
     const Image tile = readPng(dir + (t == 0 ? "/tile_000.png" : "/tile_003.png"));
@@ -251,7 +244,7 @@ TEST_CASE("compute ranks flushing small buffers many times give the same bits") 
   spec.poster_strip_rows = 7;     // and many poster strips
   spec.poster_path = tempDir("wall-flush") + "/poster.png";
   runInProcess(spec, 6);
-  CHECK(differingPixels(readPng(spec.poster_path), expected) == 0);
+  CHECK(test::differingPixels(readPng(spec.poster_path), expected) == 0);
 }
 
 TEST_CASE("an error on one rank ends every rank with that error") {
@@ -273,7 +266,7 @@ TEST_CASE("fewer partitions than compute ranks: partitions split into cell range
   // Five partitions over 7 compute ranks: some are cut into ranges; every rank gets a share.
   spec.poster_path = dir + "/poster.png";
   const WallJobReport report = runInProcess(spec, 2 + 7);
-  CHECK(differingPixels(readPng(spec.poster_path), expected) == 0);
+  CHECK(test::differingPixels(readPng(spec.poster_path), expected) == 0);
   for (const FrameStats& s : report.stats)
     if (s.role == RankRole::Compute) CHECK(s.particles > 0);
 }

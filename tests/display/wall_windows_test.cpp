@@ -11,6 +11,7 @@
 #include "display/local_job.h"
 #include "display/wall_job.h"
 #include "display/window_presenter.h"
+#include "image_checks.h"
 #include "tests/test_paths.h"
 #include "wallconfig/tile_layout.h"
 #include "wallconfig/window_layout.h"
@@ -21,13 +22,6 @@ using namespace tessera;
 namespace {
 
 [[maybe_unused]] const bool x_connected_at_start = test::XScreen::get().open();
-
-size_t differingPixels(const Image& a, const Image& b) {
-  if (a.width != b.width || a.height != b.height) return SIZE_MAX;
-  size_t n = 0;
-  for (size_t i = 0; i < a.rgb.size(); i += 3) n += !std::equal(&a.rgb[i], &a.rgb[i] + 3, &b.rgb[i]);
-  return n;
-}
 
 }  // namespace
 
@@ -81,7 +75,7 @@ TEST_CASE("every tile window shows exactly its tile's image, swapped together") 
     char name[32];
     std::snprintf(name, sizeof name, "/tile_%03d.png", t);
     const Image tile = readPng(dir + name);
-    const size_t differing = differingPixels(seen[size_t(t)], tile);
+    const size_t differing = test::differingPixels(seen[size_t(t)], tile);
     if (differing) writePng(dir + "/seen_" + std::to_string(t) + ".png", seen[size_t(t)]);
     CHECK(differing == 0);
   }
