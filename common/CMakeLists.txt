@@ -1,31 +1,41 @@
-# common: data model, math, transfer functions, readers and writers, image I/O, errors, timing.
-# Depends on nothing of ours.
+# common: what every rank needs. Depends on nothing of ours.
+#   base/      errors and checks, the counter-based RNG, JSON input
+#   model/     mesh, camera, colour, transfer function, images, the sub-pixel buffer
+#   io/        dataset resolution, readers and writers (io/detail/: the one array decoder)
+#   protocol/  wire format and the messages of the frame protocol
+#   comm/      the communicator interface and the in-process group
+#   datasets/  the synthetic airflow dataset
+#   scene/     the one set of rules that turns options and data into a scene
+#   mpi/       the Communicator over MPI: tessera_mpi, the only target that links MPI
 add_library(tessera_common STATIC
-  airflow.cpp
-  array_cursor.cpp
-  camera.cpp
-  cell_range.cpp
-  color_space.cpp
-  control_messages.cpp
-  dataset.cpp
-  error.cpp
-  frame_spec.cpp
-  image.cpp
-  json_input.cpp
-  local_communicator.cpp
-  mesh.cpp
-  mpi_communicator.cpp
-  png_strip_writer.cpp
-  reader_support.cpp
-  subpixel_buffer.cpp
-  tile_runs.cpp
-  transfer_function.cpp
-  vtk_legacy_reader.cpp
-  vtu_reader.cpp
-  vtu_writer.cpp
-  xml_tokenizer.cpp
+  base/error.cpp
+  base/json_input.cpp
+  comm/local_communicator.cpp
+  comm/local_job.cpp
+  datasets/airflow.cpp
+  io/cell_range.cpp
+  io/dataset.cpp
+  io/detail/array_cursor.cpp
+  io/png_strip_writer.cpp
+  io/reader_support.cpp
+  io/vtk_legacy_reader.cpp
+  io/vtu_reader.cpp
+  io/vtu_writer.cpp
+  io/xml_tokenizer.cpp
+  model/camera.cpp
+  model/color_space.cpp
+  model/image.cpp
+  model/mesh.cpp
+  model/subpixel_buffer.cpp
+  model/transfer_function.cpp
+  protocol/control_messages.cpp
+  protocol/frame_spec.cpp
+  protocol/tile_runs.cpp
 )
 target_include_directories(tessera_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tessera_common
-  PUBLIC glm::glm nlohmann_json::nlohmann_json MPI::MPI_CXX
+  PUBLIC glm::glm nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE tessera_warnings PNG::PNG ZLIB::ZLIB)
+
+add_library(tessera_mpi STATIC mpi/mpi_communicator.cpp)
+target_link_libraries(tessera_mpi PUBLIC tessera_common PRIVATE tessera_warnings MPI::MPI_CXX)

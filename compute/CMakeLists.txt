@@ -1,14 +1,20 @@
-# compute: the particle model (density, per-cell counts, samplers), projection, the reference ray caster.
+# compute: the particle model and everything a compute rank does.
+#   model/       density (eqs. 4-7), optical depth, counts (eqs. 8-9), cell geometry
+#   sampling/    per-cell plans and samplers
+#   projection/  projection to canvas sub-pixels, routing by tile
+#   reference/   the reference ray caster (ground truth)
+#   work/        work assignment (files and cell ranges to ranks)
 add_library(tessera_compute STATIC
-  cell_sampler.cpp
-  optical_depth_table.cpp
-  particle_count.cpp
-  particle_generator.cpp
-  projector.cpp
-  tet_integral.cpp
-  tile_router.cpp
-  cell_geometry.cpp
-  point_locator.cpp
-  reference_raycaster.cpp
+  model/cell_geometry.cpp
+  model/optical_depth_table.cpp
+  model/particle_count.cpp
+  model/tet_integral.cpp
+  projection/projector.cpp
+  projection/tile_router.cpp
+  reference/point_locator.cpp
+  reference/reference_raycaster.cpp
+  sampling/cell_sampler.cpp
+  sampling/particle_generator.cpp
+  work/work_assignment.cpp
 )
 target_link_libraries(tessera_compute PUBLIC tessera_common tessera_wallconfig Threads::Threads PRIVATE tessera_warnings)

@@ -8,11 +8,11 @@
 #include <thread>
 #include <vector>
 
-#include "common/error.h"
-#include "common/subpixel_buffer.h"
-#include "compute/optical_depth_table.h"
-#include "compute/projector.h"
-#include "display/pixel_accumulator.h"
+#include "common/base/error.h"
+#include "common/model/subpixel_buffer.h"
+#include "compute/model/optical_depth_table.h"
+#include "compute/projection/projector.h"
+#include "display/compositing/pixel_accumulator.h"
 
 namespace tessera {
 

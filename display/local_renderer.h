@@ -11,11 +11,11 @@
 
 #include <glm/vec3.hpp>
 
-#include "common/camera.h"
-#include "common/image.h"
-#include "common/mesh.h"
-#include "common/transfer_function.h"
-#include "compute/particle_generator.h"
+#include "common/model/camera.h"
+#include "common/model/image.h"
+#include "common/model/mesh.h"
+#include "common/model/transfer_function.h"
+#include "compute/sampling/particle_generator.h"
 
 namespace tessera {
 

@@ -11,17 +11,17 @@
 
 #include <sys/resource.h>
 
-#include "common/error.h"
-#include "common/frame_spec.h"
-#include "common/message_kind.h"
-#include "common/png_strip_writer.h"
-#include "common/tile_runs.h"
-#include "compute/optical_depth_table.h"
-#include "compute/particle_generator.h"
-#include "compute/tile_router.h"
+#include "common/base/error.h"
+#include "common/protocol/frame_spec.h"
+#include "common/protocol/message_kind.h"
+#include "common/io/png_strip_writer.h"
+#include "common/protocol/tile_runs.h"
+#include "compute/model/optical_depth_table.h"
+#include "compute/sampling/particle_generator.h"
+#include "compute/projection/tile_router.h"
 #include "display/local_renderer.h"
-#include "display/partition_assignment.h"
-#include "display/pixel_accumulator.h"
+#include "compute/work/work_assignment.h"
+#include "display/compositing/pixel_accumulator.h"
 #include "wallconfig/rank_assignment.h"
 #include "wallconfig/tile_layout.h"
 

@@ -19,12 +19,12 @@
 
 #include <glm/vec3.hpp>
 
-#include "common/camera.h"
-#include "common/communicator.h"
-#include "common/control_messages.h"
-#include "common/mesh.h"
-#include "common/transfer_function.h"
-#include "display/tile_presenter.h"
+#include "common/model/camera.h"
+#include "common/comm/communicator.h"
+#include "common/protocol/control_messages.h"
+#include "common/model/mesh.h"
+#include "common/model/transfer_function.h"
+#include "display/presenters/tile_presenter.h"
 #include "wallconfig/wall_config.h"
 
 namespace tessera {

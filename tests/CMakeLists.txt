@@ -1,6 +1,6 @@
 # Unit and integration tests. Each test file is one executable and one CTest test with a timeout.
 find_package(Catch2 2 REQUIRED)
-add_library(tessera_catch_main OBJECT catch_main.cpp)
+add_library(tessera_catch_main OBJECT support/catch_main.cpp)
 target_link_libraries(tessera_catch_main PUBLIC Catch2::Catch2)
 
 # tessera_test(<name> <source>... [LIBS <lib>...] [TIMEOUT <s>] [LABELS <l>...])
@@ -21,25 +21,25 @@ function(tessera_test name)
   endif()
 endfunction()
 
-tessera_test(error_test common/error_test.cpp LIBS tessera_common)
-tessera_test(vtk_legacy_reader_test common/vtk_legacy_reader_test.cpp LIBS tessera_common ZLIB::ZLIB)
-tessera_test(vtu_reader_test common/vtu_reader_test.cpp LIBS tessera_common ZLIB::ZLIB)
-tessera_test(dataset_test common/dataset_test.cpp LIBS tessera_common ZLIB::ZLIB)
-tessera_test(cell_range_test common/cell_range_test.cpp LIBS tessera_common ZLIB::ZLIB TIMEOUT 300)
-tessera_test(transfer_function_test common/transfer_function_test.cpp LIBS tessera_common)
-tessera_test(image_test common/image_test.cpp LIBS tessera_common PNG::PNG)
-tessera_test(png_strip_writer_test common/png_strip_writer_test.cpp LIBS tessera_common TIMEOUT 180)
-tessera_test(cell_geometry_test compute/cell_geometry_test.cpp LIBS tessera_compute)
-tessera_test(point_locator_test compute/point_locator_test.cpp LIBS tessera_compute)
-tessera_test(reference_raycaster_test compute/reference_raycaster_test.cpp LIBS tessera_compute)
-tessera_test(counter_rng_test common/counter_rng_test.cpp LIBS tessera_common)
-tessera_test(density_test compute/density_test.cpp LIBS tessera_compute)
-tessera_test(tet_integral_test compute/tet_integral_test.cpp LIBS tessera_compute)
-tessera_test(particle_count_test compute/particle_count_test.cpp LIBS tessera_compute)
-tessera_test(particle_generator_test compute/particle_generator_test.cpp LIBS tessera_compute)
-tessera_test(vtu_writer_test common/vtu_writer_test.cpp LIBS tessera_common ZLIB::ZLIB)
-tessera_test(airflow_test common/airflow_test.cpp LIBS tessera_common tessera_compute)
-tessera_test(fluctuation_test display/fluctuation_test.cpp LIBS tessera_display TIMEOUT 300)
+tessera_test(error_test common/base/error_test.cpp LIBS tessera_common)
+tessera_test(vtk_legacy_reader_test common/io/vtk_legacy_reader_test.cpp LIBS tessera_common ZLIB::ZLIB)
+tessera_test(vtu_reader_test common/io/vtu_reader_test.cpp LIBS tessera_common ZLIB::ZLIB)
+tessera_test(dataset_test common/io/dataset_test.cpp LIBS tessera_common ZLIB::ZLIB)
+tessera_test(cell_range_test common/io/cell_range_test.cpp LIBS tessera_common ZLIB::ZLIB TIMEOUT 300)
+tessera_test(transfer_function_test common/model/transfer_function_test.cpp LIBS tessera_common)
+tessera_test(image_test common/model/image_test.cpp LIBS tessera_common PNG::PNG)
+tessera_test(png_strip_writer_test common/io/png_strip_writer_test.cpp LIBS tessera_common TIMEOUT 180)
+tessera_test(cell_geometry_test compute/model/cell_geometry_test.cpp LIBS tessera_compute)
+tessera_test(point_locator_test compute/reference/point_locator_test.cpp LIBS tessera_compute)
+tessera_test(reference_raycaster_test compute/reference/reference_raycaster_test.cpp LIBS tessera_compute)
+tessera_test(counter_rng_test common/base/counter_rng_test.cpp LIBS tessera_common)
+tessera_test(density_test compute/model/density_test.cpp LIBS tessera_compute)
+tessera_test(tet_integral_test compute/model/tet_integral_test.cpp LIBS tessera_compute)
+tessera_test(particle_count_test compute/model/particle_count_test.cpp LIBS tessera_compute)
+tessera_test(particle_generator_test compute/sampling/particle_generator_test.cpp LIBS tessera_compute)
+tessera_test(vtu_writer_test common/io/vtu_writer_test.cpp LIBS tessera_common ZLIB::ZLIB)
+tessera_test(airflow_test common/datasets/airflow_test.cpp LIBS tessera_common tessera_compute)
+tessera_test(fluctuation_test properties/fluctuation_test.cpp LIBS tessera_display TIMEOUT 300)
 tessera_test(wall_config_test wallconfig/wall_config_test.cpp LIBS tessera_wallconfig)
 tessera_test(tile_layout_test wallconfig/tile_layout_test.cpp LIBS tessera_wallconfig)
 tessera_test(rank_assignment_test wallconfig/rank_assignment_test.cpp LIBS tessera_wallconfig)
@@ -47,10 +47,10 @@ tessera_test(window_layout_test wallconfig/window_layout_test.cpp LIBS tessera_w
 
 # Communicator: the in-process group (Catch, one thread per rank) and the MPI wiring (plain programs run
 # under mpirun; every rank prints what failed and exits non-zero).
-tessera_test(local_communicator_test common/local_communicator_test.cpp LIBS tessera_common Threads::Threads)
+tessera_test(local_communicator_test common/comm/local_communicator_test.cpp LIBS tessera_common Threads::Threads)
 set(TESSERA_MPI_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
-add_executable(mpi_communicator_test common/mpi_communicator_test.cpp)
-target_link_libraries(mpi_communicator_test PRIVATE tessera_common tessera_warnings)
+add_executable(mpi_communicator_test mpi/mpi_communicator_test.cpp)
+target_link_libraries(mpi_communicator_test PRIVATE tessera_mpi tessera_warnings MPI::MPI_CXX)
 foreach(np 3 4)
   add_test(NAME mpi_communicator_test_np${np}
            COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe -np ${np} $<TARGET_FILE:mpi_communicator_test> ${np})
@@ -59,37 +59,37 @@ foreach(np 3 4)
 endforeach()
 # One rank ends the job (abort, or death by SIGKILL) while the others block in receive: the whole job
 # must end within 30 s with a non-zero status (expect_job_end.sh checks both and prints the time).
-add_executable(mpi_abort_test common/mpi_abort_test.cpp)
-target_link_libraries(mpi_abort_test PRIVATE tessera_common tessera_warnings)
+add_executable(mpi_abort_test mpi/mpi_abort_test.cpp)
+target_link_libraries(mpi_abort_test PRIVATE tessera_mpi tessera_warnings)
 # abort(3) must end the job with status 3; a SIGKILLed rank with any non-zero status.
 foreach(mode_status abort:3 kill:nonzero)
   string(REPLACE ":" ";" mode_status ${mode_status})
   list(GET mode_status 0 mode)
   list(GET mode_status 1 status)
   add_test(NAME mpi_${mode}_ends_all_ranks
-           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/common/expect_job_end.sh 30 ${status}
+           COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/mpi/expect_job_end.sh 30 ${status}
                    ${MPIEXEC_EXECUTABLE} --oversubscribe -np 3 $<TARGET_FILE:mpi_abort_test> ${mode})
   set_tests_properties(mpi_${mode}_ends_all_ranks PROPERTIES TIMEOUT 45 LABELS mpi
                        ENVIRONMENT "${TESSERA_MPI_TEST_ENV}")
 endforeach()
-tessera_test(frame_spec_test common/frame_spec_test.cpp LIBS tessera_common)
-tessera_test(tile_runs_test common/tile_runs_test.cpp LIBS tessera_common)
-tessera_test(control_messages_test common/control_messages_test.cpp LIBS tessera_common)
-tessera_test(convergence_test display/convergence_test.cpp LIBS tessera_display TIMEOUT 300)
-tessera_test(determinism_test display/determinism_test.cpp LIBS tessera_display TIMEOUT 300)
-tessera_test(stiff_cases_test display/stiff_cases_test.cpp LIBS tessera_display TIMEOUT 300)
+tessera_test(frame_spec_test common/protocol/frame_spec_test.cpp LIBS tessera_common)
+tessera_test(tile_runs_test common/protocol/tile_runs_test.cpp LIBS tessera_common)
+tessera_test(control_messages_test common/protocol/control_messages_test.cpp LIBS tessera_common)
+tessera_test(convergence_test properties/convergence_test.cpp LIBS tessera_display TIMEOUT 300)
+tessera_test(determinism_test properties/determinism_test.cpp LIBS tessera_display TIMEOUT 300)
+tessera_test(stiff_cases_test properties/stiff_cases_test.cpp LIBS tessera_display TIMEOUT 300)
 
 # Benchmark (not a test, not registered with CTest): generation vs projection throughput, docs/BENCHMARKS.md.
 add_executable(pbvr_bench bench/pbvr_bench.cpp)
-target_link_libraries(pbvr_bench PRIVATE tessera_display tessera_warnings)
+target_link_libraries(pbvr_bench PRIVATE tessera_cli tessera_warnings)
 tessera_test(wall_job_test display/wall_job_test.cpp LIBS tessera_display TIMEOUT 300)
 
 # The window presenter, checked on a real X screen: run under Xvfb (no GPU, no window manager, so
 # window positions are exact); the test reads the root window back with XGetImage (libX11). -noreset:
 # Xvfb otherwise resets whenever its last client disconnects, refusing the next test case's connection.
 find_package(X11 REQUIRED)
-add_executable(tile_window_test display/tile_window_test.cpp $<TARGET_OBJECTS:tessera_catch_main>)
-target_link_libraries(tile_window_test PRIVATE Catch2::Catch2 tessera_warnings tessera_display SDL2::SDL2 X11::X11)
+add_executable(tile_window_test display/presenters/window/tile_window_test.cpp $<TARGET_OBJECTS:tessera_catch_main>)
+target_link_libraries(tile_window_test PRIVATE Catch2::Catch2 tessera_warnings tessera_window SDL2::SDL2 X11::X11)
 target_include_directories(tile_window_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(tile_window_test PRIVATE TESSERA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                     TESSERA_BINARY_DIR="${PROJECT_BINARY_DIR}")
@@ -99,7 +99,7 @@ add_test(NAME tile_window_test
 set_tests_properties(tile_window_test PROPERTIES TIMEOUT 60 LABELS window ENVIRONMENT "SDL_VIDEODRIVER=x11")
 
 add_executable(wall_windows_test display/wall_windows_test.cpp $<TARGET_OBJECTS:tessera_catch_main>)
-target_link_libraries(wall_windows_test PRIVATE Catch2::Catch2 tessera_warnings tessera_display X11::X11)
+target_link_libraries(wall_windows_test PRIVATE Catch2::Catch2 tessera_warnings tessera_window X11::X11)
 target_include_directories(wall_windows_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
 target_compile_definitions(wall_windows_test PRIVATE TESSERA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                      TESSERA_BINARY_DIR="${PROJECT_BINARY_DIR}")
@@ -114,10 +114,10 @@ foreach(script wall_poster_identity wall_failures)
                                   ${CMAKE_BINARY_DIR}/test-output/${script})
   set_tests_properties(${script} PROPERTIES TIMEOUT 300 LABELS mpi RUN_SERIAL TRUE)
 endforeach()
-tessera_test(tile_router_test compute/tile_router_test.cpp LIBS tessera_compute)
+tessera_test(tile_router_test compute/projection/tile_router_test.cpp LIBS tessera_compute)
 
 # The command line's exit codes and messages.
-add_test(NAME cli_exit_codes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/exit_codes.sh $<TARGET_FILE:tessera>
+add_test(NAME cli_exit_codes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/exit_codes.sh $<TARGET_FILE:tessera>
                                      ${CMAKE_BINARY_DIR}/test-output/cli_exit_codes ${PROJECT_SOURCE_DIR}/../shared/data)
 set_tests_properties(cli_exit_codes PROPERTIES TIMEOUT 120)
-tessera_test(partition_assignment_test display/partition_assignment_test.cpp LIBS tessera_display)
+tessera_test(work_assignment_test compute/work/work_assignment_test.cpp LIBS tessera_display)

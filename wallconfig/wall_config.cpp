@@ -16,8 +16,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "common/error.h"
-#include "common/json_input.h"
+#include "common/base/error.h"
+#include "common/base/json_input.h"
 
 namespace tessera::wall {
 

@@ -17,15 +17,15 @@
 #include <string>
 #include <vector>
 
-#include "common/camera.h"
-#include "common/dataset.h"
-#include "common/error.h"
-#include "common/subpixel_buffer.h"
-#include "common/transfer_function.h"
-#include "compute/optical_depth_table.h"
-#include "compute/particle_generator.h"
-#include "compute/projector.h"
-#include "display/cli/args.h"
+#include "common/model/camera.h"
+#include "common/io/dataset.h"
+#include "common/base/error.h"
+#include "common/model/subpixel_buffer.h"
+#include "common/model/transfer_function.h"
+#include "compute/model/optical_depth_table.h"
+#include "compute/sampling/particle_generator.h"
+#include "compute/projection/projector.h"
+#include "display/app/args.h"
 
 namespace {
 

@@ -11,12 +11,12 @@
 
 #include <catch2/catch.hpp>
 
-#include "common/airflow.h"
-#include "common/image.h"
-#include "display/local_job.h"
+#include "common/datasets/airflow.h"
+#include "common/model/image.h"
+#include "common/comm/local_job.h"
 #include "display/local_renderer.h"
-#include "image_checks.h"
-#include "test_paths.h"
+#include "tests/support/image_checks.h"
+#include "tests/support/test_paths.h"
 #include "wallconfig/tile_layout.h"
 
 using namespace tessera;

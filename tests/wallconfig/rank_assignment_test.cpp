@@ -6,8 +6,8 @@
 
 #include <catch2/catch.hpp>
 
-#include "common/error.h"
-#include "tests/test_paths.h"
+#include "common/base/error.h"
+#include "tests/support/test_paths.h"
 #include "wallconfig/wall_config.h"
 
 using namespace tessera;

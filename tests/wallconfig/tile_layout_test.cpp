@@ -9,7 +9,7 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
-#include "tests/test_paths.h"
+#include "tests/support/test_paths.h"
 #include "wallconfig/wall_config.h"
 
 using namespace tessera;

@@ -9,8 +9,8 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
-#include "common/error.h"
-#include "tests/test_paths.h"
+#include "common/base/error.h"
+#include "tests/support/test_paths.h"
 #include "wallconfig/tile_layout.h"
 #include "wallconfig/window_layout.h"
 

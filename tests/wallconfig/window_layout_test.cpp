@@ -6,7 +6,7 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
-#include "tests/test_paths.h"
+#include "tests/support/test_paths.h"
 #include "wallconfig/tile_layout.h"
 #include "wallconfig/wall_config.h"
 

@@ -1,0 +1,166 @@
+#include "common/io/dataset.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <set>
+#include <system_error>
+
+#include "common/base/error.h"
+#include "common/io/reader_support.h"
+#include "common/io/vtk_legacy_reader.h"
+#include "common/io/vtu_reader.h"
+
+namespace tessera {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string extensionOf(const fs::path& p) {
+  return reader::lowercase(p.extension().string());
+}
+
+bool isPartitionFile(const fs::path& p) {
+  const std::string e = extensionOf(p);
+  return e == ".vtk" || e == ".vtu";
+}
+
+// Natural order: digit runs compare by value, so processor2 sorts before processor10.
+bool naturalLess(const std::string& a, const std::string& b) {
+  size_t i = 0, j = 0;
+  auto digit = [](char c) { return c >= '0' && c <= '9'; };
+  while (i < a.size() && j < b.size()) {
+    if (digit(a[i]) && digit(b[j])) {
+      size_t ie = i, je = j;
+      while (ie < a.size() && digit(a[ie])) ++ie;
+      while (je < b.size() && digit(b[je])) ++je;
+      size_t is = i, js = j;
+      while (is + 1 < ie && a[is] == '0') ++is;
+      while (js + 1 < je && b[js] == '0') ++js;
+      const std::string_view da(a.data() + is, ie - is), db(b.data() + js, je - js);
+      if (da.size() != db.size()) return da.size() < db.size();
+      if (da != db) return da < db;
+      // Equal values: fewer leading zeros first, for a total order.
+      if (ie - i != je - j) return ie - i < je - j;
+      i = ie;
+      j = je;
+    } else {
+      if (a[i] != b[j]) return a[i] < b[j];
+      ++i;
+      ++j;
+    }
+  }
+  return a.size() - i < b.size() - j;
+}
+
+void addPvtuPieces(const std::string& pvtu, std::vector<std::string>& out) {
+  for (const auto& piece : pvtuPieces(pvtu)) {
+    std::error_code ec;
+    if (!fs::is_regular_file(piece, ec))
+      throw InputError(reader::fileLoc(pvtu), "the piece '" + piece + "' it lists does not exist");
+    if (!isPartitionFile(piece))
+      throw InputError(reader::fileLoc(pvtu),
+                       "the piece '" + piece + "' it lists is not a .vtu or .vtk file");
+    out.push_back(piece);
+  }
+}
+
+void addDirectory(const std::string& dir, std::vector<std::string>& out) {
+  std::vector<std::string> pvtus, files;
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (!it->is_regular_file(ec)) continue;
+    const fs::path& p = it->path();
+    if (extensionOf(p) == ".pvtu")
+      pvtus.push_back(p.string());
+    else if (isPartitionFile(p))
+      files.push_back(p.string());
+  }
+  if (ec) throw InputError(reader::fileLoc(dir), "cannot list the directory: " + ec.message());
+  if (pvtus.size() == 1) return addPvtuPieces(pvtus[0], out);
+  if (pvtus.size() > 1) {
+    std::sort(pvtus.begin(), pvtus.end(), naturalLess);
+    std::string names;
+    for (const auto& p : pvtus) names += (names.empty() ? "" : ", ") + fs::path(p).filename().string();
+    throw InputError(reader::fileLoc(dir),
+                     "the directory holds several .pvtu files (" + names + "); name the one to load");
+  }
+  if (files.empty())
+    throw InputError(reader::fileLoc(dir), "the directory holds no .pvtu, .vtu or .vtk files");
+  std::sort(files.begin(), files.end(), [](const std::string& a, const std::string& b) {
+    return naturalLess(fs::path(a).filename().string(), fs::path(b).filename().string());
+  });
+  out.insert(out.end(), files.begin(), files.end());
+}
+
+}  // namespace
+
+std::vector<PartitionSource> resolveDataset(const std::vector<std::string>& args) {
+  if (args.empty()) throw InputError("no dataset given (--data FILE|DIR, repeatable)");
+  std::vector<std::string> paths;
+  for (const auto& arg : args) {
+    std::error_code ec;
+    const auto status = fs::status(arg, ec);
+    if (!fs::exists(status)) throw InputError(reader::fileLoc(arg), "no such file or directory");
+    if (fs::is_directory(status)) {
+      addDirectory(arg, paths);
+      continue;
+    }
+    const std::string ext = extensionOf(arg);
+    if (ext == ".pvtu")
+      addPvtuPieces(arg, paths);
+    else if (ext == ".vtk" || ext == ".vtu")
+      paths.push_back(arg);
+    else
+      throw InputError(reader::fileLoc(arg), "unknown extension '" + fs::path(arg).extension().string() +
+                                                 "'; expected .vtk, .vtu, .pvtu or a directory of them");
+  }
+  // The same file twice would render its cells twice with the same random numbers' keys shifted.
+  std::set<std::string> seen;
+  for (const auto& p : paths) {
+    std::error_code ec;
+    const std::string key = fs::weakly_canonical(p, ec).string();
+    if (!seen.insert(ec ? p : key).second)
+      throw InputError(reader::fileLoc(p), "this partition file is listed twice");
+  }
+  constexpr size_t kMaxPartitions = size_t(1) << 24;  // the partition half of GlobalCellId
+  if (paths.size() > kMaxPartitions)
+    throw InputError("the dataset has " + std::to_string(paths.size()) + " partition files; at most " +
+                     std::to_string(kMaxPartitions) + " are supported");
+  std::vector<PartitionSource> out;
+  out.reserve(paths.size());
+  for (size_t i = 0; i < paths.size(); ++i) out.push_back(PartitionSource{paths[i], uint32_t(i)});
+  return out;
+}
+
+Partition readPartition(const PartitionSource& source, const ReadOptions& options) {
+  const std::string ext = extensionOf(source.path);
+  Partition p;
+  if (ext == ".vtk")
+    p = readVtkLegacy(source.path, options);
+  else if (ext == ".vtu")
+    p = readVtu(source.path, options);
+  else
+    throw InputError(reader::fileLoc(source.path),
+                     "cannot read a '" + ext + "' file as a partition; expected .vtk or .vtu");
+  p.index = source.index;
+  // p.first_local is set by the reader: the range's first cell clamped to the file's cell count.
+  return p;
+}
+
+uint64_t countCells(const PartitionSource& source) {
+  const std::string ext = extensionOf(source.path);
+  if (ext == ".vtk") return countVtkLegacyCells(source.path);
+  if (ext == ".vtu") return countVtuCells(source.path);
+  throw InputError(reader::fileLoc(source.path),
+                   "cannot read a '" + ext + "' file as a partition; expected .vtk or .vtu");
+}
+
+PartitionInfo describePartition(const PartitionSource& source) {
+  const std::string ext = extensionOf(source.path);
+  if (ext == ".vtk") return describeVtkLegacy(source.path);
+  if (ext == ".vtu") return describeVtu(source.path);
+  throw InputError(reader::fileLoc(source.path),
+                   "cannot read a '" + ext + "' file as a partition; expected .vtk or .vtu");
+}
+
+}  // namespace tessera

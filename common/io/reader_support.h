@@ -1,0 +1,190 @@
+// Pieces the VTK readers (legacy .vtk, XML .vtu) share: a read-only memory map of the input file,
+// number decoding, VTK cell-type conversion, and turning the requested array into the point field.
+// Internal to the readers; the rest of the code uses common/dataset.h.
+#pragma once
+
+#include <bit>
+#include <cstdint>
+#include <cstring>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <vector>
+
+#include "common/io/dataset.h"
+#include "common/base/error.h"
+#include "common/model/mesh.h"
+
+namespace tessera::reader {
+
+// The whole input file, mapped read-only: binary arrays are decoded straight from the mapping, without
+// per-character stream reads or a second copy of the file.
+class MappedFile {
+ public:
+  // InputError if it cannot be opened or is not a regular file. `prefault`: map all pages up front
+  // (one bulk operation instead of a page fault per 4 KiB) when most of the file will be read.
+  explicit MappedFile(const std::string& path, bool prefault = false);
+  ~MappedFile();
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+
+  const char* data() const { return data_; }
+  size_t size() const { return size_; }
+  const char* end() const { return data_ + size_; }
+  std::string_view view() const { return {data_, size_}; }
+  const std::string& path() const { return path_; }
+  // Hands the pages of [begin, end) back to the kernel: a cell-range read that streams through a
+  // large array calls this behind itself so its resident memory does not grow with the file.
+  // Later reads of those bytes fault them in again; the contents stay the same.
+  void dropPages(const char* begin, const char* end) const;
+
+ private:
+  std::string path_;
+  const char* data_ = nullptr;
+  size_t size_ = 0;
+  void* mapping_ = nullptr;
+};
+
+// A location naming only the file.
+inline FileLoc fileLoc(const std::string& path) {
+  FileLoc loc;
+  loc.file = path;
+  return loc;
+}
+
+// 1-based line number of text[offset] (counted only when an error is reported).
+int64_t lineOf(std::string_view text, size_t offset);
+
+// Number types a VTK array can hold.
+enum class ValueType : uint8_t { Int8, UInt8, Int16, UInt16, Int32, UInt32, Int64, UInt64, Float32, Float64 };
+size_t valueSize(ValueType t);
+bool isFloat(ValueType t);
+const char* valueTypeName(ValueType t);  // XML spelling, e.g. "Float32"
+
+// Loads a T stored at p with the given byte order (unaligned access is fine).
+template <typename T>
+inline T loadValue(const unsigned char* p, bool swap) {
+  if constexpr (sizeof(T) == 1) {
+    T v;
+    std::memcpy(&v, p, 1);
+    return v;
+  } else {
+    using U =
+        std::conditional_t<sizeof(T) == 2, uint16_t, std::conditional_t<sizeof(T) == 4, uint32_t, uint64_t>>;
+    U u;
+    std::memcpy(&u, p, sizeof(U));
+    if (swap) {
+      if constexpr (sizeof(U) == 2) u = __builtin_bswap16(u);
+      if constexpr (sizeof(U) == 4) u = __builtin_bswap32(u);
+      if constexpr (sizeof(U) == 8) u = __builtin_bswap64(u);
+    }
+    T v;
+    std::memcpy(&v, &u, sizeof(T));
+    return v;
+  }
+}
+
+inline constexpr bool kHostBigEndian = std::endian::native == std::endian::big;
+
+// Calls f(i, value) for the n values of type t at src, value being int64_t for integer types (uint64
+// values above 2^63 wrap negative, which every caller rejects as an index/type) and double for floats.
+// The switch sits outside the loop so each instantiation is a tight conversion loop.
+template <typename F>
+void forEachBinaryValue(const unsigned char* src, size_t n, ValueType t, bool big_endian, F&& f) {
+  const bool swap = big_endian != kHostBigEndian;
+  auto loop = [&](auto tag) {
+    using T = decltype(tag);
+    for (size_t i = 0; i < n; ++i) {
+      const T v = loadValue<T>(src + i * sizeof(T), swap);
+      if constexpr (std::is_floating_point_v<T>)
+        f(i, double(v));
+      else
+        f(i, int64_t(v));
+    }
+  };
+  switch (t) {
+    case ValueType::Int8:
+      loop(int8_t{});
+      break;
+    case ValueType::UInt8:
+      loop(uint8_t{});
+      break;
+    case ValueType::Int16:
+      loop(int16_t{});
+      break;
+    case ValueType::UInt16:
+      loop(uint16_t{});
+      break;
+    case ValueType::Int32:
+      loop(int32_t{});
+      break;
+    case ValueType::UInt32:
+      loop(uint32_t{});
+      break;
+    case ValueType::Int64:
+      loop(int64_t{});
+      break;
+    case ValueType::UInt64:
+      loop(uint64_t{});
+      break;
+    case ValueType::Float32:
+      loop(float{});
+      break;
+    case ValueType::Float64:
+      loop(double{});
+      break;
+  }
+}
+
+// VTK cell type numbers we accept. Voxels (11) become hexahedra with their nodes reordered.
+inline constexpr int64_t kVtkVoxel = 11;
+std::optional<CellType> cellTypeFromVtk(int64_t vtk_type);
+// "cell 17 has VTK cell type 42 (polyhedron), which is not supported; supported types: ..."
+std::string unsupportedCellTypeMessage(uint64_t cell, int64_t vtk_type);
+// "cell 17 (hexahedron) has 7 nodes, expected 8"
+std::string nodeCountMessage(uint64_t cell, int64_t vtk_type, uint64_t nodes);
+// Voxel node order (x fastest, then y, then z) to hexahedron order (counter-clockwise faces).
+void voxelToHexahedron(uint32_t* nodes);
+// Adds a cell type to a describe count (voxels counted as hexahedra).
+void countCellType(PartitionInfo& info, CellType t);
+
+// Collects the requested field while a reader walks the arrays of a file: point data wins over cell
+// data; components are reduced to one scalar per tuple (a vector's magnitude).
+class FieldSelector {
+ public:
+  explicit FieldSelector(const ReadOptions& options) : options_(options) {}
+  const std::string& name() const { return options_.field; }
+  bool allowNonfinite() const { return options_.allow_nonfinite; }
+  // Whether an array met in the file is the one to load. Records every array for the message that
+  // lists the fields when the requested one is missing.
+  bool wants(const FieldInfo& field);
+  // Throws unless the array can become a scalar (1 component or a 3-component vector).
+  void checkComponents(const FieldInfo& field, const FileLoc& loc) const;
+  // Hands over the values (one per tuple after reduction) of the array wants() accepted.
+  void store(const FieldInfo& field, std::vector<float> values);
+  // Produces part.scalars: the point values, or the cell values averaged onto the nodes. Throws the
+  // "no field X; fields are ..." error when the file did not have it. No-op when no field was asked.
+  void finish(Partition& part, const std::string& path);
+  const std::vector<FieldInfo>& seen() const { return seen_; }
+
+ private:
+  ReadOptions options_;
+  std::vector<FieldInfo> seen_;
+  std::optional<std::vector<float>> point_values_, cell_values_;
+};
+
+// Reduces interleaved tuples in place to one float per tuple: the value, or the vector magnitude.
+void reduceToScalars(std::vector<float>& values, int components);
+
+// Point values as the average of the values of the cells that use each node (nodes in no cell: 0).
+std::vector<float> cellToPointAverage(const Partition& part, std::span<const float> cell_values);
+
+// "p (point data, 1 component), U (point data, 3 components), T (cell data, 1 component)" or "none".
+std::string fieldListText(const std::vector<FieldInfo>& fields);
+
+// Lowercase copy, for case-insensitive keywords and file extensions.
+std::string lowercase(std::string_view s);
+
+}  // namespace tessera::reader

@@ -1,0 +1,375 @@
+// Shape functions, Jacobians, volumes and the inverse map of the linear cells (see cell_geometry.h).
+//
+// Conventions, checked against VTK's vtkTetra, vtkHexahedron, vtkWedge and vtkPyramid:
+// - tetrahedron: N = (1-u-v-w, u, v, w);
+// - hexahedron: the trilinear map, node 0 at (0,0,0), 1 at (1,0,0), 2 at (1,1,0), 3 at (0,1,0), 4-7 the
+//   same at w = 1;
+// - pyramid: VTK's collapsed hexahedron (base bilinear at w = 0, N_4 = w), not the rational
+//   (Bedrosian) pyramid: it is polynomial, so Gauss rules integrate its det J exactly;
+// - wedge: VTK's functions with the roles of u and v exchanged (node 1 at v = 1, node 2 at u = 1).
+//   VTK orders a wedge so that the base (0,1,2) faces away from the top (3,4,5); with VTK's own
+//   (r, s) the map is then left-handed and det J < 0 for every correctly ordered wedge. Exchanging
+//   u and v keeps the parametric domain and makes det J > 0 for valid cells of every type, which is
+//   what volume(), isValid() and the samplers rely on.
+#include "compute/model/cell_geometry.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include <glm/mat3x3.hpp>
+#include <glm/matrix.hpp>
+#include <glm/vec2.hpp>
+
+namespace tessera::geom {
+namespace {
+
+// Edges of each cell type (node pairs in VTK order), for the size scale of isValid().
+constexpr int kTetEdges[][2] = {{0, 1}, {1, 2}, {2, 0}, {0, 3}, {1, 3}, {2, 3}};
+constexpr int kHexEdges[][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
+                                {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+constexpr int kWedgeEdges[][2] = {{0, 1}, {1, 2}, {2, 0}, {3, 4}, {4, 5}, {5, 3}, {0, 3}, {1, 4}, {2, 5}};
+constexpr int kPyramidEdges[][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {0, 4}, {1, 4}, {2, 4}, {3, 4}};
+
+template <size_t N>
+double longestEdge(const int (&edges)[N][2], std::span<const glm::dvec3> nodes) {
+  double h2 = 0;
+  for (const auto& e : edges) {
+    const glm::dvec3 d = nodes[e[1]] - nodes[e[0]];
+    h2 = std::max(h2, d.x * d.x + d.y * d.y + d.z * d.z);
+  }
+  return std::sqrt(h2);
+}
+
+double longestEdge(CellType type, std::span<const glm::dvec3> nodes) {
+  switch (type) {
+    case CellType::Tetra:
+      return longestEdge(kTetEdges, nodes);
+    case CellType::Hexahedron:
+      return longestEdge(kHexEdges, nodes);
+    case CellType::Wedge:
+      return longestEdge(kWedgeEdges, nodes);
+    case CellType::Pyramid:
+      return longestEdge(kPyramidEdges, nodes);
+  }
+  return 0;
+}
+
+// Parametric positions of the corners, in node order (the wedge's follow the u/v exchange above).
+constexpr glm::dvec3 kTetCorners[] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+constexpr glm::dvec3 kHexCorners[] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                                      {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+constexpr glm::dvec3 kWedgeCorners[] = {{0, 0, 0}, {0, 1, 0}, {1, 0, 0}, {0, 0, 1}, {0, 1, 1}, {1, 0, 1}};
+// The apex (node 4) is left out: the collapsed map has det J = 0 there by construction.
+constexpr glm::dvec3 kPyramidCorners[] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+
+std::span<const glm::dvec3> checkedCorners(CellType type) {
+  switch (type) {
+    case CellType::Tetra:
+      return kTetCorners;
+    case CellType::Hexahedron:
+      return kHexCorners;
+    case CellType::Wedge:
+      return kWedgeCorners;
+    case CellType::Pyramid:
+      return kPyramidCorners;
+  }
+  return {};
+}
+
+// Gauss-Legendre, 2 points on [0, 1]: exact for polynomials of degree 3.
+constexpr double kG0 = 0.5 - 0.28867513459481288225;  // 0.5 - 1/(2 sqrt 3)
+constexpr double kG1 = 0.5 + 0.28867513459481288225;
+
+double det(const glm::dmat3& j) {
+  return glm::determinant(j);
+}
+
+// The nodes relative to node 0. The Jacobian is made of node differences; taking them before the
+// shape-function sums keeps small cells far from the origin (offset 1e7, edge 1e-6) accurate.
+struct LocalNodes {
+  std::array<glm::dvec3, kMaxNodes> data;
+  std::span<const glm::dvec3> nodes;
+  LocalNodes(CellType type, std::span<const glm::dvec3> global) {
+    const int count = nodeCount(type);
+    for (int i = 0; i < count; ++i) data[i] = global[i] - global[0];
+    nodes = std::span<const glm::dvec3>(data.data(), size_t(count));
+  }
+  LocalNodes(const LocalNodes&) = delete;  // `nodes` points into `data`
+  LocalNodes& operator=(const LocalNodes&) = delete;
+};
+
+}  // namespace
+
+void shapeFunctions(CellType type, const glm::dvec3& p, double* n) {
+  const double u = p.x, v = p.y, w = p.z;
+  switch (type) {
+    case CellType::Tetra:
+      n[0] = 1 - u - v - w;
+      n[1] = u;
+      n[2] = v;
+      n[3] = w;
+      return;
+    case CellType::Hexahedron: {
+      const double um = 1 - u, vm = 1 - v, wm = 1 - w;
+      n[0] = um * vm * wm;
+      n[1] = u * vm * wm;
+      n[2] = u * v * wm;
+      n[3] = um * v * wm;
+      n[4] = um * vm * w;
+      n[5] = u * vm * w;
+      n[6] = u * v * w;
+      n[7] = um * v * w;
+      return;
+    }
+    case CellType::Wedge: {
+      const double t = 1 - u - v, wm = 1 - w;
+      n[0] = t * wm;
+      n[1] = v * wm;
+      n[2] = u * wm;
+      n[3] = t * w;
+      n[4] = v * w;
+      n[5] = u * w;
+      return;
+    }
+    case CellType::Pyramid: {
+      const double um = 1 - u, vm = 1 - v, wm = 1 - w;
+      n[0] = um * vm * wm;
+      n[1] = u * vm * wm;
+      n[2] = u * v * wm;
+      n[3] = um * v * wm;
+      n[4] = w;
+      return;
+    }
+  }
+}
+
+void shapeDerivatives(CellType type, const glm::dvec3& p, double* d) {
+  const double u = p.x, v = p.y, w = p.z;
+  auto set = [d](int i, double du, double dv, double dw) {
+    d[3 * i + 0] = du;
+    d[3 * i + 1] = dv;
+    d[3 * i + 2] = dw;
+  };
+  switch (type) {
+    case CellType::Tetra:
+      set(0, -1, -1, -1);
+      set(1, 1, 0, 0);
+      set(2, 0, 1, 0);
+      set(3, 0, 0, 1);
+      return;
+    case CellType::Hexahedron: {
+      const double um = 1 - u, vm = 1 - v, wm = 1 - w;
+      set(0, -vm * wm, -um * wm, -um * vm);
+      set(1, vm * wm, -u * wm, -u * vm);
+      set(2, v * wm, u * wm, -u * v);
+      set(3, -v * wm, um * wm, -um * v);
+      set(4, -vm * w, -um * w, um * vm);
+      set(5, vm * w, -u * w, u * vm);
+      set(6, v * w, u * w, u * v);
+      set(7, -v * w, um * w, um * v);
+      return;
+    }
+    case CellType::Wedge: {
+      const double t = 1 - u - v, wm = 1 - w;
+      set(0, -wm, -wm, -t);
+      set(1, 0, wm, -v);
+      set(2, wm, 0, -u);
+      set(3, -w, -w, t);
+      set(4, 0, w, v);
+      set(5, w, 0, u);
+      return;
+    }
+    case CellType::Pyramid: {
+      const double um = 1 - u, vm = 1 - v, wm = 1 - w;
+      set(0, -vm * wm, -um * wm, -um * vm);
+      set(1, vm * wm, -u * wm, -u * vm);
+      set(2, v * wm, u * wm, -u * v);
+      set(3, -v * wm, um * wm, -um * v);
+      set(4, 0, 0, 1);
+      return;
+    }
+  }
+}
+
+glm::dvec3 toPhysical(CellType type, std::span<const glm::dvec3> nodes, const glm::dvec3& p) {
+  double n[kMaxNodes];
+  shapeFunctions(type, p, n);
+  glm::dvec3 x(0.0);
+  for (int i = 0; i < nodeCount(type); ++i) x += n[i] * nodes[i];
+  return x;
+}
+
+double interpolate(CellType type, std::span<const double> values, const glm::dvec3& p) {
+  double n[kMaxNodes];
+  shapeFunctions(type, p, n);
+  double s = 0;
+  for (int i = 0; i < nodeCount(type); ++i) s += n[i] * values[i];
+  return s;
+}
+
+glm::dmat3 jacobian(CellType type, std::span<const glm::dvec3> nodes, const glm::dvec3& p) {
+  double d[3 * kMaxNodes];
+  shapeDerivatives(type, p, d);
+  glm::dmat3 j(0.0);
+  for (int i = 0; i < nodeCount(type); ++i) {
+    j[0] += d[3 * i + 0] * nodes[i];
+    j[1] += d[3 * i + 1] * nodes[i];
+    j[2] += d[3 * i + 2] * nodes[i];
+  }
+  return j;
+}
+
+double parametricVolume(CellType type) {
+  switch (type) {
+    case CellType::Tetra:
+      return 1.0 / 6.0;
+    case CellType::Hexahedron:
+      return 1.0;
+    case CellType::Wedge:
+      return 0.5;
+    case CellType::Pyramid:
+      return 1.0;
+  }
+  return 0;
+}
+
+bool insideParametric(CellType type, const glm::dvec3& p, double tol) {
+  const double u = p.x, v = p.y, w = p.z;
+  switch (type) {
+    case CellType::Tetra:
+      return u >= -tol && v >= -tol && w >= -tol && u + v + w <= 1 + tol;
+    case CellType::Hexahedron:
+    case CellType::Pyramid:
+      return u >= -tol && v >= -tol && w >= -tol && u <= 1 + tol && v <= 1 + tol && w <= 1 + tol;
+    case CellType::Wedge:
+      return u >= -tol && v >= -tol && u + v <= 1 + tol && w >= -tol && w <= 1 + tol;
+  }
+  return false;
+}
+
+glm::dvec3 parametricCenter(CellType type) {
+  switch (type) {
+    case CellType::Tetra:
+      return {0.25, 0.25, 0.25};
+    case CellType::Hexahedron:
+      return {0.5, 0.5, 0.5};
+    case CellType::Wedge:
+      return {1.0 / 3.0, 1.0 / 3.0, 0.5};
+    case CellType::Pyramid:
+      return {0.5, 0.5, 0.5};
+  }
+  return {0, 0, 0};
+}
+
+// det J has degree <= 2 in each of u, v, w for the trilinear hexahedron and the collapsed pyramid
+// (even with a non-planar base), so the 2x2x2 Gauss rule (degree 3 per axis) is exact. For the wedge
+// det J is linear in (u, v) and quadratic in w: the 3-point edge-midpoint triangle rule (degree 2)
+// times 2-point Gauss in w is exact, with a margin in (u, v). The tetrahedron's is constant.
+constexpr QuadraturePoint kTetRule[] = {{{0.25, 0.25, 0.25}, 1.0 / 6.0}};
+constexpr QuadraturePoint kCubeRule[] = {
+    {{kG0, kG0, kG0}, 0.125}, {{kG0, kG0, kG1}, 0.125}, {{kG0, kG1, kG0}, 0.125}, {{kG0, kG1, kG1}, 0.125},
+    {{kG1, kG0, kG0}, 0.125}, {{kG1, kG0, kG1}, 0.125}, {{kG1, kG1, kG0}, 0.125}, {{kG1, kG1, kG1}, 0.125}};
+// Triangle area 1/2 split in three, Gauss weights 1/2 each.
+constexpr double kWedgeWeight = (0.5 / 3.0) * 0.5;
+constexpr QuadraturePoint kWedgeRule[] = {{{0.5, 0.0, kG0}, kWedgeWeight}, {{0.5, 0.0, kG1}, kWedgeWeight},
+                                          {{0.5, 0.5, kG0}, kWedgeWeight}, {{0.5, 0.5, kG1}, kWedgeWeight},
+                                          {{0.0, 0.5, kG0}, kWedgeWeight}, {{0.0, 0.5, kG1}, kWedgeWeight}};
+
+constexpr TetCorners kTetSelf[] = {{0, 1, 2, 3}};
+constexpr TetCorners kHexTets[] = {{0, 1, 2, 6}, {0, 2, 3, 6}, {0, 3, 7, 6},
+                                   {0, 7, 4, 6}, {0, 4, 5, 6}, {0, 5, 1, 6}};
+constexpr TetCorners kWedgeTets[] = {{0, 1, 2, 3}, {1, 2, 3, 4}, {2, 3, 4, 5}};
+constexpr TetCorners kPyramidTets[] = {{0, 1, 2, 4}, {0, 2, 3, 4}};
+
+std::span<const TetCorners> tetDecomposition(CellType type) {
+  switch (type) {
+    case CellType::Tetra:
+      return kTetSelf;
+    case CellType::Hexahedron:
+      return kHexTets;
+    case CellType::Wedge:
+      return kWedgeTets;
+    case CellType::Pyramid:
+      return kPyramidTets;
+  }
+  return {};
+}
+
+double tetVolume(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, const glm::dvec3& d) {
+  return std::abs(glm::dot(b - a, glm::cross(c - a, d - a))) / 6.0;
+}
+
+std::span<const QuadraturePoint> volumeRule(CellType type) {
+  switch (type) {
+    case CellType::Tetra:
+      return kTetRule;
+    case CellType::Hexahedron:
+    case CellType::Pyramid:
+      return kCubeRule;
+    case CellType::Wedge:
+      return kWedgeRule;
+  }
+  return {};
+}
+
+double volume(CellType type, std::span<const glm::dvec3> global_nodes) {
+  const LocalNodes local(type, global_nodes);
+  const std::span<const glm::dvec3> nodes = local.nodes;
+  double sum = 0;
+  for (const QuadraturePoint& q : volumeRule(type)) sum += q.weight * det(jacobian(type, nodes, q.p));
+  return sum;
+}
+
+bool isValid(CellType type, std::span<const glm::dvec3> global_nodes) {
+  const LocalNodes local(type, global_nodes);
+  const std::span<const glm::dvec3> nodes = local.nodes;
+  const double h = longestEdge(type, nodes);
+  const double threshold = 1e-12 * h * h * h;
+  if (!(h > 0) || !std::isfinite(h)) return false;
+  if (!(det(jacobian(type, nodes, parametricCenter(type))) > threshold)) return false;
+  for (const glm::dvec3& c : checkedCorners(type))
+    if (!(det(jacobian(type, nodes, c)) > threshold)) return false;
+  return true;
+}
+
+bool toParametric(CellType type, std::span<const glm::dvec3> nodes, const glm::dvec3& x, glm::dvec3& p,
+                  double tol) {
+  // Relative to node 0, as in volume(): Newton works with small differences.
+  const LocalNodes local(type, nodes);
+  const std::span<const glm::dvec3> nd = local.nodes;
+  const glm::dvec3 target = x - nodes[0];
+
+  if (type == CellType::Tetra) {
+    const glm::dmat3 j(nd[1], nd[2], nd[3]);
+    const double dj = det(j);
+    if (!(std::abs(dj) > 0) || !std::isfinite(dj)) return false;
+    p = glm::inverse(j) * target;
+    return insideParametric(type, p, tol);
+  }
+
+  // Newton from the parametric centre. For a valid cell the map is close to affine near the
+  // centre, and a point inside the cell is reached in a few steps; points far outside either land
+  // outside the domain or diverge, both reported as false.
+  glm::dvec3 q = parametricCenter(type);
+  double last_step = 1e300;
+  for (int iter = 0; iter < 30; ++iter) {
+    const glm::dvec3 r = toPhysical(type, nd, q) - target;
+    const glm::dmat3 j = jacobian(type, nd, q);
+    const double dj = det(j);
+    if (!(std::abs(dj) > 0) || !std::isfinite(dj)) return false;
+    const glm::dvec3 dq = glm::inverse(j) * r;
+    q -= dq;
+    last_step = std::max({std::abs(dq.x), std::abs(dq.y), std::abs(dq.z)});
+    if (!std::isfinite(last_step) || std::max({std::abs(q.x), std::abs(q.y), std::abs(q.z)}) > 1e3)
+      return false;
+    if (last_step < 1e-12) break;
+  }
+  // Round-off can keep the last step just above 1e-12 (large offsets, slivers); a step below the
+  // requested tolerance still locates the point to within it.
+  if (!(last_step <= tol)) return false;
+  p = q;
+  return insideParametric(type, p, tol);
+}
+
+}  // namespace tessera::geom

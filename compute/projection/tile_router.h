@@ -1,0 +1,71 @@
+// Routing by tile on a compute rank (DESIGN.md section 3): a particle is projected once into canvas
+// sub-pixel coordinates, the tile containing that sub-pixel decides where it goes, and particles in
+// bezels or off the canvas are dropped. Each touched tile has its own blocked sub-pixel buffer, so
+// memory follows what particles cover, and tiles a rank never touches cost nothing.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "common/model/camera.h"
+#include "common/model/subpixel_buffer.h"
+#include "common/model/transfer_function.h"
+#include "compute/sampling/particle_generator.h"
+#include "compute/projection/projector.h"
+#include "wallconfig/tile_layout.h"
+
+namespace tessera {
+
+class TileRouter {
+ public:
+  TileRouter(const View& view, int level, const TransferFunction& tf, const wall::TileLayout& layout);
+
+  void route(const Particle& p) {
+    ProjectedParticle q;
+    if (!projector_.locate(p, 0, 0, canvas_w_, canvas_h_, q)) return;
+    const int px = int(q.sx / level_), py = int(q.sy / level_);
+    if (!overlaps_) {
+      const int owner = layout_.ownerIndex(px, py);
+      if (owner >= 0) bufferFor(owner).splat(q.sx, q.sy, q.depth, q.rgb);
+      return;
+    }
+    // Overlapping tiles (projector blend zones): every tile covering the pixel shows the particle.
+    for (wall::TileId t : layout_.tilesCoveringPixel(px, py))
+      bufferFor(t.value).splat(q.sx, q.sy, q.depth, q.rgb);
+  }
+
+  // Bytes held by the tile buffers now.
+  size_t memoryBytes() const;
+  // Calls f(tile, const SubpixelBuffer&) for every tile buffer holding sub-pixels, then clears them.
+  template <class F>
+  void drain(F&& f) {
+    for (size_t t = 0; t < buffers_.size(); ++t) {
+      if (!buffers_[t] || buffers_[t]->allocatedBlocks() == 0) continue;
+      f(int(t), *buffers_[t]);
+      buffers_[t]->clear();
+    }
+  }
+  int level() const { return level_; }
+
+ private:
+  SubpixelBuffer& bufferFor(int tile) {
+    auto& b = buffers_[size_t(tile)];
+    if (!b) b = makeBuffer(tile);
+    return *b;
+  }
+  std::unique_ptr<SubpixelBuffer> makeBuffer(int tile) const;
+
+  Projector projector_;
+  int level_;
+  const wall::TileLayout& layout_;
+  bool overlaps_;
+  int64_t canvas_w_, canvas_h_;
+  std::vector<std::unique_ptr<SubpixelBuffer>> buffers_;
+};
+
+// The sub-pixel rectangle of a tile at level L (what its buffers cover, on both sides of the wire).
+SubpixelBuffer makeTileBuffer(const wall::TileLayout& layout, int tile, int level);
+
+}  // namespace tessera

@@ -1,0 +1,18 @@
+# The tessera executable: main, one file per command, the option parser. tessera_cli holds what the
+# commands share, so tests can link it.
+add_library(tessera_cli STATIC
+  args.cpp
+  scene_setup.cpp
+  wall_render.cpp
+)
+target_link_libraries(tessera_cli PUBLIC tessera_display tessera_window tessera_mpi PRIVATE tessera_warnings)
+
+add_executable(tessera
+  cmd_compare.cpp
+  cmd_generate.cpp
+  cmd_info.cpp
+  cmd_reference.cpp
+  cmd_render.cpp
+  main.cpp
+)
+target_link_libraries(tessera PRIVATE tessera_cli tessera_warnings)

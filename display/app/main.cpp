@@ -1,0 +1,55 @@
+// The tessera command-line front end: dispatches to a command and converts exceptions to exit codes
+// (the one place where that happens).
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <string>
+
+#include "common/base/error.h"
+#include "display/app/commands.h"
+
+namespace {
+
+struct Command {
+  const char* name;
+  int (*run)(int, char**);
+  const char* summary;
+};
+
+const Command kCommands[] = {
+    {"generate", tessera::cli::runGenerate, "write the synthetic airflow dataset as .pvtu + .vtu pieces"},
+    {"info", tessera::cli::runInfo, "describe a dataset: files, cells by type, fields, bounds, ranges"},
+    {"render", tessera::cli::runRender, "particle-based volume rendering to a PNG"},
+    {"reference", tessera::cli::runReference, "reference emission-absorption ray casting to a PNG"},
+    {"compare", tessera::cli::runCompare, "compare two PNGs: RMSE, PSNR, max abs difference"},
+};
+
+void printUsage(FILE* out) {
+  std::fprintf(
+      out, "usage: tessera <command> [options]   (tessera <command> --help for its options)\n\ncommands:\n");
+  for (const auto& c : kCommands) std::fprintf(out, "  %-10s %s\n", c.name, c.summary);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "help") == 0) {
+    printUsage(argc < 2 ? stderr : stdout);
+    return argc < 2 ? tessera::kExitInputError : 0;
+  }
+  for (const auto& c : kCommands) {
+    if (std::strcmp(argv[1], c.name) != 0) continue;
+    try {
+      return c.run(argc, argv);
+    } catch (const tessera::InputError& e) {
+      std::fprintf(stderr, "tessera: error: %s\n", e.what());
+      return tessera::kExitInputError;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "tessera: error: %s\n", e.what());
+      return tessera::kExitRuntimeError;
+    }
+  }
+  std::fprintf(stderr, "tessera: unknown command '%s'\n", argv[1]);
+  printUsage(stderr);
+  return tessera::kExitInputError;
+}
