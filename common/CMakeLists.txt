@@ -10,6 +10,7 @@
 add_library(tessera_common STATIC
   base/error.cpp
   base/json_input.cpp
+  comm/communicator.cpp
   comm/local_communicator.cpp
   comm/local_job.cpp
   datasets/airflow.cpp
@@ -31,6 +32,7 @@ add_library(tessera_common STATIC
   protocol/control_messages.cpp
   protocol/frame_spec.cpp
   protocol/tile_runs.cpp
+  scene/scene.cpp
 )
 target_include_directories(tessera_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tessera_common

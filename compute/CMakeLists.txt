@@ -3,14 +3,17 @@
 #   sampling/    per-cell plans and samplers
 #   projection/  projection to canvas sub-pixels, routing by tile
 #   reference/   the reference ray caster (ground truth)
-#   work/        work assignment (files and cell ranges to ranks)
+#   work/        work assignment (files and cell ranges to ranks), the threaded particle pipeline
+#   compute_rank the compute role of the wall: load once, then one call per frame
 add_library(tessera_compute STATIC
+  compute_rank.cpp
   model/cell_geometry.cpp
   model/optical_depth_table.cpp
   model/particle_count.cpp
   model/tet_integral.cpp
   projection/projector.cpp
   projection/tile_router.cpp
+  work/particle_pipeline.cpp
   reference/point_locator.cpp
   reference/reference_raycaster.cpp
   sampling/cell_sampler.cpp

@@ -1,10 +1,16 @@
 # display: compositing, resolving and presenting, the master's frame loop, and the command line.
-#   compositing/        sub-pixels from compute ranks to pixels
+#   compositing/        sub-pixels from compute ranks to pixels (the direct-send strategy, the accumulator)
 #   presenters/         where tiles are shown; presenters/window/ is tessera_window, the only SDL target
 #   app/                the tessera executable (its own CMakeLists)
 add_library(tessera_display STATIC
+  compositing/direct_send.cpp
   compositing/pixel_accumulator.cpp
+  display_rank.cpp
+  frame_source.cpp
   local_renderer.cpp
+  master.cpp
+  presenters/poster.cpp
+  stats_csv.cpp
   wall_job.cpp
 )
 target_link_libraries(tessera_display PUBLIC tessera_compute tessera_wallconfig tessera_common

@@ -1,9 +1,8 @@
 // The single-process PBVR pipeline: every role in one process (the quick demo, `tessera render`
 // without a wall, and the oracle the distributed pipeline is compared with bit for bit).
 //
-// For each repetition: threads take chunks of cells, generate particles (particle_generator.h) and
-// project them into their own sub-pixel buffers; the buffers are merged with the order-independent
-// depth test and resolved into the pixel accumulator.
+// The canvas is one tile of the shared particle pipeline (compute/work/particle_pipeline.h); each
+// repetition's merged buffer goes into the pixel accumulator, which resolves the image.
 #pragma once
 
 #include <cstdint>
@@ -33,7 +32,6 @@ struct PbvrResult {
   uint64_t active_subpixels = 0;  // summed over repetitions
   double seconds_generate_project = 0;
   double seconds_resolve = 0;
-  size_t peak_buffer_bytes = 0;
 };
 
 PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& tf, const View& view,

@@ -124,7 +124,7 @@ std::span<const TileId> TileAssignment::tilesOf(DisplayIndex display) const {
 RankLayout::RankLayout(int display_count, int world_size)
     : display_count_(display_count), world_size_(world_size) {
   TESSERA_CHECK(display_count >= 1);
-  TESSERA_CHECK(world_size == 1 || world_size >= minimumWorldSize(display_count));
+  TESSERA_CHECK(world_size >= minimumWorldSize(display_count));
 }
 
 RankLayout RankLayout::forJob(const WallConfig& config, int world_size) {
@@ -134,44 +134,35 @@ RankLayout RankLayout::forJob(const WallConfig& config, int world_size) {
 
 Rank RankLayout::displayRank(DisplayIndex display) const {
   TESSERA_CHECK(display.value >= 0 && display.value < display_count_);
-  return singleProcess() ? Rank{0} : Rank{1 + display.value};
+  return Rank{1 + display.value};
 }
 
 Rank RankLayout::computeRank(int compute_index) const {
   TESSERA_CHECK(compute_index >= 0 && compute_index < computeCount());
-  return singleProcess() ? Rank{0} : Rank{1 + display_count_ + compute_index};
+  return Rank{1 + display_count_ + compute_index};
 }
 
 RankRoles RankLayout::rolesOf(Rank rank) const {
   TESSERA_CHECK(rank.value >= 0 && rank.value < world_size_);
   RankRoles roles;
-  if (singleProcess()) {
+  if (rank.value == 0)
     roles.master = true;
-    for (int d = 0; d < display_count_; ++d) roles.displays.push_back(DisplayIndex{d});
-    roles.compute = true;
-    roles.compute_index = 0;
-  } else if (rank.value == 0) {
-    roles.master = true;
-  } else if (rank.value <= display_count_) {
-    roles.displays.push_back(DisplayIndex{rank.value - 1});
-  } else {
-    roles.compute = true;
+  else if (rank.value <= display_count_)
+    roles.display_index = rank.value - 1;
+  else
     roles.compute_index = rank.value - 1 - display_count_;
-  }
   return roles;
 }
 
 void checkRankCount(const WallConfig& config, int world_size) {
   const int d = config.displayCount();
-  if (world_size == 1 || world_size >= minimumWorldSize(d)) return;
+  if (world_size >= minimumWorldSize(d)) return;
   FileLoc loc{config.source, -1, -1, "display_ranks"};
-  throw InputError(
-      loc, "this wall has " + std::to_string(d) + " display rank" + (d == 1 ? "" : "s") +
-               ", so an MPI job needs at least " + std::to_string(minimumWorldSize(d)) +
-               " ranks (rank 0 master, " +
-               (d == 1 ? std::string("rank 1 display") : "ranks 1.." + std::to_string(d) + " display") +
-               ", at least one compute rank) or exactly 1 (single-process mode); the job has " +
-               std::to_string(world_size));
+  throw InputError(loc, "this wall has " + std::to_string(d) + " display rank" + (d == 1 ? "" : "s") +
+                            ", so a job needs at least " + std::to_string(minimumWorldSize(d)) +
+                            " ranks (rank 0 master, " +
+                            (d == 1 ? std::string("rank 1 display") : "ranks 1.." + std::to_string(d) + " display") +
+                            ", at least one compute rank); the job has " + std::to_string(world_size));
 }
 
 }  // namespace tessera::wall

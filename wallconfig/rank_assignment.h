@@ -1,9 +1,8 @@
 // Display ranks <-> tiles, and MPI ranks <-> roles.
 //
-// A wall configuration names D display ranks and which tiles each owns (TileAssignment). An MPI job of
-// W ranks then plays the roles in a fixed order (RankLayout): rank 0 is the master, ranks 1..D are the
-// display ranks in order, ranks D+1..W-1 compute. With W = 1 one process plays every role (the quick
-// demo and the unit tests), so the same configuration runs in both modes.
+// A wall configuration names D display ranks and which tiles each owns (TileAssignment). A job of W
+// ranks (MPI processes, or the threads of one process) then plays the roles in a fixed order
+// (RankLayout): rank 0 is the master, ranks 1..D are the display ranks in order, ranks D+1..W-1 compute.
 #pragma once
 
 #include <span>
@@ -52,29 +51,27 @@ class TileAssignment {
   std::vector<DisplayIndex> owner_;            // per tile
 };
 
-// What one process does in the job.
+// What one rank does in the job: exactly one of the three roles.
 struct RankRoles {
   bool master = false;
-  std::vector<DisplayIndex> displays;  // display ranks this process plays (all of them when W = 1)
-  bool compute = false;
-  int compute_index = -1;  // 0..computeCount()-1 when compute, else -1
+  int display_index = -1;  // 0..D-1 for a display rank, else -1
+  int compute_index = -1;  // 0..computeCount()-1 for a compute rank, else -1
 
-  bool display() const { return !displays.empty(); }
+  bool display() const { return display_index >= 0; }
+  bool compute() const { return compute_index >= 0; }
 };
 
-// The fixed mapping from MPI ranks to roles for a job of world_size ranks and D display ranks.
+// The fixed mapping from ranks to roles for a job of world_size ranks and D display ranks.
 class RankLayout {
  public:
-  // world_size must be 1 or at least D + 2 (checked; call checkRankCount first for a user message).
+  // world_size must be at least D + 2 (checked; call checkRankCount first for a user message).
   RankLayout(int display_count, int world_size);
   // Validates with checkRankCount, then builds the layout.
   static RankLayout forJob(const WallConfig& config, int world_size);
 
-  bool singleProcess() const { return world_size_ == 1; }
   int worldSize() const { return world_size_; }
   int displayCount() const { return display_count_; }
-  // Compute ranks in the job; 1 in single-process mode (the one process computes).
-  int computeCount() const { return singleProcess() ? 1 : world_size_ - 1 - display_count_; }
+  int computeCount() const { return world_size_ - 1 - display_count_; }
 
   Rank master() const { return Rank{0}; }
   Rank displayRank(DisplayIndex display) const;
@@ -83,16 +80,16 @@ class RankLayout {
 
  private:
   int display_count_ = 1;
-  int world_size_ = 1;
+  int world_size_ = 3;
 };
 
-// Smallest multi-process job for D display ranks: master + D display ranks + one compute rank.
+// Smallest job for D display ranks: master + D display ranks + one compute rank.
 constexpr int minimumWorldSize(int display_count) {
   return display_count + 2;
 }
 
 // Throws InputError (file = the config, key "display_ranks") when a job of world_size ranks
-// cannot run this wall: it needs world_size == 1 (single process) or >= minimumWorldSize(D).
+// cannot run this wall: it needs world_size >= minimumWorldSize(D).
 void checkRankCount(const WallConfig& config, int world_size);
 
 }  // namespace tessera::wall

@@ -142,14 +142,6 @@ int TileLayout::hiddenRowsBefore(int y) const {
   return hidden_rows_before_[r] + (used ? 0 : y - y_edges_[r]);
 }
 
-SubPixelLocator::SubPixelLocator(const TileLayout& layout, int level) : layout_(&layout), level_(level) {
-  TESSERA_CHECK(level >= 1 && level <= kMaxSubPixelLevel);
-}
-
-PixelRect SubPixelLocator::subPixelRect(TileId tile) const {
-  const PixelRect& r = layout_->tileRect(tile);
-  return PixelRect{r.x * level_, r.y * level_, r.width * level_, r.height * level_};
-}
 
 PosterLayout posterLayout(const TileLayout& layout, PosterBezels bezels) {
   PosterLayout poster;

@@ -2,11 +2,11 @@
 // the assembled poster.
 //
 // The canvas is the whole wall in pixels, bezels included as hidden pixels (DESIGN.md section 3). The
-// one camera projects a particle once into canvas sub-pixel coordinates; SubPixelLocator then names
-// the tile that receives it and its index inside that tile's sub-pixel buffer, or says it is hidden
-// (bezel, hole, off-canvas) and dropped. Edges are half-open, so a sub-pixel on the line between two
-// tiles belongs to exactly one of them. Where grid tiles overlap (negative bezels) the lowest tile id
-// owns the overlap.
+// one camera projects a particle once into canvas sub-pixel coordinates; the owner of the sub-pixel's
+// pixel is the tile that receives it (compute/projection/tile_router.h), or it is hidden (bezel, hole,
+// off-canvas) and dropped. Edges are half-open, so a sub-pixel on the line between two tiles belongs
+// to exactly one of them. Where grid tiles overlap (negative bezels) the lowest tile id owns the
+// overlap.
 #pragma once
 
 #include <cmath>
@@ -19,9 +19,6 @@
 #include "wallconfig/wall_config.h"
 
 namespace tessera::wall {
-
-// Largest sub-pixel level the geometry accepts: kMaxCanvasSide * level still fits an int.
-inline constexpr int kMaxSubPixelLevel = 1024;
 
 class TileLayout {
  public:
@@ -81,53 +78,6 @@ class TileLayout {
   std::vector<TileId> cover_;            // covering tiles of each cell, ascending
   std::vector<int> hidden_cols_before_;  // per cell column + 1: hidden canvas columns before it
   std::vector<int> hidden_rows_before_;
-};
-
-// A canvas sub-pixel resolved to its tile: `index` is row-major inside the tile's sub-pixel rectangle
-// (tileRect(tile) scaled by the level), i.e. the tile buffer's sub-pixel index.
-struct TileSubPixel {
-  TileId tile;
-  int64_t index = 0;
-  friend constexpr bool operator==(const TileSubPixel&, const TileSubPixel&) = default;
-};
-
-// Maps canvas sub-pixels at one sub-pixel level L (each pixel split into L x L) to tiles. Canvas
-// sub-pixel (sx, sy) covers [sx/L, (sx+1)/L) x [sy/L, (sy+1)/L) in canvas pixels. Keeps a reference
-// to the layout, which must outlive it.
-class SubPixelLocator {
- public:
-  SubPixelLocator(const TileLayout& layout, int level);
-
-  int level() const { return level_; }
-  int64_t canvasWidth() const { return int64_t(layout_->canvasWidth()) * level_; }  // in sub-pixels
-  int64_t canvasHeight() const { return int64_t(layout_->canvasHeight()) * level_; }
-
-  // The owning tile and tile-local index of canvas sub-pixel (sx, sy); nullopt when hidden.
-  std::optional<TileSubPixel> locate(int64_t sx, int64_t sy) const {
-    if (sx < 0 || sy < 0 || sx >= canvasWidth() || sy >= canvasHeight()) return std::nullopt;
-    const int owner = layout_->ownerIndex(int(sx / level_), int(sy / level_));
-    if (owner < 0) return std::nullopt;
-    const PixelRect& r = layout_->tileRectAt(owner);
-    const int64_t lx = sx - int64_t(r.x) * level_, ly = sy - int64_t(r.y) * level_;
-    return TileSubPixel{TileId{owner}, ly * (int64_t(r.width) * level_) + lx};
-  }
-  // The same for a point in canvas pixel coordinates (the camera's px, py): the sub-pixel is
-  // (floor(px L), floor(py L)). NaN, infinite and off-canvas points are hidden.
-  std::optional<TileSubPixel> locatePoint(double px, double py) const {
-    const double fx = std::floor(px * level_), fy = std::floor(py * level_);
-    // Written so NaN fails: the comparisons are false for it.
-    if (!(fx >= 0 && fx < double(canvasWidth()) && fy >= 0 && fy < double(canvasHeight())))
-      return std::nullopt;
-    return locate(int64_t(fx), int64_t(fy));
-  }
-
-  // The tile's rectangle in canvas sub-pixels and its sub-pixel count (the size of its buffer).
-  PixelRect subPixelRect(TileId tile) const;
-  int64_t subPixelCount(TileId tile) const { return subPixelRect(tile).area(); }
-
- private:
-  const TileLayout* layout_;
-  int level_;
 };
 
 // Where one tile's pixels go in the poster: the `source` rectangle in tile-local pixels (its owned part)

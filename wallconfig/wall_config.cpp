@@ -683,19 +683,5 @@ WallConfig loadWallConfig(const std::string& path) {
   return parseWallConfig(text.str(), path);
 }
 
-WallConfig singleWindowWall(int width, int height) {
-  TESSERA_CHECK(width >= 1 && width <= kMaxCanvasSide);
-  TESSERA_CHECK(height >= 1 && height <= kMaxCanvasSide);
-  WallConfig cfg;
-  cfg.source = "<single window " + std::to_string(width) + "x" + std::to_string(height) + ">";
-  cfg.form = LayoutForm::Grid;
-  cfg.grid = GridSpec{1, 1, width, height, 0, 0};
-  cfg.canvas_width = width;
-  cfg.canvas_height = height;
-  cfg.tiles = {PixelRect{0, 0, width, height}};
-  cfg.windows.per_tile.assign(1, WindowOverride{});
-  cfg.displays = TileAssignment::contiguous(1, 1);
-  return cfg;
-}
 
 }  // namespace tessera::wall

@@ -87,7 +87,5 @@ struct WallConfig {
 WallConfig loadWallConfig(const std::string& path);
 // The same from text; `source` names it in messages.
 WallConfig parseWallConfig(std::string_view json_text, const std::string& source);
-// The wall used when no configuration is given: one windowed tile of width x height, one display rank.
-WallConfig singleWindowWall(int width, int height);
 
 }  // namespace tessera::wall

@@ -71,9 +71,3 @@ template <typename A, typename B>
 #define TESSERA_CHECK_EQ(a, b) TESSERA_CHECK_OP(a, ==, b)
 #define TESSERA_CHECK_LE(a, b) TESSERA_CHECK_OP(a, <=, b)
 #define TESSERA_CHECK_LT(a, b) TESSERA_CHECK_OP(a, <, b)
-// Debug-only checks compile away in release builds.
-#ifdef NDEBUG
-#define TESSERA_DCHECK(x) ((void)0)
-#else
-#define TESSERA_DCHECK(x) TESSERA_CHECK(x)
-#endif

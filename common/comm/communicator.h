@@ -26,10 +26,10 @@ class Communicator {
   virtual int rank() const = 0;
   virtual int size() const = 0;
 
-  // Sends a copy of `data` to `dest` with `tag` and returns at once; the implementation keeps the bytes
-  // until they are delivered. Messages from one rank to another with the same tag arrive in the order
-  // they were sent (MPI's non-overtaking rule). Sending to oneself is allowed.
-  virtual void send(int dest, int tag, std::span<const uint8_t> data) = 0;
+  // Sends `data` to `dest` with `tag` and returns at once; the communicator owns the bytes until they
+  // are delivered (move a message in: no copy is made). Messages from one rank to another with the same
+  // tag arrive in the order they were sent (MPI's non-overtaking rule). Sending to oneself is allowed.
+  virtual void send(int dest, int tag, std::vector<uint8_t> data) = 0;
 
   // Receives the next message with `tag` (from `source`, or from any rank with kAnySource). Waits at
   // most `timeout_s` seconds; returns false if nothing arrived by then.
@@ -50,6 +50,10 @@ class Communicator {
   virtual uint64_t bytesSent() const = 0;
   virtual uint64_t bytesReceived() const = 0;
 };
+
+// Receives the next message with `tag` or throws RuntimeError saying which rank waited how long for
+// what (`waiting_for`, e.g. "the swap of frame 3").
+Message receiveOrThrow(Communicator& comm, int tag, double timeout_s, const std::string& waiting_for);
 
 // Thrown by a LocalGroup communicator's blocked calls after another rank called abort().
 struct GroupAborted : std::exception {

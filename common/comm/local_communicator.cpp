@@ -79,14 +79,15 @@ class LocalCommunicator final : public Communicator {
   int rank() const override { return rank_; }
   int size() const override { return group_->size; }
 
-  void send(int dest, int tag, std::span<const uint8_t> data) override {
+  void send(int dest, int tag, std::vector<uint8_t> data) override {
     group_->throwIfAborted();
     checkRank(dest, "send to");
     checkTag(tag, "send");
     Message m;
     m.source = rank_;
     m.tag = tag;
-    m.payload.assign(data.begin(), data.end());
+    const size_t bytes = data.size();
+    m.payload = std::move(data);
     Mailbox& box = group_->mailboxes[dest];
     {
       std::lock_guard lock(box.mutex);
@@ -95,7 +96,7 @@ class LocalCommunicator final : public Communicator {
     // notify_all: the receiver may wait on a different (tag, source) than this message; with one
     // receiving thread per rank this wakes exactly that thread.
     box.arrived.notify_all();
-    bytes_sent_ += data.size();
+    bytes_sent_ += bytes;
   }
 
   bool receive(int tag, Message& out, double timeout_s, int source) override {

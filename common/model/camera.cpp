@@ -1,5 +1,6 @@
 #include "common/model/camera.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <glm/glm.hpp>
@@ -28,27 +29,62 @@ glm::dvec3 readVec3(const nlohmann::json& j, const std::string& key, const FileL
 }
 }  // namespace
 
+namespace {
+
+// Eye direction (from the centre) for azimuth about +y and elevation above the x-z plane, in radians.
+glm::dvec3 towardsEye(double az, double el) {
+  return {std::sin(az) * std::cos(el), std::sin(el), std::cos(az) * std::cos(el)};
+}
+
+// The eye distance from the centre at which every corner of the box (relative to its centre, half
+// extents h) lies inside a perspective view looking from direction (az, el) with half-angle tangents
+// tan_h, tan_v: a corner at view coordinates (x, y) and height z towards the eye needs
+// d >= z + |x| / tan_h and d >= z + |y| / tan_v. The orthographic half extents are returned too.
+double cornerFitDistance(const glm::dvec3& h, double az, double el, double tan_h, double tan_v,
+                         double& ortho_half_w, double& ortho_half_h) {
+  const glm::dvec3 to_eye = towardsEye(az, el);
+  const glm::dvec3 up = std::abs(to_eye.y) > 0.999 ? glm::dvec3(0, 0, -1) : glm::dvec3(0, 1, 0);
+  const glm::dvec3 u = glm::normalize(glm::cross(-to_eye, up)), v = glm::cross(u, -to_eye);
+  double d = 0;
+  for (int i = 0; i < 8; ++i) {
+    const glm::dvec3 p((i & 1 ? 1 : -1) * h.x, (i & 2 ? 1 : -1) * h.y, (i & 4 ? 1 : -1) * h.z);
+    const double x = std::abs(glm::dot(p, u)), y = std::abs(glm::dot(p, v)), z = glm::dot(p, to_eye);
+    d = std::max({d, z + x / tan_h, z + y / tan_v});
+    ortho_half_w = std::max(ortho_half_w, x);
+    ortho_half_h = std::max(ortho_half_h, y);
+  }
+  return d;
+}
+
+}  // namespace
+
 Camera Camera::framing(const Bounds& bounds, double aspect, double azimuth_deg, double elevation_deg,
                        double zoom, bool orthographic) {
   Camera c;
   const glm::dvec3 center = bounds.empty() ? glm::dvec3(0) : bounds.center();
-  double radius = bounds.empty() ? 1.0 : 0.5 * bounds.diagonal();
-  if (!(radius > 0)) radius = 1.0;
+  glm::dvec3 half = bounds.empty() ? glm::dvec3(0.5) : 0.5 * (bounds.hi - bounds.lo);
+  if (!(half.x + half.y + half.z > 0)) half = glm::dvec3(0.5);  // a single point: any size will do
   if (!(zoom > 0)) zoom = 1.0;
+  if (!(aspect > 0)) aspect = 1.0;
   const double az = azimuth_deg * kPi / 180.0, el = elevation_deg * kPi / 180.0;
-  // Direction from the centre to the eye: +z rotated by azimuth about +y, then raised by elevation.
-  const glm::dvec3 to_eye(std::sin(az) * std::cos(el), std::sin(el), std::cos(az) * std::cos(el));
   c.center = center;
   c.fovy_deg = 30.0;
-  // Fit the bounding sphere in the narrower of the two view angles.
-  const double half_v = 0.5 * c.fovy_deg * kPi / 180.0;
-  const double half_h = std::atan(std::tan(half_v) * aspect);
-  const double half = std::min(half_v, half_h);
-  const double dist = radius / std::sin(half) / zoom;
-  c.eye = center + to_eye * dist;
+  const double tan_v = std::tan(0.5 * c.fovy_deg * kPi / 180.0), tan_h = tan_v * aspect;
+  // Fit the box's corners to the canvas in both directions (a wide wall is filled across, not only
+  // top to bottom), at the largest distance any azimuth needs: the framing then depends on the
+  // elevation and zoom only, so an orbit keeps its distance and frame k of an orbit is exactly the
+  // one-frame framing at that azimuth.
+  constexpr int kAzimuths = 360;
+  double dist = 0, ortho_w = 0, ortho_h = 0;
+  for (int k = 0; k < kAzimuths; ++k)
+    dist = std::max(dist, cornerFitDistance(half, 2 * kPi * k / kAzimuths, el, tan_h, tan_v, ortho_w, ortho_h));
+  // A 2 % margin, so the outermost particles are not cut by the canvas edge.
+  dist *= 1.02 / zoom;
+  c.eye = center + towardsEye(az, el) * dist;
+  const glm::dvec3 to_eye = towardsEye(az, el);
   c.up = std::abs(to_eye.y) > 0.999 ? glm::dvec3(0, 0, -1) : glm::dvec3(0, 1, 0);
   c.orthographic = orthographic;
-  c.ortho_height = 2.0 * radius / zoom / std::min(1.0, aspect);
+  c.ortho_height = 2.04 * std::max(ortho_h, ortho_w / aspect) / zoom;
   return c;
 }
 

@@ -25,8 +25,9 @@ struct Camera {
   double near_dist = 0;     // near plane distance along the view axis; 0: derived from the scene
 
   // A camera that frames the bounding box: looking at its centre from direction (azimuth, elevation)
-  // in degrees (azimuth 0, elevation 0 looks along -z with +y up), at a distance that fits the
-  // bounding sphere in the view; zoom > 1 moves closer.
+  // in degrees (azimuth 0, elevation 0 looks along -z with +y up), at the distance where the box's
+  // corners fit the canvas of this aspect (width / height) in both directions from every azimuth (so
+  // the distance does not change along an orbit about +y); zoom > 1 moves closer.
   static Camera framing(const Bounds& bounds, double aspect, double azimuth_deg = 0, double elevation_deg = 0,
                         double zoom = 1, bool orthographic = false);
   // JSON: {"eye":[x,y,z], "center":[x,y,z], "up":[x,y,z], "fovy":deg} or with "orthographic": true and

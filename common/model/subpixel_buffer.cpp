@@ -4,44 +4,81 @@
 
 namespace tessera {
 
-SubpixelBuffer::SubpixelBuffer(int64_t x0, int64_t y0, int64_t width, int64_t height)
+namespace {
+constexpr size_t kBlockBytes = SubpixelBuffer::kBlock * SubpixelBuffer::kBlock * sizeof(Subpixel);
+}
+
+SubpixelBuffer::SubpixelBuffer(int64_t x0, int64_t y0, int64_t width, int64_t height, size_t* allocated_bytes)
     : x0_(x0),
       y0_(y0),
       width_(width),
       height_(height),
       blocks_x_((width + kBlock - 1) >> kBlockShift),
       blocks_y_((height + kBlock - 1) >> kBlockShift),
-      blocks_(size_t(blocks_x_ * blocks_y_)) {
+      groups_x_((blocks_x_ + kGroup - 1) >> kGroupShift),
+      groups_y_((blocks_y_ + kGroup - 1) >> kGroupShift),
+      groups_(size_t(groups_x_ * groups_y_)),
+      allocated_bytes_(allocated_bytes) {
   TESSERA_CHECK(width > 0 && height > 0);
+}
+
+SubpixelBuffer::~SubpixelBuffer() {
+  clear();
+}
+
+SubpixelBuffer::SubpixelBuffer(SubpixelBuffer&& o) noexcept
+    : x0_(o.x0_),
+      y0_(o.y0_),
+      width_(o.width_),
+      height_(o.height_),
+      blocks_x_(o.blocks_x_),
+      blocks_y_(o.blocks_y_),
+      groups_x_(o.groups_x_),
+      groups_y_(o.groups_y_),
+      groups_(std::move(o.groups_)),
+      allocated_(o.allocated_),
+      allocated_groups_(o.allocated_groups_),
+      allocated_bytes_(o.allocated_bytes_) {
+  o.groups_ = std::vector<std::unique_ptr<Group>>(groups_.size());
+  o.allocated_ = o.allocated_groups_ = 0;
+}
+
+void SubpixelBuffer::allocateGroup(std::unique_ptr<Group>& g) {
+  g = std::make_unique<Group>();
+  ++allocated_groups_;
+  if (allocated_bytes_) *allocated_bytes_ += sizeof(Group);
 }
 
 void SubpixelBuffer::allocate(std::unique_ptr<Subpixel[]>& b) {
   b = std::make_unique_for_overwrite<Subpixel[]>(kBlock * kBlock);  // no zeroing: filled just below
   for (int i = 0; i < kBlock * kBlock; ++i) b[i] = Subpixel{kEmpty, 0};
   ++allocated_;
+  if (allocated_bytes_) *allocated_bytes_ += kBlockBytes;
 }
 
 void SubpixelBuffer::mergeFrom(const SubpixelBuffer& other) {
   TESSERA_CHECK(other.x0_ == x0_ && other.y0_ == y0_ && other.width_ == width_ && other.height_ == height_);
-  for (size_t i = 0; i < blocks_.size(); ++i) {
-    const Subpixel* src = other.blocks_[i].get();
-    if (!src) continue;
-    if (!blocks_[i]) allocate(blocks_[i]);
-    Subpixel* dst = blocks_[i].get();
-    for (int j = 0; j < kBlock * kBlock; ++j)
-      if (closer(src[j], dst[j])) dst[j] = src[j];
+  for (size_t gi = 0; gi < other.groups_.size(); ++gi) {
+    const Group* src_group = other.groups_[gi].get();
+    if (!src_group) continue;
+    if (!groups_[gi]) allocateGroup(groups_[gi]);
+    Group& dst_group = *groups_[gi];
+    for (int k = 0; k < kGroup * kGroup; ++k) {
+      const Subpixel* src = src_group->blocks[k].get();
+      if (!src) continue;
+      if (!dst_group.blocks[k]) allocate(dst_group.blocks[k]);
+      Subpixel* dst = dst_group.blocks[k].get();
+      for (int j = 0; j < kBlock * kBlock; ++j)
+        if (closer(src[j], dst[j])) dst[j] = src[j];
+    }
   }
 }
 
-Subpixel SubpixelBuffer::at(int64_t x, int64_t y) const {
-  const Subpixel* b = blocks_[size_t((y >> kBlockShift) * blocks_x_ + (x >> kBlockShift))].get();
-  if (!b) return {kEmpty, 0};
-  return b[((y & (kBlock - 1)) << kBlockShift) | (x & (kBlock - 1))];
-}
-
 void SubpixelBuffer::clear() {
-  for (auto& b : blocks_) b.reset();
-  allocated_ = 0;
+  if (allocated_groups_ == 0) return;
+  for (auto& g : groups_) g.reset();
+  if (allocated_bytes_) *allocated_bytes_ -= allocated_ * kBlockBytes + allocated_groups_ * sizeof(Group);
+  allocated_ = allocated_groups_ = 0;
 }
 
 uint64_t SubpixelBuffer::activeCount() const {
@@ -51,7 +88,7 @@ uint64_t SubpixelBuffer::activeCount() const {
 }
 
 size_t SubpixelBuffer::memoryBytes() const {
-  return blocks_.size() * sizeof(blocks_[0]) + allocated_ * kBlock * kBlock * sizeof(Subpixel);
+  return groups_.size() * sizeof(groups_[0]) + allocated_groups_ * sizeof(Group) + allocated_ * kBlockBytes;
 }
 
 }  // namespace tessera

@@ -28,9 +28,20 @@ class SubpixelBuffer {
   static constexpr int kBlockShift = 5;
   static constexpr int kBlock = 1 << kBlockShift;  // block side in sub-pixels
   static constexpr float kEmpty = __builtin_inff();
+  // Blocks are found through a two-level directory: a dense grid of groups of 16 x 16 blocks, each
+  // group's table of block pointers allocated with its first block. A 4096^2 tile at L = 16 then costs
+  // 128 KiB of directory, not 32 MiB, and memory still follows the covered area.
+  static constexpr int kGroupShift = 4;
+  static constexpr int kGroup = 1 << kGroupShift;  // group side in blocks
 
-  // The rectangle [x0, x0 + width) x [y0, y0 + height) of canvas sub-pixel coordinates.
-  SubpixelBuffer(int64_t x0, int64_t y0, int64_t width, int64_t height);
+  // The rectangle [x0, x0 + width) x [y0, y0 + height) of canvas sub-pixel coordinates. If
+  // `allocated_bytes` is given, the bytes of blocks and groups this buffer allocates are added to it
+  // and subtracted when they are released (a running total over several buffers).
+  SubpixelBuffer(int64_t x0, int64_t y0, int64_t width, int64_t height, size_t* allocated_bytes = nullptr);
+  ~SubpixelBuffer();
+  SubpixelBuffer(SubpixelBuffer&& other) noexcept;
+  SubpixelBuffer& operator=(SubpixelBuffer&&) = delete;
+  SubpixelBuffer(const SubpixelBuffer&) = delete;
 
   int64_t x0() const { return x0_; }
   int64_t y0() const { return y0_; }
@@ -66,39 +77,58 @@ class SubpixelBuffer {
   // Keeps the closer of this and `other` at every sub-pixel (same rectangle required).
   void mergeFrom(const SubpixelBuffer& other);
   // The sub-pixel at local coordinates (x, y); depth kEmpty if nothing landed there.
-  Subpixel at(int64_t x, int64_t y) const;
-  // Calls f(local_x, local_y, const Subpixel&) for every active sub-pixel, block by block in
-  // row-major block order and row-major order inside a block (a deterministic order).
+  Subpixel at(int64_t x, int64_t y) const {
+    const Subpixel* b = block(x >> kBlockShift, y >> kBlockShift);
+    if (!b) return {kEmpty, 0};
+    return b[((y & (kBlock - 1)) << kBlockShift) | (x & (kBlock - 1))];
+  }
+  // Calls f(local_x, local_y, const Subpixel&) for every active sub-pixel, visiting only allocated
+  // blocks: groups in row-major order, their blocks in row-major order, the sub-pixels of a block in
+  // row-major order (a deterministic order).
   template <class F>
   void forEachActive(F&& f) const {
-    for (int64_t by = 0; by < blocks_y_; ++by)
-      for (int64_t bx = 0; bx < blocks_x_; ++bx) {
-        const Subpixel* b = blocks_[size_t(by * blocks_x_ + bx)].get();
+    for (int64_t gi = 0; gi < int64_t(groups_.size()); ++gi) {
+      const Group* g = groups_[size_t(gi)].get();
+      if (!g) continue;
+      const int64_t gx = gi % groups_x_, gy = gi / groups_x_;
+      for (int k = 0; k < kGroup * kGroup; ++k) {
+        const Subpixel* b = g->blocks[k].get();
         if (!b) continue;
+        const int64_t bx = (gx << kGroupShift) + (k & (kGroup - 1)), by = (gy << kGroupShift) + (k >> kGroupShift);
         for (int i = 0; i < kBlock * kBlock; ++i) {
           if (b[i].depth == kEmpty) continue;
           f(bx * kBlock + (i & (kBlock - 1)), by * kBlock + (i >> kBlockShift), b[i]);
         }
       }
+    }
   }
   // Calls f(local_x, local_y, const Subpixel&) for every active sub-pixel in row-major order of the
   // whole rectangle (index y * width + x increasing), the order the run-length encoder needs. Only
   // allocated blocks are visited: per row of blocks, the allocated ones are listed once, so an empty
-  // region costs one pointer test per block, not one per sub-pixel.
+  // region costs one pointer test per group or block, not one per sub-pixel.
   template <class F>
   void forEachActiveRowMajor(F&& f) const {
-    std::vector<int64_t> allocated_bx;
-    allocated_bx.reserve(size_t(blocks_x_));
+    std::vector<const Subpixel*> row_blocks;
+    std::vector<int64_t> row_bx;
     for (int64_t by = 0; by < blocks_y_; ++by) {
-      allocated_bx.clear();
-      for (int64_t bx = 0; bx < blocks_x_; ++bx)
-        if (blocks_[size_t(by * blocks_x_ + bx)]) allocated_bx.push_back(bx);
-      if (allocated_bx.empty()) continue;
+      row_blocks.clear();
+      row_bx.clear();
+      const int64_t gy = by >> kGroupShift;
+      for (int64_t gx = 0; gx < groups_x_; ++gx) {
+        const Group* g = groups_[size_t(gy * groups_x_ + gx)].get();
+        if (!g) continue;
+        for (int i = 0; i < kGroup; ++i) {
+          const Subpixel* b = g->blocks[((by & (kGroup - 1)) << kGroupShift) | i].get();
+          if (b) row_blocks.push_back(b), row_bx.push_back((gx << kGroupShift) + i);
+        }
+      }
+      if (row_blocks.empty()) continue;
       const int64_t rows = std::min<int64_t>(kBlock, height_ - by * kBlock);
       for (int64_t ry = 0; ry < rows; ++ry) {
         const int64_t y = by * kBlock + ry;
-        for (const int64_t bx : allocated_bx) {
-          const Subpixel* row = blocks_[size_t(by * blocks_x_ + bx)].get() + (ry << kBlockShift);
+        for (size_t k = 0; k < row_blocks.size(); ++k) {
+          const Subpixel* row = row_blocks[k] + (ry << kBlockShift);
+          const int64_t bx = row_bx[k];
           const int64_t cols = std::min<int64_t>(kBlock, width_ - bx * kBlock);
           for (int64_t rx = 0; rx < cols; ++rx)
             if (row[rx].depth != kEmpty) f(bx * kBlock + rx, y, row[rx]);
@@ -109,19 +139,32 @@ class SubpixelBuffer {
   void clear();  // releases all blocks
   uint64_t activeCount() const;
   size_t allocatedBlocks() const { return allocated_; }
+  // Bytes held: the directory, the groups' tables and the blocks.
   size_t memoryBytes() const;
 
  private:
+  struct Group {
+    std::unique_ptr<Subpixel[]> blocks[kGroup * kGroup];
+  };
+  const Subpixel* block(int64_t bx, int64_t by) const {
+    const Group* g = groups_[size_t((by >> kGroupShift) * groups_x_ + (bx >> kGroupShift))].get();
+    return g ? g->blocks[((by & (kGroup - 1)) << kGroupShift) | (bx & (kGroup - 1))].get() : nullptr;
+  }
   Subpixel* blockFor(int64_t x, int64_t y) {
-    auto& b = blocks_[size_t((y >> kBlockShift) * blocks_x_ + (x >> kBlockShift))];
+    const int64_t bx = x >> kBlockShift, by = y >> kBlockShift;
+    auto& g = groups_[size_t((by >> kGroupShift) * groups_x_ + (bx >> kGroupShift))];
+    if (!g) allocateGroup(g);
+    auto& b = g->blocks[((by & (kGroup - 1)) << kGroupShift) | (bx & (kGroup - 1))];
     if (!b) allocate(b);
     return b.get();
   }
+  void allocateGroup(std::unique_ptr<Group>& g);
   void allocate(std::unique_ptr<Subpixel[]>& b);
 
-  int64_t x0_, y0_, width_, height_, blocks_x_, blocks_y_;
-  std::vector<std::unique_ptr<Subpixel[]>> blocks_;
-  size_t allocated_ = 0;
+  int64_t x0_, y0_, width_, height_, blocks_x_, blocks_y_, groups_x_, groups_y_;
+  std::vector<std::unique_ptr<Group>> groups_;
+  size_t allocated_ = 0, allocated_groups_ = 0;
+  size_t* allocated_bytes_ = nullptr;
 };
 
 }  // namespace tessera

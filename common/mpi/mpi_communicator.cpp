@@ -205,7 +205,7 @@ int MpiCommunicator::size() const {
   return state_->size;
 }
 
-void MpiCommunicator::send(int dest, int tag, std::span<const uint8_t> data) {
+void MpiCommunicator::send(int dest, int tag, std::vector<uint8_t> data) {
   State& s = *state_;
   s.checkTag(tag, "send");
   s.reapSends();
@@ -214,15 +214,14 @@ void MpiCommunicator::send(int dest, int tag, std::span<const uint8_t> data) {
                        std::to_string(dest) + " exceeds MPI's limit of " + std::to_string(INT_MAX) +
                        " bytes per message; split the payload");
   }
-  std::vector<uint8_t> copy(data.begin(), data.end());
   MPI_Request request = MPI_REQUEST_NULL;
-  const int count = static_cast<int>(copy.size());
-  TESSERA_MPI(MPI_Isend(copy.data(), count, MPI_BYTE, dest, tag, s.comm, &request),
+  const int count = static_cast<int>(data.size());
+  TESSERA_MPI(MPI_Isend(data.data(), count, MPI_BYTE, dest, tag, s.comm, &request),
               "send of " + std::to_string(count) + " bytes to rank " + std::to_string(dest) + " with tag " +
                   std::to_string(tag));
   s.requests.push_back(request);
-  s.buffers.push_back(std::move(copy));
-  s.bytes_sent += data.size();
+  s.buffers.push_back(std::move(data));
+  s.bytes_sent += uint64_t(count);
 }
 
 bool MpiCommunicator::receive(int tag, Message& out, double timeout_s, int source) {

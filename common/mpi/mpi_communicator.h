@@ -43,7 +43,7 @@ class MpiCommunicator final : public Communicator {
 
   int rank() const override;
   int size() const override;
-  void send(int dest, int tag, std::span<const uint8_t> data) override;
+  void send(int dest, int tag, std::vector<uint8_t> data) override;
   bool receive(int tag, Message& out, double timeout_s, int source = kAnySource) override;
   void broadcast(std::vector<uint8_t>& data, int root) override;
   void barrier() override;

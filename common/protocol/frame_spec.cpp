@@ -6,6 +6,7 @@
 #include <string>
 
 #include "common/base/error.h"
+#include "common/protocol/message_kind.h"
 #include "common/protocol/wire.h"
 
 namespace tessera {
@@ -63,6 +64,7 @@ std::vector<uint8_t> encodeFrameSpec(const FrameSpec& spec) {
   TESSERA_CHECK_LE(1, spec.level);
   TESSERA_CHECK_LE(1, spec.repetitions);
   WireWriter w;
+  w.u8(uint8_t(MessageKind::FrameSpec));
   w.u64(spec.frame_id);
   w.u8(spec.quit ? 1 : 0);
 
@@ -98,11 +100,13 @@ std::vector<uint8_t> encodeFrameSpec(const FrameSpec& spec) {
   w.u64(spec.seed);
   w.f64(spec.dt);
   putVec(w, spec.background);
+  w.str(spec.tiles_dir);
   return w.take();
 }
 
 FrameSpec decodeFrameSpec(std::span<const uint8_t> bytes) {
   WireReader r(bytes, kWhat);
+  readKind(r, MessageKind::FrameSpec);
   FrameSpec spec;
   spec.frame_id = r.u64();
   spec.quit = getBool(r, "quit flag");
@@ -140,8 +144,20 @@ FrameSpec decodeFrameSpec(std::span<const uint8_t> bytes) {
   spec.seed = r.u64();
   spec.dt = r.f64();
   spec.background = getVec(r);
+  spec.tiles_dir = r.str();
   r.expectEnd();
   return spec;
+}
+
+void sendFrameSpec(Communicator& comm, const FrameSpec& spec) {
+  const std::vector<uint8_t> bytes = encodeFrameSpec(spec);
+  for (int r = 0; r < comm.size(); ++r)
+    if (r != comm.rank()) comm.send(r, kTagFrame, bytes);
+}
+
+FrameSpec receiveFrameSpec(Communicator& comm, double timeout_s) {
+  const Message m = receiveOrThrow(comm, kTagFrame, timeout_s, "the next frame spec from the master");
+  return decodeFrameSpec(m.payload);
 }
 
 }  // namespace tessera

@@ -1,5 +1,6 @@
-// What the master broadcasts at the start of every frame (docs/PROTOCOL.md): everything a compute rank
-// needs to generate and project the frame's particles, and a display rank to resolve it.
+// What the master sends every other rank at the start of every frame (docs/PROTOCOL.md): everything a
+// compute rank needs to generate and project the frame's particles, and a display rank to resolve and
+// present it.
 #pragma once
 
 #include <cstdint>
@@ -9,6 +10,7 @@
 
 #include <glm/vec3.hpp>
 
+#include "common/comm/communicator.h"
 #include "common/model/camera.h"
 #include "common/model/transfer_function.h"
 
@@ -25,10 +27,16 @@ struct FrameSpec {
   uint64_t seed = 1;
   double dt = 1;
   glm::dvec3 background{0, 0, 0};
+  std::string tiles_dir;  // display ranks write their tile PNGs here (empty: none)
 };
 
 std::vector<uint8_t> encodeFrameSpec(const FrameSpec& spec);
-// Throws RuntimeError for a malformed message.
+// Throws RuntimeError for a malformed message (the kind byte, sizes, counts, values).
 FrameSpec decodeFrameSpec(std::span<const uint8_t> bytes);
+
+// The master sends each frame spec to every other rank on kTagFrame, in frame order.
+void sendFrameSpec(Communicator& comm, const FrameSpec& spec);
+// The next frame spec from the master; throws RuntimeError if none comes within timeout_s.
+FrameSpec receiveFrameSpec(Communicator& comm, double timeout_s);
 
 }  // namespace tessera

@@ -2,8 +2,7 @@
 //
 // Tile runs and end-of-repetition markers share one tag (kTagTileData) because MPI keeps messages in
 // order only per (source, tag): a compute rank's EndOfRepetition(r) must arrive after all its runs of
-// repetition r. The kind byte tells them apart. The frame spec is broadcast, not sent on a tag, and has
-// no kind byte.
+// repetition r. The kind byte tells them apart.
 #pragma once
 
 #include <cstdint>
@@ -24,9 +23,10 @@ enum class MessageKind : uint8_t {
   PosterRows = 6,       // display -> master, kTagToMaster
   FrameStats = 7,       // every rank -> master, kTagToMaster
   DataSummary = 8,      // compute -> master, kTagToMaster, once after loading
+  FrameSpec = 9,        // master -> every other rank, kTagFrame, once per frame (and the quit)
 };
 
-inline constexpr int kTagTileData = 1, kTagToMaster = 2, kTagToDisplay = 3;
+inline constexpr int kTagTileData = 1, kTagToMaster = 2, kTagToDisplay = 3, kTagFrame = 4;
 
 // Human-readable name used in error messages ("tile runs", "end-of-repetition", ...).
 constexpr const char* messageKindName(MessageKind kind) {
@@ -47,12 +47,14 @@ constexpr const char* messageKindName(MessageKind kind) {
       return "frame-stats";
     case MessageKind::DataSummary:
       return "data-summary";
+    case MessageKind::FrameSpec:
+      return "frame spec";
   }
   return "unknown";
 }
 
 constexpr bool isMessageKind(uint8_t byte) {
-  return byte >= uint8_t(MessageKind::TileRuns) && byte <= uint8_t(MessageKind::DataSummary);
+  return byte >= uint8_t(MessageKind::TileRuns) && byte <= uint8_t(MessageKind::FrameSpec);
 }
 
 // The kind of a received message, for dispatching on a tag that carries several kinds. Throws
@@ -61,7 +63,7 @@ inline MessageKind peekMessageKind(std::span<const uint8_t> message) {
   if (message.empty()) throw RuntimeError("malformed message: empty, expected at least the kind byte");
   if (!isMessageKind(message[0]))
     throw RuntimeError("malformed message: unknown kind byte " + std::to_string(message[0]) +
-                       ", expected 1 to 8");
+                       ", expected 1 to 9");
   return MessageKind(message[0]);
 }
 

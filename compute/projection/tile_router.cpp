@@ -2,10 +2,10 @@
 
 namespace tessera {
 
-SubpixelBuffer makeTileBuffer(const wall::TileLayout& layout, int tile, int level) {
+SubpixelBuffer makeTileBuffer(const wall::TileLayout& layout, int tile, int level, size_t* allocated_bytes) {
   const wall::PixelRect& r = layout.tileRectAt(tile);
   return SubpixelBuffer(int64_t(r.x) * level, int64_t(r.y) * level, int64_t(r.width) * level,
-                        int64_t(r.height) * level);
+                        int64_t(r.height) * level, allocated_bytes);
 }
 
 TileRouter::TileRouter(const View& view, int level, const TransferFunction& tf,
@@ -18,15 +18,10 @@ TileRouter::TileRouter(const View& view, int level, const TransferFunction& tf,
       canvas_h_(int64_t(layout.canvasHeight()) * level),
       buffers_(size_t(layout.tileCount())) {}
 
-std::unique_ptr<SubpixelBuffer> TileRouter::makeBuffer(int tile) const {
-  return std::make_unique<SubpixelBuffer>(makeTileBuffer(layout_, tile, level_));
-}
-
-size_t TileRouter::memoryBytes() const {
-  size_t n = 0;
-  for (const auto& b : buffers_)
-    if (b) n += b->memoryBytes();
-  return n;
+std::unique_ptr<SubpixelBuffer> TileRouter::makeBuffer(int tile) {
+  auto b = std::make_unique<SubpixelBuffer>(makeTileBuffer(layout_, tile, level_, &bytes_));
+  bytes_ += b->memoryBytes();  // the directory; blocks and groups are counted as they come
+  return b;
 }
 
 }  // namespace tessera

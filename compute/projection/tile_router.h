@@ -21,6 +21,9 @@ namespace tessera {
 class TileRouter {
  public:
   TileRouter(const View& view, int level, const TransferFunction& tf, const wall::TileLayout& layout);
+  // The tile buffers count their bytes into this router: it stays where it was made.
+  TileRouter(const TileRouter&) = delete;
+  TileRouter& operator=(const TileRouter&) = delete;
 
   void route(const Particle& p) {
     ProjectedParticle q;
@@ -36,8 +39,8 @@ class TileRouter {
       bufferFor(t.value).splat(q.sx, q.sy, q.depth, q.rgb);
   }
 
-  // Bytes held by the tile buffers now.
-  size_t memoryBytes() const;
+  // Bytes the tile buffers hold now (a running total, no scan).
+  size_t memoryBytes() const { return bytes_; }
   // Calls f(tile, const SubpixelBuffer&) for every tile buffer holding sub-pixels, then clears them.
   template <class F>
   void drain(F&& f) {
@@ -47,6 +50,9 @@ class TileRouter {
       buffers_[t]->clear();
     }
   }
+  // Tile t's buffer, or null if no particle ever landed in it.
+  SubpixelBuffer* tileBuffer(int tile) { return buffers_[size_t(tile)].get(); }
+  int tileCount() const { return int(buffers_.size()); }
   int level() const { return level_; }
 
  private:
@@ -55,17 +61,19 @@ class TileRouter {
     if (!b) b = makeBuffer(tile);
     return *b;
   }
-  std::unique_ptr<SubpixelBuffer> makeBuffer(int tile) const;
+  std::unique_ptr<SubpixelBuffer> makeBuffer(int tile);
 
   Projector projector_;
   int level_;
   const wall::TileLayout& layout_;
   bool overlaps_;
   int64_t canvas_w_, canvas_h_;
+  size_t bytes_ = 0;  // declared before buffers_: the buffers subtract from it when destroyed
   std::vector<std::unique_ptr<SubpixelBuffer>> buffers_;
 };
 
 // The sub-pixel rectangle of a tile at level L (what its buffers cover, on both sides of the wire).
-SubpixelBuffer makeTileBuffer(const wall::TileLayout& layout, int tile, int level);
+SubpixelBuffer makeTileBuffer(const wall::TileLayout& layout, int tile, int level,
+                              size_t* allocated_bytes = nullptr);
 
 }  // namespace tessera

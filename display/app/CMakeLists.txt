@@ -2,7 +2,8 @@
 # commands share, so tests can link it.
 add_library(tessera_cli STATIC
   args.cpp
-  scene_setup.cpp
+  frame_options.cpp
+  scene_options.cpp
   wall_render.cpp
 )
 target_link_libraries(tessera_cli PUBLIC tessera_display tessera_window tessera_mpi PRIVATE tessera_warnings)

@@ -76,6 +76,10 @@ bool Args::parse(int argc, char** argv, int first) {
   return true;
 }
 
+bool Args::declared(const std::string& name) const {
+  return options_.count(name) > 0;
+}
+
 bool Args::has(const std::string& name) const {
   return values_.count(name) != 0;
 }

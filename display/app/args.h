@@ -28,6 +28,7 @@ class Args {
   bool parse(int argc, char** argv, int first);
 
   bool has(const std::string& name) const;         // given on the command line (or flag set)
+  bool declared(const std::string& name) const;    // the command has this option
   std::string get(const std::string& name) const;  // value, or the declared default
   std::vector<std::string> getAll(const std::string& name) const;
   double getDouble(const std::string& name) const;

@@ -1,77 +1,87 @@
-// `tessera render`: particle-based volume rendering of a dataset to a PNG, all roles in one process.
-#include <chrono>
+// `tessera render`: particle-based volume rendering of a dataset to PNGs, in one process, or through the
+// distributed wall pipeline with --wall (wall_render.cpp).
 #include <cstdio>
 
 #include "common/base/error.h"
+#include "common/base/timing.h"
 #include "common/model/image.h"
+#include "common/scene/scene.h"
 #include "display/app/args.h"
 #include "display/app/commands.h"
-#include "display/app/scene_setup.h"
+#include "display/app/frame_options.h"
+#include "display/app/scene_options.h"
 #include "display/app/wall_render.h"
+#include "display/frame_source.h"
 #include "display/local_renderer.h"
-#include "display/compositing/pixel_accumulator.h"
 
 namespace tessera::cli {
 
+namespace {
+
+void printSummary(const std::string& path, int w, int h, const Scene& scene, const PbvrResult& r, double load_s) {
+  const GenerationStats& s = r.stats;
+  std::printf("wrote %s (%dx%d, L=%d, R=%d)\n", path.c_str(), w, h, scene.level, scene.repetitions);
+  std::printf("cells %llu: empty %llu, culled %llu, invalid %llu, non-finite %llu\n", (unsigned long long)s.cells,
+              (unsigned long long)s.cells_empty, (unsigned long long)s.cells_culled,
+              (unsigned long long)s.cells_invalid, (unsigned long long)s.cells_nonfinite);
+  std::printf("particles %llu (expected per repetition %.0f), given up %llu\n", (unsigned long long)s.particles,
+              s.expected_particles, (unsigned long long)s.particles_given_up);
+  std::printf("time: load %.3f s, generate+project %.3f s (%.1f M particles/s), resolve %.3f s\n", load_s,
+              r.seconds_generate_project, double(s.particles) / std::max(1e-9, r.seconds_generate_project) * 1e-6,
+              r.seconds_resolve);
+}
+
+}  // namespace
+
 int runRender(int argc, char** argv) {
-  Args args(
-      "render",
-      "tessera render --data PATH [--field NAME] [--tf TF] [--size WxH] [--level L] [--repeat R] --out FILE",
-      "Renders the dataset with particle-based volume rendering (PBVR): each cell emits opaque particles "
-      "whose\n"
-      "density follows the transfer function; L x L sub-pixels per pixel and R repetitions are averaged.");
-  addSceneOptions(args);
-  args.option("level", "L", "sub-pixel level: L x L sub-pixels per pixel, particle radius l/(2L)", "1")
-      .option("repeat", "R", "repetitions (independent particle sets averaged)", "1")
-      .option("seed", "N", "random seed (the same seed gives the same image, bit for bit)", "1")
-      .option("threads", "N", "worker threads (0: one per core)", "0")
+  Args args("render",
+            "tessera render --data PATH [--field NAME] [--tf TF] [--size WxH] [--level L] [--repeat R] --out FILE\n"
+            "       tessera render --wall FILE --data PATH ... [--poster FILE] [--tiles-dir DIR] [--stats FILE]",
+            "Renders the dataset with particle-based volume rendering (PBVR): each cell emits opaque particles "
+            "whose\n"
+            "density follows the transfer function; L x L sub-pixels per pixel and R repetitions are averaged.\n"
+            "With --wall the distributed pipeline renders the wall's canvas (under mpirun, or as threads of one "
+            "process).");
+  addSceneOptions(args, true);
+  args.option("size", "WxH", "image size in pixels (without --wall)", "512x512")
+      .option("out", "FILE", "output PNG (without --wall); with --frames N > 1 a pattern such as out/f%04d.png",
+              "out.png")
+      .option("threads", "N", "worker threads per process or compute rank (0: one per core)", "0")
       .flag("quiet", "print nothing but errors");
+  addFrameOptions(args);
   addWallOptions(args);
   if (!args.parse(argc, argv, 2)) return 0;
-  const long long level = args.getInt("level"), repeat = args.getInt("repeat"),
-                  threads = args.getInt("threads");
-  if (level < 1 || level > 64)
-    throw InputError("option '--level' expects an integer in [1, 64], found " + args.get("level"));
-  if (repeat < 1 || repeat > 1000000)
-    throw InputError("option '--repeat' expects an integer in [1, 1000000], found " + args.get("repeat"));
-  if (threads < 0)
-    throw InputError("option '--threads' expects an integer >= 0, found " + args.get("threads"));
-  if (uint64_t(level * level) * uint64_t(repeat) > PixelAccumulator::kMaxSamplesPerPixel)
-    throw InputError("--level " + args.get("level") + " with --repeat " + args.get("repeat") + " averages " +
-                     std::to_string(level * level * repeat) + " samples per pixel; at most " +
-                     std::to_string(PixelAccumulator::kMaxSamplesPerPixel) + " are supported");
   if (args.has("wall")) return runWallRender(args, argc, argv);
-  for (const char* wall_only : {"poster", "tiles-dir", "stats", "map"})
+  for (const char* wall_only : {"poster", "tiles-dir", "stats", "map", "ranks", "windows", "hold", "timeout"})
     if (args.has(wall_only))
       throw InputError(std::string("option '--") + wall_only + "' needs '--wall' (a wall configuration)");
 
-  const auto t0 = std::chrono::steady_clock::now();
-  Scene scene = loadScene(args);
-  const double load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const SceneRequest request = validateScene(sceneOptions(args));
+  const FrameOptions frames = frameOptions(args, request);
+  const std::string out = outputPattern(args, "out", frames.frames, false);
+  const long long threads = args.getInt("threads");
+  if (threads < 0) throw InputError("option '--threads' expects an integer >= 0, found " + args.get("threads"));
+  const auto [w, h] = args.getSize("size");
 
-  const View view(scene.camera, scene.width, scene.height, scene.bounds);
-  PbvrOptions opt;
-  opt.level = int(level);
-  opt.repetitions = int(repeat);
-  opt.seed = uint64_t(args.getInt("seed"));
-  opt.dt = scene.dt;
-  opt.threads = int(threads);
-  const PbvrResult r = renderPbvr(scene.parts, scene.tf, view, scene.background, opt);
-  writePng(args.get("out"), r.image);
-  if (!args.has("quiet")) {
-    const auto& s = r.stats;
-    std::printf("wrote %s (%dx%d, L=%d, R=%d)\n", args.get("out").c_str(), scene.width, scene.height,
-                opt.level, opt.repetitions);
-    std::printf("cells %llu: empty %llu, culled %llu, invalid %llu, non-finite %llu\n",
-                (unsigned long long)s.cells, (unsigned long long)s.cells_empty,
-                (unsigned long long)s.cells_culled, (unsigned long long)s.cells_invalid,
-                (unsigned long long)s.cells_nonfinite);
-    std::printf("particles %llu (expected per repetition %.0f), given up %llu\n",
-                (unsigned long long)s.particles, s.expected_particles,
-                (unsigned long long)s.particles_given_up);
-    std::printf("time: load %.3f s, generate+project %.3f s (%.1f M particles/s), resolve %.3f s\n", load_s,
-                r.seconds_generate_project, s.particles / std::max(1e-9, r.seconds_generate_project) * 1e-6,
-                r.seconds_resolve);
+  const auto t0 = Clock::now();
+  const std::vector<Partition> parts = loadPartitions(request);
+  const DataExtent extent = extentOf(parts);
+  const double load_s = secondsSince(t0);
+  for (int k = 0; k < frames.frames; ++k) {
+    Framing framing = request.framing;
+    framing.azimuth_deg = orbitAzimuth(framing.azimuth_deg, k, frames.frames, frames.orbit_deg);
+    const Scene scene = resolveScene(request, extent, w, h, glm::dvec3(0), framing);
+    const View view(scene.camera, w, h, extent.bounds);
+    PbvrOptions opt;
+    opt.level = scene.level;
+    opt.repetitions = scene.repetitions;
+    opt.seed = scene.seed;
+    opt.dt = scene.dt;
+    opt.threads = int(threads);
+    const PbvrResult r = renderPbvr(parts, scene.tf, view, scene.background, opt);
+    const std::string path = framePath(out, uint64_t(k));
+    writePng(path, r.image);
+    if (!args.has("quiet")) printSummary(path, w, h, scene, r, k == 0 ? load_s : 0.0);
   }
   return 0;
 }

@@ -1,6 +1,7 @@
 // The tessera command-line front end: dispatches to a command and converts exceptions to exit codes
 // (the one place where that happens).
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <string>
@@ -9,6 +10,13 @@
 #include "display/app/commands.h"
 
 namespace {
+
+// Under mpirun every rank parses the same command line: an error in it is printed by rank 0 only.
+bool quietRank() {
+  for (const char* var : {"OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK"})
+    if (const char* v = std::getenv(var)) return std::strcmp(v, "0") != 0;
+  return false;
+}
 
 struct Command {
   const char* name;
@@ -42,7 +50,7 @@ int main(int argc, char** argv) {
     try {
       return c.run(argc, argv);
     } catch (const tessera::InputError& e) {
-      std::fprintf(stderr, "tessera: error: %s\n", e.what());
+      if (!quietRank()) std::fprintf(stderr, "tessera: error: %s\n", e.what());
       return tessera::kExitInputError;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "tessera: error: %s\n", e.what());

@@ -2,8 +2,6 @@
 
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -12,8 +10,10 @@
 #include "common/base/error.h"
 #include "common/base/json_input.h"
 #include "common/mpi/mpi_communicator.h"
-#include "display/app/scene_setup.h"
+#include "display/app/frame_options.h"
+#include "display/app/scene_options.h"
 #include "common/comm/local_job.h"
+#include "display/frame_source.h"
 #include "display/wall_job.h"
 #include "display/presenters/window/window_presenter.h"
 #include "wallconfig/rank_assignment.h"
@@ -28,6 +28,7 @@ bool underMpiLauncher() {
 }
 
 const char* roleName(const wall::RankLayout& ranks, int rank) {
+  if (rank < 0 || rank >= ranks.worldSize()) return "unknown";
   const wall::RankRoles r = ranks.rolesOf(wall::Rank{rank});
   return r.master ? "master" : r.display() ? "display" : "compute";
 }
@@ -66,14 +67,17 @@ void addWallOptions(Args& args) {
   args.option("wall", "FILE",
               "wall configuration (JSON, docs/WALLCONFIG.md): render through the distributed pipeline")
       .option("poster", "FILE",
-              "with --wall: the assembled poster PNG of the whole canvas (written in strips)")
-      .option("tiles-dir", "DIR", "with --wall: one PNG per tile (tile_000.png, ...)")
+              "with --wall: the assembled poster PNG of the whole canvas (written in strips); with --frames "
+              "N > 1 a pattern such as out/p%04d.png")
+      .option("tiles-dir", "DIR",
+              "with --wall: one PNG per tile (tile_000.png, ...); with --frames N > 1 in DIR/0000/, DIR/0001/, ...")
       .option("stats", "FILE", "with --wall: per-frame, per-rank statistics CSV")
       .option("timeout", "S",
               "with --wall: longest wait for any message before the job gives up (raise it for frames whose "
               "repetitions take longer)",
               "1800")
-      .option("ranks", "N", "with --wall in one process: compute threads (0: one per core)", "0")
+      .option("ranks", "N", "with --wall in one process: compute ranks (threads of the process; 0: one per core)",
+              "0")
       .option("map", "FILE",
               "with --wall: explicit partition-to-compute-rank table {\"ranks\": [[0, 3], [1, 2]]}")
       .option("windows", "auto|on|off",
@@ -81,7 +85,7 @@ void addWallOptions(Args& args) {
               "has windows)",
               "auto")
       .option("hold", "S",
-              "with --wall and windows: keep the windows up S seconds after the frame (Escape closes)", "0");
+              "with --wall and windows: keep the windows up S seconds after the last frame (Escape closes)", "0");
 }
 
 int runWallRender(const Args& args, int argc, char** argv) {
@@ -90,42 +94,26 @@ int runWallRender(const Args& args, int argc, char** argv) {
   const int rank = session ? session->worldRank() : 0;
   const int world = session ? session->worldSize() : 0;
 
-  // Set-up that every rank does alike: an error here is the same everywhere, so rank 0 reports it.
+  // Set-up that every rank does alike (the scene rules read only the first file's header): an error
+  // here is the same everywhere, so rank 0 reports it and every rank exits with its status.
   WallJobSpec spec;
-  std::vector<PartitionSource> sources;
-  ReadOptions read;
   bool open_windows = false;
+  int computes = 0;
   try {
     spec.wall = wall::loadWallConfig(args.get("wall"));
     if (world > 1) wall::checkRankCount(spec.wall, world);
-    const std::vector<std::string> data = args.getAll("data");
-    if (data.empty()) throw InputError("option '--data' is required: give a dataset file or directory");
-    sources = resolveDataset(data);
-    read.field = args.has("field") ? args.get("field") : "";
-    if (read.field.empty()) {
-      const PartitionInfo info = describePartition(sources.front());
-      for (const FieldInfo& f : info.fields)
-        if (read.field.empty() && f.point_data) read.field = f.name;
-      if (read.field.empty() && !info.fields.empty()) read.field = info.fields.front().name;
-    }
-    spec.field = read.field;
-    spec.tf = TransferFunction::load(args.get("tf"));
-    if (args.has("camera")) spec.camera = Camera::load(args.get("camera"));
-    spec.azimuth = args.getDouble("azimuth");
-    spec.elevation = args.getDouble("elevation");
-    spec.zoom = args.getDouble("zoom");
-    spec.orthographic = args.has("ortho");
-    if (args.has("dt")) spec.dt = args.getDouble("dt");
-    spec.background = backgroundOption(args);
-    spec.level = int(args.getInt("level"));
-    spec.repetitions = int(args.getInt("repeat"));
-    spec.seed = uint64_t(args.getInt("seed"));
-    spec.poster_path = args.get("poster");
-    spec.tiles_dir = args.get("tiles-dir");
+    spec.scene = validateScene(sceneOptions(args));
+    const FrameOptions frames = frameOptions(args, spec.scene);
+    spec.frames = std::make_shared<OrbitFrames>(spec.scene.framing, frames.frames, frames.orbit_deg,
+                                                outputPattern(args, "poster", frames.frames, false),
+                                                outputPattern(args, "tiles-dir", frames.frames, true));
     spec.stats_path = args.get("stats");
     spec.timeout_s = args.getDouble("timeout");
     if (!(spec.timeout_s > 0)) throw InputError("option '--timeout' expects a positive number of seconds");
-    if (args.has("map")) spec.partition_map = loadPartitionMap(args.get("map"), sources.size());
+    const long long threads = args.getInt("threads"), ranks = args.getInt("ranks");
+    if (threads < 0) throw InputError("option '--threads' expects an integer >= 0, found " + args.get("threads"));
+    if (ranks < 0) throw InputError("option '--ranks' expects an integer >= 0, found " + args.get("ranks"));
+    if (args.has("map")) spec.partition_map = loadPartitionMap(args.get("map"), spec.scene.sources.size());
     const std::string windows = args.get("windows");
     if (windows != "auto" && windows != "on" && windows != "off")
       throw InputError("option '--windows' must be auto, on or off, found '" + windows + "'");
@@ -134,42 +122,53 @@ int runWallRender(const Args& args, int argc, char** argv) {
       throw InputError(FileLoc{spec.wall.source, -1, -1, "windows.mode"},
                        "'--windows on' needs a wall configuration whose windows.mode is not \"none\"");
     open_windows = config_has_windows && (windows == "on" || (windows == "auto" && displayAvailable()));
+    // SDL windows belong to one thread: in one process only a single display thread may open them.
+    if (open_windows && !session && spec.wall.displayCount() > 1) {
+      if (windows == "on")
+        throw InputError("'--windows on' in one process needs a wall with one display rank; this one has " +
+                         std::to_string(spec.wall.displayCount()) + " (run it under mpirun to open its windows)");
+      open_windows = false;
+    }
     spec.hold_s = args.getDouble("hold");
+    const int cores = std::max(1, int(std::thread::hardware_concurrency()));
+    computes = session ? world - 1 - spec.wall.displayCount() : ranks > 0 ? int(ranks) : cores;
+    // In one process the compute ranks share the cores: by default each gets its part of them.
+    spec.threads = threads > 0 ? int(threads) : session ? 0 : std::max(1, cores / computes);
   } catch (const InputError& e) {
     if (rank == 0) std::fprintf(stderr, "tessera: error: %s\n", e.what());
     return kExitInputError;
   }
-  spec.load_partition = [&sources, &read](uint32_t i, uint64_t first, uint64_t count) {
+  const std::vector<PartitionSource>& sources = spec.scene.sources;
+  const ReadOptions read = spec.scene.read;
+  spec.load_partition = [&sources, read](uint32_t i, uint64_t first, uint64_t count) {
     ReadOptions range = read;
     range.first_cell = first;
     range.cell_count = count;
     return readPartition(sources[i], range);
   };
-  // SDL windows belong to one thread: in one process only a single display thread may open them.
-  if (open_windows && !session && spec.wall.displayCount() > 1) {
-    if (args.get("windows") == "on")
-      throw InputError("'--windows on' in one process needs a wall with one display rank; this one has " +
-                       std::to_string(spec.wall.displayCount()) +
-                       " (run it under mpirun to open its windows)");
-    open_windows = false;
-  }
   if (open_windows)
     spec.make_presenter = [&spec](int display) -> std::unique_ptr<TilePresenter> {
       return std::make_unique<WindowPresenter>(spec.wall, display);
     };
   spec.partition_cells.resize(sources.size());
-
   // Only compute ranks need the cell counts (for the balanced mapping table).
   auto count_cells = [&] {
     if (spec.partition_map.empty())
       for (size_t i = 0; i < sources.size(); ++i) spec.partition_cells[i] = countCells(sources[i]);
   };
+  const bool quiet = args.has("quiet");
   auto report = [&](const WallJobReport& r) {
-    if (args.has("quiet")) return;
-    std::printf("frame 0: %llu particles, %zu ranks, %.3f s", (unsigned long long)r.particles, r.stats.size(),
-                r.seconds);
-    if (!spec.poster_path.empty()) std::printf(", poster %s", spec.poster_path.c_str());
-    if (!spec.tiles_dir.empty()) std::printf(", tiles in %s", spec.tiles_dir.c_str());
+    if (quiet) return;
+    for (const FrameReport& f : r.frames) {
+      std::printf("frame %llu: %llu particles, %zu ranks, %.3f s", (unsigned long long)f.frame_id,
+                  (unsigned long long)f.particles, f.stats.size(), f.seconds);
+      if (const auto req = spec.frames->next(f.frame_id)) {
+        if (!req->poster_path.empty()) std::printf(", poster %s", req->poster_path.c_str());
+        if (!req->tiles_dir.empty()) std::printf(", tiles in %s", req->tiles_dir.c_str());
+      }
+      std::printf("\n");
+    }
+    std::printf("total %.3f s (load %.3f s)", r.seconds, r.load_seconds);
     if (!spec.stats_path.empty()) std::printf(", stats %s", spec.stats_path.c_str());
     std::printf("\n");
   };
@@ -178,7 +177,7 @@ int runWallRender(const Args& args, int argc, char** argv) {
     MpiCommunicator comm;
     const wall::RankLayout ranks = wall::RankLayout::forJob(spec.wall, comm.size());
     try {
-      if (ranks.rolesOf(wall::Rank{comm.rank()}).compute) count_cells();
+      if (ranks.rolesOf(wall::Rank{comm.rank()}).compute()) count_cells();
       const WallJobReport r = runWallRank(comm, spec);
       if (comm.rank() == 0) report(r);
     } catch (const std::exception& e) {
@@ -191,9 +190,7 @@ int runWallRender(const Args& args, int argc, char** argv) {
     return 0;
   }
 
-  // One process: master, display ranks and compute threads of an in-process group.
-  int computes = int(args.getInt("ranks"));
-  if (computes <= 0) computes = std::max(1, int(std::thread::hardware_concurrency()));
+  // One process: master, display ranks and compute ranks as threads of an in-process group.
   const int size = 1 + spec.wall.displayCount() + computes;
   const wall::RankLayout ranks = wall::RankLayout::forJob(spec.wall, size);
   try {

@@ -6,7 +6,7 @@
 
 namespace tessera::cli {
 
-// Declares --wall, --poster, --tiles-dir, --stats, --timeout, --ranks, --map.
+// Declares --wall, --poster, --tiles-dir, --stats, --timeout, --ranks, --map, --windows, --hold.
 void addWallOptions(Args& args);
 // Runs the wall job described by the parsed options. Returns the exit status.
 int runWallRender(const Args& args, int argc, char** argv);

@@ -15,20 +15,28 @@ PixelAccumulator::PixelAccumulator(int x0, int y0, int width, int height, int le
   TESSERA_CHECK(width > 0 && height > 0 && level > 0);
 }
 
-void PixelAccumulator::add(const SubpixelBuffer& buffer) {
+void PixelAccumulator::addEmpty() {
+  TESSERA_CHECK_LE(uint64_t(repetitions_ + 1) * uint64_t(level_) * uint64_t(level_), kMaxSamplesPerPixel);
+  ++repetitions_;
+}
+
+uint64_t PixelAccumulator::add(const SubpixelBuffer& buffer) {
   TESSERA_CHECK_EQ(buffer.x0(), int64_t(x0_) * level_);
   TESSERA_CHECK_EQ(buffer.y0(), int64_t(y0_) * level_);
   TESSERA_CHECK_EQ(buffer.width(), int64_t(width_) * level_);
   TESSERA_CHECK_EQ(buffer.height(), int64_t(height_) * level_);
   TESSERA_CHECK_LE(uint64_t(repetitions_ + 1) * uint64_t(level_) * uint64_t(level_), kMaxSamplesPerPixel);
+  uint64_t active = 0;
   buffer.forEachActive([&](int64_t x, int64_t y, const Subpixel& s) {
     const size_t pixel = size_t(y / level_) * size_t(width_) + size_t(x / level_);
     sum_[pixel * 3 + 0] += (s.rgb >> 16) & 0xff;
     sum_[pixel * 3 + 1] += (s.rgb >> 8) & 0xff;
     sum_[pixel * 3 + 2] += s.rgb & 0xff;
     ++active_[pixel];
+    ++active;
   });
   ++repetitions_;
+  return active;
 }
 
 Image PixelAccumulator::resolve(uint32_t background_rgb) const {

@@ -11,19 +11,23 @@
 
 #include "common/model/image.h"
 #include "common/model/subpixel_buffer.h"
+#include "common/scene/scene.h"
 
 namespace tessera {
 
 class PixelAccumulator {
  public:
-  // Largest L^2 R whose sums of 8-bit values fit in 32 bits.
-  static constexpr uint64_t kMaxSamplesPerPixel = 0xffffffffull / 255;
+  // Largest L^2 R whose sums of 8-bit values fit in 32 bits (the scene rules refuse more).
+  static constexpr uint64_t kMaxSamplesPerPixel = tessera::kMaxSamplesPerPixel;
 
   // Pixels [x0, x0 + width) x [y0, y0 + height) of the canvas at sub-pixel level `level`.
   PixelAccumulator(int x0, int y0, int width, int height, int level);
 
-  // Adds one repetition's sub-pixel buffer (covering exactly this rectangle at this level).
-  void add(const SubpixelBuffer& buffer);
+  // Adds one repetition's sub-pixel buffer (covering exactly this rectangle at this level); returns
+  // the number of active sub-pixels it held.
+  uint64_t add(const SubpixelBuffer& buffer);
+  // Adds a repetition in which no particle landed here (all background).
+  void addEmpty();
   int repetitions() const { return repetitions_; }
 
   // The mean per pixel as 8-bit RGB (rounded to nearest), background where empty.

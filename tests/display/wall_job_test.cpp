@@ -57,18 +57,24 @@ WallJobSpec makeSpec(const std::string& wall_json, int level = 2, int reps = 2) 
   spec.load_partition = [&d](uint32_t i, uint64_t first, uint64_t count) {
     return extractCells(d.parts[i], first, count);
   };
-  spec.tf = d.tf;
-  spec.field = "pressure";
+  SceneRequest& scene = spec.scene;
+  scene.tf = TransferFunction::load(test::sourcePath("examples/tf/pressure.json"));  // the master resolves it
+  scene.read.field = "pressure";
   const double aspect = double(spec.wall.canvas_width) / spec.wall.canvas_height;
-  spec.camera = Camera::framing(d.bounds, aspect, 25, 15);
-  spec.camera->near_dist = 1e-3 * d.bounds.diagonal();
-  spec.dt = d.bounds.diagonal() / 60;
-  spec.background = glm::dvec3(0.1, 0.1, 0.15);
-  spec.level = level;
-  spec.repetitions = reps;
-  spec.seed = 11;
+  scene.camera = Camera::framing(d.bounds, aspect, 25, 15);
+  scene.camera->near_dist = 1e-3 * d.bounds.diagonal();
+  scene.dt = d.bounds.diagonal() / 60;
+  scene.background = glm::dvec3(0.1, 0.1, 0.15);
+  scene.level = level;
+  scene.repetitions = reps;
+  scene.seed = 11;
   spec.timeout_s = 60;
   return spec;
+}
+
+// One frame, writing the poster and (if given) the tiles.
+void outputs(WallJobSpec& spec, const std::string& poster, const std::string& tiles = "") {
+  spec.frames = std::make_shared<OrbitFrames>(spec.scene.framing, 1, 0.0, poster, tiles);
 }
 
 // Runs every rank of a job of `world` ranks as a thread; returns the master's report.
@@ -84,14 +90,16 @@ WallJobReport runInProcess(const WallJobSpec& spec, int world) {
 // The single-process oracle: the whole canvas rendered by renderPbvr with the same frame.
 Image oracle(const WallJobSpec& spec) {
   const Dataset& d = airflow();
-  const View view(*spec.camera, spec.wall.canvas_width, spec.wall.canvas_height, d.bounds);
+  const SceneRequest& scene = spec.scene;
+  TransferFunction tf = d.tf;
+  const View view(*scene.camera, spec.wall.canvas_width, spec.wall.canvas_height, d.bounds);
   PbvrOptions o;
-  o.level = spec.level;
-  o.repetitions = spec.repetitions;
-  o.seed = spec.seed;
-  o.dt = spec.dt;
+  o.level = scene.level;
+  o.repetitions = scene.repetitions;
+  o.seed = scene.seed;
+  o.dt = *scene.dt;
   o.threads = 2;
-  return renderPbvr(d.parts, spec.tf, view, *spec.background, o).image;
+  return renderPbvr(d.parts, tf, view, *scene.background, o).image;
 }
 
 std::string tempDir(const std::string& name) {
@@ -124,12 +132,14 @@ TEST_CASE("the poster is bit-identical to the single-process render for 1, 2, 3 
   const std::string dir = tempDir("wall-1x1");
   for (int computes : {1, 2, 3, 5}) {
     INFO(computes << " compute ranks");
-    spec.poster_path = dir + "/poster-" + std::to_string(computes) + ".png";
+    const std::string path = dir + "/poster-" + std::to_string(computes) + ".png";
+    outputs(spec, path);
     const WallJobReport report = runInProcess(spec, 2 + computes);
-    const Image poster = readPng(spec.poster_path);
+    const Image poster = readPng(path);
     CHECK(test::differingPixels(poster, expected) == 0);
-    CHECK(report.particles > 0);
-    CHECK(int(report.stats.size()) == 2 + computes);
+    REQUIRE(report.frames.size() == 1);
+    CHECK(report.frames[0].particles > 0);
+    CHECK(int(report.frames[0].stats.size()) == 2 + computes);
   }
 }
 
@@ -141,9 +151,9 @@ TEST_CASE("different partition-to-rank tables give the same bits") {
   for (const auto& map : std::vector<std::vector<std::vector<uint32_t>>>{
            {{0, 1, 2, 3, 4}, {}}, {{4}, {0, 1, 2, 3}}, {{1, 3}, {0, 2, 4}}}) {
     spec.partition_map = map;
-    spec.poster_path = dir + "/poster.png";
+    outputs(spec, dir + "/poster.png");
     runInProcess(spec, 4);
-    CHECK(test::differingPixels(readPng(spec.poster_path), expected) == 0);
+    CHECK(test::differingPixels(readPng(dir + "/poster.png"), expected) == 0);
   }
 }
 
@@ -154,17 +164,16 @@ TEST_CASE("walls of odd tile sizes without bezels assemble to the one-canvas ima
     WallJobSpec spec = makeSpec(grid(cols, rows, w, h, 0, displays));
     const Image expected = oracle(spec);
     const std::string dir = tempDir("wall-odd");
-    spec.poster_path = dir + "/poster.png";
-    spec.tiles_dir = dir + "/tiles";
+    outputs(spec, dir + "/poster.png", dir + "/tiles");
     spec.stats_path = dir + "/stats.csv";
     runInProcess(spec, 1 + displays + 3);
-    CHECK(test::differingPixels(readPng(spec.poster_path), expected) == 0);
+    CHECK(test::differingPixels(readPng(dir + "/poster.png"), expected) == 0);
     // Every tile PNG is the matching crop, and the statistics have one row per rank.
     const wall::TileLayout layout(spec.wall);
     for (int t = 0; t < layout.tileCount(); ++t) {
       char name[32];
       std::snprintf(name, sizeof name, "/tile_%03d.png", t);
-      CHECK(test::differingPixels(readPng(spec.tiles_dir + name), crop(expected, layout.tileRectAt(t))) == 0);
+      CHECK(test::differingPixels(readPng(dir + "/tiles" + name), crop(expected, layout.tileRectAt(t))) == 0);
     }
     std::ifstream csv(spec.stats_path);
     int lines = 0;
@@ -177,14 +186,13 @@ TEST_CASE("with bezels each tile equals the crop of the whole-canvas render, bez
   WallJobSpec spec = makeSpec(grid(2, 2, 70, 44, 9, 2, R"(, "poster": {"bezels": "keep"})"));
   const Image canvas = oracle(spec);
   const std::string dir = tempDir("wall-bezels");
-  spec.poster_path = dir + "/poster.png";
-  spec.tiles_dir = dir + "/tiles";
+  outputs(spec, dir + "/poster.png", dir + "/tiles");
   runInProcess(spec, 5);
   const wall::TileLayout layout(spec.wall);
-  const Image poster = readPng(spec.poster_path);
+  const Image poster = readPng(dir + "/poster.png");
   REQUIRE(poster.width == canvas.width);
   REQUIRE(poster.height == canvas.height);
-  const uint32_t bg = backgroundRgb(*spec.background);
+  const uint32_t bg = backgroundRgb(*spec.scene.background);
   size_t bezel_pixels = 0;
   for (int y = 0; y < canvas.height; ++y)
     for (int x = 0; x < canvas.width; ++x) {
@@ -201,9 +209,9 @@ TEST_CASE("with bezels each tile equals the crop of the whole-canvas render, bez
   CHECK(bezel_pixels == size_t(canvas.width) * canvas.height - size_t(layout.visibleArea()));
   // Cropped: the tiles joined edge to edge.
   spec.wall.poster_bezels = wall::PosterBezels::Crop;
-  spec.poster_path = dir + "/cropped.png";
+  outputs(spec, dir + "/cropped.png");
   runInProcess(spec, 5);
-  const Image cropped = readPng(spec.poster_path);
+  const Image cropped = readPng(dir + "/cropped.png");
   CHECK(cropped.width == 2 * 70);
   CHECK(cropped.height == 2 * 44);
   for (int t = 0; t < 4; ++t) {
@@ -216,15 +224,14 @@ TEST_CASE("with bezels each tile equals the crop of the whole-canvas render, bez
 TEST_CASE("blank tiles are exactly background and display ranks that receive nothing still finish") {
   // A 4x1 wall zoomed so the data covers only the middle: the outer tiles get no particles at all.
   WallJobSpec spec = makeSpec(grid(4, 1, 60, 60, 0, 4));
-  spec.camera = Camera::framing(airflow().bounds, 1.0, 0, 0, 0.9);
-  spec.camera->near_dist = 1e-3 * airflow().bounds.diagonal();
+  spec.scene.camera = Camera::framing(airflow().bounds, 1.0, 0, 0, 0.9);
+  spec.scene.camera->near_dist = 1e-3 * airflow().bounds.diagonal();
   const Image expected = oracle(spec);
   const std::string dir = tempDir("wall-blank");
-  spec.tiles_dir = dir;
-  spec.poster_path = dir + "/poster.png";
+  outputs(spec, dir + "/poster.png", dir);
   const WallJobReport report = runInProcess(spec, 1 + 4 + 2);
-  CHECK(test::differingPixels(readPng(spec.poster_path), expected) == 0);
-  const uint32_t bg = backgroundRgb(*spec.background);
+  CHECK(test::differingPixels(readPng(dir + "/poster.png"), expected) == 0);
+  const uint32_t bg = backgroundRgb(*spec.scene.background);
   for (int t : {0, 3}) {
     const Image tile = readPng(dir + (t == 0 ? "/tile_000.png" : "/tile_003.png"));
     for (size_t i = 0; i < tile.rgb.size(); i += 3) {
@@ -233,7 +240,7 @@ TEST_CASE("blank tiles are exactly background and display ranks that receive not
     }
   }
   // The display ranks of the blank tiles merged nothing.
-  for (const FrameStats& s : report.stats)
+  for (const FrameStats& s : report.frames.at(0).stats)
     if (s.role == RankRole::Display && (s.rank == 1 || s.rank == 4)) CHECK(s.active_subpixels == 0);
 }
 
@@ -242,9 +249,10 @@ TEST_CASE("compute ranks flushing small buffers many times give the same bits") 
   const Image expected = oracle(spec);
   spec.compute_buffer_bytes = 1;  // flush after every cell
   spec.poster_strip_rows = 7;     // and many poster strips
-  spec.poster_path = tempDir("wall-flush") + "/poster.png";
+  const std::string path = tempDir("wall-flush") + "/poster.png";
+  outputs(spec, path);
   runInProcess(spec, 6);
-  CHECK(test::differingPixels(readPng(spec.poster_path), expected) == 0);
+  CHECK(test::differingPixels(readPng(path), expected) == 0);
 }
 
 TEST_CASE("an error on one rank ends every rank with that error") {
@@ -254,6 +262,7 @@ TEST_CASE("an error on one rank ends every rank with that error") {
     return extractCells(airflow().parts[i], first, count);
   };
   spec.timeout_s = 20;
+  outputs(spec, "");
   const auto t0 = std::chrono::steady_clock::now();
   CHECK_THROWS_WITH(runInProcess(spec, 5), Catch::Contains("part_3.vtu: byte 1234: truncated appended data"));
   CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 10);
@@ -264,9 +273,9 @@ TEST_CASE("fewer partitions than compute ranks: partitions split into cell range
   const Image expected = oracle(spec);
   const std::string dir = tempDir("wall-split");
   // Five partitions over 7 compute ranks: some are cut into ranges; every rank gets a share.
-  spec.poster_path = dir + "/poster.png";
+  outputs(spec, dir + "/poster.png");
   const WallJobReport report = runInProcess(spec, 2 + 7);
-  CHECK(test::differingPixels(readPng(spec.poster_path), expected) == 0);
-  for (const FrameStats& s : report.stats)
+  CHECK(test::differingPixels(readPng(dir + "/poster.png"), expected) == 0);
+  for (const FrameStats& s : report.frames.at(0).stats)
     if (s.role == RankRole::Compute) CHECK(s.particles > 0);
 }

@@ -43,16 +43,16 @@ TEST_CASE("every tile window shows exactly its tile's image, swapped together") 
   spec.load_partition = [&parts](uint32_t i, uint64_t first, uint64_t count) {
     return extractCells(parts[i], first, count);
   };
-  spec.tf = TransferFunction::preset("default");
-  spec.field = "velocity";
-  spec.azimuth = 30;
-  spec.elevation = 20;
-  spec.level = 2;
-  spec.background = glm::dvec3(0.2, 0.1, 0.1);
+  spec.scene.tf = TransferFunction::preset("default");
+  spec.scene.read.field = "velocity";
+  spec.scene.framing.azimuth_deg = 30;
+  spec.scene.framing.elevation_deg = 20;
+  spec.scene.level = 2;
+  spec.scene.background = glm::dvec3(0.2, 0.1, 0.1);
   spec.timeout_s = 60;
   const std::string dir = test::binaryPath("test-output/wall-windows");
   std::filesystem::remove_all(dir);
-  spec.tiles_dir = dir;
+  spec.frames = std::make_shared<OrbitFrames>(spec.scene.framing, 1, 0.0, "", dir);
   spec.hold_s = 3;  // the windows stay up while the screen is read
   spec.make_presenter = [&spec](int display) -> std::unique_ptr<TilePresenter> {
     return std::make_unique<WindowPresenter>(spec.wall, display);

@@ -98,23 +98,21 @@ TEST_CASE("an explicit assignment rejects tiles owned twice or never") {
 
 TEST_CASE("rank 0 is the master, ranks 1 to D display, the rest compute") {
   const RankLayout layout(2, 6);
-  CHECK(!layout.singleProcess());
   CHECK(layout.computeCount() == 3);
   const RankRoles master = layout.rolesOf(Rank{0});
   CHECK(master.master);
   CHECK(!master.display());
-  CHECK(!master.compute);
+  CHECK(!master.compute());
   for (int d = 0; d < 2; ++d) {
     const RankRoles r = layout.rolesOf(Rank{1 + d});
     CHECK(!r.master);
-    CHECK(!r.compute);
-    REQUIRE(r.displays.size() == 1);
-    CHECK(r.displays[0] == DisplayIndex{d});
+    CHECK(!r.compute());
+    CHECK(r.display_index == d);
     CHECK(layout.displayRank(DisplayIndex{d}) == Rank{1 + d});
   }
   for (int c = 0; c < 3; ++c) {
     const RankRoles r = layout.rolesOf(Rank{3 + c});
-    CHECK(r.compute);
+    CHECK(r.compute());
     CHECK(r.compute_index == c);
     CHECK(!r.master);
     CHECK(!r.display());
@@ -130,11 +128,11 @@ TEST_CASE("every rank of every job size has exactly one role, and every role is 
       std::set<int> displays, compute_indices;
       for (int r = 0; r < world; ++r) {
         const RankRoles roles = layout.rolesOf(Rank{r});
-        CHECK(int(roles.master) + int(roles.display()) + int(roles.compute) == 1);
+        CHECK(int(roles.master) + int(roles.display()) + int(roles.compute()) == 1);
         masters += roles.master;
-        computes += roles.compute;
-        for (DisplayIndex i : roles.displays) displays.insert(i.value);
-        if (roles.compute) compute_indices.insert(roles.compute_index);
+        computes += roles.compute();
+        if (roles.display()) displays.insert(roles.display_index);
+        if (roles.compute()) compute_indices.insert(roles.compute_index);
       }
       CHECK(masters == 1);
       CHECK(int(displays.size()) == d);
@@ -143,35 +141,20 @@ TEST_CASE("every rank of every job size has exactly one role, and every role is 
     }
 }
 
-TEST_CASE("a single process plays every role") {
-  const RankLayout layout(3, 1);
-  CHECK(layout.singleProcess());
-  CHECK(layout.computeCount() == 1);
-  const RankRoles r = layout.rolesOf(Rank{0});
-  CHECK(r.master);
-  CHECK(r.compute);
-  CHECK(r.compute_index == 0);
-  CHECK(r.displays == std::vector<DisplayIndex>{DisplayIndex{0}, DisplayIndex{1}, DisplayIndex{2}});
-  CHECK(layout.displayRank(DisplayIndex{2}) == Rank{0});
-  CHECK(layout.computeRank(0) == Rank{0});
-}
-
 TEST_CASE("a job with too few ranks for the wall is rejected with the numbers") {
   const WallConfig cfg = loadWallConfig(test::sourcePath("wallconfig/examples/wall-2x2.json"));
-  CHECK_NOTHROW(checkRankCount(cfg, 1));
   CHECK_NOTHROW(checkRankCount(cfg, 4));
   CHECK_NOTHROW(checkRankCount(cfg, 17));
-  for (int world : {2, 3}) {
+  for (int world : {1, 2, 3}) {
     try {
       checkRankCount(cfg, world);
       FAIL("accepted " << world << " ranks");
     } catch (const InputError& e) {
       CHECK(e.loc().file == cfg.source);
       CHECK(e.loc().key == "display_ranks");
-      CHECK_THAT(e.what(), Contains("this wall has 2 display ranks, so an MPI job needs at least 4 ranks"));
+      CHECK_THAT(e.what(), Contains("this wall has 2 display ranks, so a job needs at least 4 ranks"));
       CHECK_THAT(e.what(), Contains("ranks 1..2 display"));
-      CHECK_THAT(e.what(),
-                 Contains("or exactly 1 (single-process mode); the job has " + std::to_string(world)));
+      CHECK_THAT(e.what(), Contains("at least one compute rank); the job has " + std::to_string(world)));
     }
   }
   CHECK_THROWS_AS(RankLayout::forJob(cfg, 3), InputError);

@@ -50,28 +50,30 @@ int bruteOwner(const WallConfig& cfg, int64_t sx, int64_t sy, int level) {
   return -1;
 }
 
-// Visits every canvas sub-pixel (plus a one-sub-pixel frame outside the canvas) and checks the locator
-// against brute force; every tile-local index may be hit at most once. Returns the visible count.
+// Visits every canvas sub-pixel (plus a one-sub-pixel frame outside the canvas) and checks the owner of
+// its pixel (what the tile router uses: ownerIndex(sx / L, sy / L)) against brute force; every
+// tile-local sub-pixel index may be hit at most once. Returns the visible count.
 int64_t checkExhaustively(const WallConfig& cfg, int level) {
   const TileLayout layout(cfg);
-  const SubPixelLocator locator(layout, level);
   std::vector<std::vector<int>> hits(size_t(cfg.tileCount()));
-  for (int t = 0; t < cfg.tileCount(); ++t) hits[t].assign(size_t(locator.subPixelCount(TileId{t})), 0);
+  for (int t = 0; t < cfg.tileCount(); ++t)
+    hits[t].assign(size_t(layout.tileRect(TileId{t}).area()) * size_t(level) * size_t(level), 0);
   int64_t visible = 0, mismatches = 0, double_hits = 0;
-  for (int64_t sy = -1; sy <= locator.canvasHeight(); ++sy)
-    for (int64_t sx = -1; sx <= locator.canvasWidth(); ++sx) {
-      const auto hit = locator.locate(sx, sy);
+  const int64_t canvas_w = int64_t(layout.canvasWidth()) * level, canvas_h = int64_t(layout.canvasHeight()) * level;
+  for (int64_t sy = -1; sy <= canvas_h; ++sy)
+    for (int64_t sx = -1; sx <= canvas_w; ++sx) {
+      const bool on_canvas = sx >= 0 && sy >= 0 && sx < canvas_w && sy < canvas_h;
+      const int owner = on_canvas ? layout.ownerIndex(int(sx / level), int(sy / level)) : -1;
       const int expected = bruteOwner(cfg, sx, sy, level);
-      if ((hit ? hit->tile.value : -1) != expected) {
+      if (owner != expected) {
         ++mismatches;
         continue;
       }
-      if (!hit) continue;
+      if (owner < 0) continue;
       ++visible;
-      const PixelRect sub = locator.subPixelRect(hit->tile);
-      const int64_t expected_index = (sy - sub.y) * int64_t(sub.width) + (sx - sub.x);
-      if (hit->index != expected_index) ++mismatches;
-      if (hits[hit->tile.value][size_t(hit->index)]++ > 0) ++double_hits;
+      const PixelRect& r = layout.tileRect(TileId{owner});
+      const int64_t index = (sy - int64_t(r.y) * level) * int64_t(r.width) * level + (sx - int64_t(r.x) * level);
+      if (hits[owner][size_t(index)]++ > 0) ++double_hits;
     }
   CHECK(mismatches == 0);
   CHECK(double_hits == 0);
@@ -129,50 +131,19 @@ TEST_CASE("every canvas sub-pixel of a small wall belongs to exactly one tile or
   }
 }
 
-TEST_CASE("a point exactly on a tile edge belongs to the tile right of or below the edge") {
-  const WallConfig cfg = gridConfig(2, 2, 64, 32, 0, 0);
-  const TileLayout layout(cfg);
-  for (int level : {1, 2, 4}) {
-    const SubPixelLocator loc(layout, level);
-    CHECK(loc.locatePoint(64.0, 1.0)->tile == TileId{1});
-    CHECK(loc.locatePoint(std::nextafter(64.0, 0.0), 1.0)->tile == TileId{0});
-    CHECK(loc.locatePoint(1.0, 32.0)->tile == TileId{2});
-    CHECK(loc.locatePoint(64.0, 32.0)->tile == TileId{3});
-    CHECK(loc.locatePoint(64.0, 32.0)->index == 0);
-    CHECK(loc.locatePoint(0.0, 0.0)->index == 0);
-    // The last sub-pixel of tile 3 and the first point past the canvas.
-    CHECK(loc.locatePoint(std::nextafter(128.0, 0.0), std::nextafter(64.0, 0.0))->index ==
-          loc.subPixelCount(TileId{3}) - 1);
-    CHECK(!loc.locatePoint(128.0, 10.0).has_value());
-    CHECK(!loc.locatePoint(10.0, 64.0).has_value());
-  }
-}
-
-TEST_CASE("a point on a bezel edge is hidden on the bezel side only") {
-  const WallConfig cfg = gridConfig(2, 1, 10, 10, 4, 0);  // bezel columns 10..13
-  const TileLayout layout(cfg);
-  const SubPixelLocator loc(layout, 3);
-  CHECK(!loc.locatePoint(10.0, 5.0).has_value());
-  CHECK(!loc.locatePoint(std::nextafter(14.0, 0.0), 5.0).has_value());
-  CHECK(loc.locatePoint(14.0, 5.0)->tile == TileId{1});
-  CHECK(loc.locatePoint(14.0, 5.0)->index == 15 * 30);  // row 15 of a 30-sub-pixel-wide tile, column 0
-}
-
-TEST_CASE("non-finite and off-canvas points are hidden") {
-  const TileLayout layout(gridConfig(1, 1, 8, 8, 0, 0));
-  const SubPixelLocator loc(layout, 2);
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  const double inf = std::numeric_limits<double>::infinity();
-  CHECK(!loc.locatePoint(nan, 1).has_value());
-  CHECK(!loc.locatePoint(1, nan).has_value());
-  CHECK(!loc.locatePoint(inf, 1).has_value());
-  CHECK(!loc.locatePoint(-inf, 1).has_value());
-  CHECK(!loc.locatePoint(1e300, 1).has_value());
-  CHECK(!loc.locatePoint(-1e-300, 1).has_value());  // just left of the canvas edge
-  CHECK(loc.locatePoint(-0.0, 1).has_value());      // on the edge
-  CHECK(!loc.locate(-1, 0).has_value());
-  CHECK(!loc.locate(16, 0).has_value());
-  CHECK(!loc.locate(0, std::numeric_limits<int64_t>::max()).has_value());
+TEST_CASE("a pixel exactly on a tile or bezel edge belongs to the tile right of or below the edge") {
+  const TileLayout grid(gridConfig(2, 2, 64, 32, 0, 0));
+  CHECK(grid.ownerIndex(64, 1) == 1);
+  CHECK(grid.ownerIndex(63, 1) == 0);
+  CHECK(grid.ownerIndex(1, 32) == 2);
+  CHECK(grid.ownerIndex(64, 32) == 3);
+  CHECK(grid.ownerIndex(128, 10) == -1);
+  CHECK(grid.ownerIndex(10, 64) == -1);
+  CHECK(grid.ownerIndex(-1, 0) == -1);
+  const TileLayout bezels(gridConfig(2, 1, 10, 10, 4, 0));  // bezel columns 10..13
+  CHECK(bezels.ownerIndex(10, 5) == -1);
+  CHECK(bezels.ownerIndex(13, 5) == -1);
+  CHECK(bezels.ownerIndex(14, 5) == 1);
 }
 
 TEST_CASE("overlapping grid tiles give the overlap to the lowest tile id") {
@@ -192,19 +163,8 @@ TEST_CASE("overlapping grid tiles give the overlap to the lowest tile id") {
         std::vector<TileId>{TileId{0}, TileId{1}, TileId{2}, TileId{3}});
   CHECK(layout.tilesCoveringPixel(100, 10).size() == 1);
   CHECK(layout.tilesCoveringPixel(124, 10).empty());
-  // Tile-local indices are relative to the tile's full rectangle, overlap included.
-  const SubPixelLocator loc(layout, 1);
-  CHECK(loc.locate(64, 0)->tile == TileId{1});
-  CHECK(loc.locate(64, 0)->index == 4);
-}
-
-TEST_CASE("a tile's sub-pixel rectangle is its canvas rectangle scaled by the level") {
-  const TileLayout layout(gridConfig(3, 2, 7, 5, 3, 1));
-  const SubPixelLocator loc(layout, 4);
-  CHECK(loc.subPixelRect(TileId{4}) == PixelRect{40, 24, 28, 20});
-  CHECK(loc.subPixelCount(TileId{4}) == 28 * 20);
-  CHECK(loc.canvasWidth() == 27 * 4);
-  CHECK(loc.canvasHeight() == 11 * 4);
+  CHECK(layout.ownerIndex(64, 0) == 1);
+  CHECK(layout.tileRect(TileId{1}).x == 60);  // the tile's buffer covers its full rectangle, overlap included
 }
 
 TEST_CASE("hidden columns and rows are counted only where no tile covers them") {

@@ -496,13 +496,3 @@ TEST_CASE("a missing file is an input error naming it") {
     CHECK_THAT(e.what(), Contains("cannot open the wall configuration"));
   }
 }
-
-TEST_CASE("the single-window wall is one tile of the requested size") {
-  const WallConfig cfg = singleWindowWall(800, 600);
-  CHECK(cfg.tileCount() == 1);
-  CHECK(cfg.canvas_width == 800);
-  CHECK(cfg.canvas_height == 600);
-  CHECK(cfg.displayCount() == 1);
-  CHECK(cfg.windows.per_tile.size() == 1);
-  CHECK(TileLayout(cfg).visibleArea() == 800 * 600);
-}

@@ -1,6 +1,7 @@
 // The control messages of the frame protocol: round trips, the byte layout, and rejection of truncated,
 // padded, mislabelled and impossible messages (common/control_messages.cpp).
 #include "common/protocol/control_messages.h"
+#include "common/protocol/frame_spec.h"
 
 #include <cmath>
 
@@ -162,10 +163,11 @@ TEST_CASE("The poster end marker is an empty strip and round-trips") {
 
 TEST_CASE("The kind of a message is read from its first byte") {
   CHECK(peekMessageKind(sampleRows().encode()) == MessageKind::PosterRows);
-  const std::vector<uint8_t> empty, zero{0}, nine{9};
+  CHECK(peekMessageKind(encodeFrameSpec(FrameSpec{})) == MessageKind::FrameSpec);
+  const std::vector<uint8_t> empty, zero{0}, ten{10};
   CHECK_THROWS_WITH(peekMessageKind(empty), Catch::Contains("empty"));
   CHECK_THROWS_WITH(peekMessageKind(zero), Catch::Contains("unknown kind byte 0"));
-  CHECK_THROWS_WITH(peekMessageKind(nine), Catch::Contains("unknown kind byte 9"));
+  CHECK_THROWS_WITH(peekMessageKind(ten), Catch::Contains("unknown kind byte 10"));
 }
 
 TEST_CASE("A data summary round-trips and rejects a wrong size") {

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 
+#include "common/protocol/message_kind.h"
 #include "common/protocol/wire.h"
 
 using namespace tessera;
@@ -52,6 +53,7 @@ void requireIdentical(const FrameSpec& a, const FrameSpec& b) {
   CHECK(a.seed == b.seed);
   CHECK(sameBits(a.dt, b.dt));
   CHECK(sameBits(a.background, b.background));
+  CHECK(a.tiles_dir == b.tiles_dir);
 }
 
 // Values whose decimal printing would lose bits: a text format would not round-trip these.
@@ -76,6 +78,7 @@ FrameSpec awkwardSpec() {
   s.seed = 0xffffffffffffffffull;
   s.dt = 0.1 + 0.2;
   s.background = {1.0 / 255.0, 0.5, 1};
+  s.tiles_dir = "out/tiles/0042";
   return s;
 }
 
@@ -130,7 +133,7 @@ TEST_CASE("A frame spec with trailing bytes is rejected") {
 TEST_CASE("A frame spec with impossible values is rejected") {
   SECTION("a flag byte that is neither 0 nor 1") {
     auto bytes = encodeFrameSpec(FrameSpec{});
-    bytes[8] = 2;  // the quit flag follows the frame id
+    bytes[9] = 2;  // the quit flag follows the kind byte and the frame id
     CHECK_THROWS_WITH(decodeFrameSpec(bytes),
                       Catch::Contains("quit flag") && Catch::Contains("expected 0 or 1"));
   }
@@ -139,18 +142,24 @@ TEST_CASE("A frame spec with impossible values is rejected") {
     s.tf.color.clear();
     s.tf.opacity.clear();
     auto bytes = encodeFrameSpec(s);
-    // Layout: frame id 8, quit 1, camera 3*24 + 8 + 1 + 8 + 8, name length 4 (empty), relative 1, dt 8,
-    // background flag 1, then the colour point count.
-    const size_t at = 8 + 1 + 72 + 8 + 1 + 8 + 8 + 4 + 1 + 8 + 1;
+    // Layout: kind 1, frame id 8, quit 1, camera 3*24 + 8 + 1 + 8 + 8, name length 4 (empty), relative 1,
+    // dt 8, background flag 1, then the colour point count.
+    const size_t at = 1 + 8 + 1 + 72 + 8 + 1 + 8 + 8 + 4 + 1 + 8 + 1;
     REQUIRE(bytes[at] == 0);
     for (int i = 0; i < 4; ++i) bytes[at + i] = 0xff;
     CHECK_THROWS_WITH(decodeFrameSpec(bytes), Catch::Contains("colour point count"));
   }
+  SECTION("another message kind") {
+    auto bytes = encodeFrameSpec(FrameSpec{});
+    bytes[0] = uint8_t(MessageKind::Swap);
+    CHECK_THROWS_WITH(decodeFrameSpec(bytes), Catch::Contains("kind byte is 4 (swap), expected 9"));
+  }
   SECTION("a sub-pixel level below 1") {
     FrameSpec s;
     auto bytes = encodeFrameSpec(s);
-    // level i32, repetitions i32, seed u64, dt f64, background 3 x f64 end the message.
-    const size_t at = bytes.size() - (4 + 4 + 8 + 8 + 24);
+    // level i32, repetitions i32, seed u64, dt f64, background 3 x f64 and the tiles directory (length
+    // 4, empty) end the message.
+    const size_t at = bytes.size() - (4 + 4 + 8 + 8 + 24 + 4);
     REQUIRE(bytes[at] == 1);
     bytes[at] = 0;
     CHECK_THROWS_WITH(decodeFrameSpec(bytes),

@@ -1,0 +1,94 @@
+#include "display/display_rank.h"
+
+#include <cstdio>
+#include <filesystem>
+
+#include "common/base/error.h"
+#include "common/base/timing.h"
+#include "common/model/image.h"
+#include "common/protocol/control_messages.h"
+#include "common/protocol/frame_spec.h"
+#include "common/protocol/message_kind.h"
+#include "display/compositing/direct_send.h"
+#include "display/compositing/pixel_accumulator.h"
+#include "display/local_renderer.h"
+#include "display/presenters/poster.h"
+#include "wallconfig/tile_layout.h"
+
+namespace tessera {
+
+namespace {
+
+void writeTilePngs(const std::string& dir, std::span<const wall::TileId> tiles, const std::vector<Image>& images) {
+  std::filesystem::create_directories(dir);
+  for (size_t i = 0; i < tiles.size(); ++i) {
+    char name[64];
+    std::snprintf(name, sizeof name, "/tile_%03d.png", tiles[i].value);
+    writePng(dir + name, images[i]);
+  }
+}
+
+}  // namespace
+
+void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
+  TESSERA_CHECK(spec.wall && spec.ranks);
+  const wall::WallConfig& wall = *spec.wall;
+  const wall::TileLayout layout(wall);
+  const auto tiles = wall.displays.tilesOf(wall::DisplayIndex{spec.display_index});
+  std::unique_ptr<TilePresenter> presenter;
+  if (spec.make_presenter) presenter = spec.make_presenter(spec.display_index);
+
+  for (;;) {
+    const FrameSpec frame = receiveFrameSpec(comm, spec.timeout_s);
+    if (frame.quit) break;
+    FrameStats stats;
+    stats.frame_id = frame.frame_id;
+    stats.rank = comm.rank();
+    stats.role = RankRole::Display;
+    const uint64_t sent_before = comm.bytesSent(), received_before = comm.bytesReceived();
+
+    std::vector<PixelAccumulator> accumulators;
+    for (const wall::TileId tile : tiles) {
+      const wall::PixelRect& r = layout.tileRect(tile);
+      accumulators.emplace_back(r.x, r.y, r.width, r.height, frame.level);
+    }
+    receiveDirectSend(comm, layout, tiles, spec.ranks->computeCount(), frame, accumulators, spec.timeout_s, stats);
+
+    auto t0 = Clock::now();
+    const uint32_t background = backgroundRgb(frame.background);
+    std::vector<Image> images;
+    for (const PixelAccumulator& a : accumulators) images.push_back(a.resolve(background));
+    stats.seconds.resolve += secondsSince(t0);
+    if (presenter)
+      for (size_t i = 0; i < tiles.size(); ++i) presenter->upload(tiles[i].value, images[i]);
+
+    TileDone done;
+    done.frame_id = frame.frame_id;
+    done.display_rank = comm.rank();
+    done.tiles = uint32_t(tiles.size());
+    comm.send(0, kTagToMaster, done.encode());
+    if (wall.swap == wall::SwapMode::Barrier) {
+      const Message m = receiveOrThrow(comm, kTagToDisplay, spec.timeout_s,
+                                       "the swap of frame " + std::to_string(frame.frame_id));
+      const Swap swap = Swap::decode(m.payload);
+      if (swap.frame_id != frame.frame_id)
+        throw RuntimeError("display rank " + std::to_string(comm.rank()) + " got the swap of frame " +
+                           std::to_string(swap.frame_id) + " while showing frame " + std::to_string(frame.frame_id));
+    }
+    t0 = Clock::now();
+    if (presenter) presenter->present();
+    if (!frame.tiles_dir.empty()) writeTilePngs(frame.tiles_dir, tiles, images);
+    stats.seconds.present = secondsSince(t0);
+    comm.flushSends();
+    stats.bytes_sent = comm.bytesSent() - sent_before;
+    stats.bytes_received = comm.bytesReceived() - received_before;
+    stats.peak_rss_bytes = peakRssBytes();
+    comm.send(0, kTagToMaster, stats.encode());
+
+    servePosterRequests(comm, wall, tiles, images, frame.frame_id, spec.timeout_s);
+  }
+  comm.flushSends();
+  if (presenter && spec.hold_s > 0) presenter->hold(spec.hold_s);
+}
+
+}  // namespace tessera

@@ -1,0 +1,145 @@
+#include "display/master.h"
+
+#include <algorithm>
+#include <memory>
+
+#include "common/base/error.h"
+#include "common/base/timing.h"
+#include "common/protocol/frame_spec.h"
+#include "common/protocol/message_kind.h"
+#include "display/presenters/poster.h"
+#include "display/stats_csv.h"
+#include "wallconfig/tile_layout.h"
+
+namespace tessera {
+
+namespace {
+
+// The union of what the compute ranks loaded.
+DataExtent gatherDataSummaries(Communicator& comm, int compute_ranks, double timeout_s) {
+  DataExtent extent;
+  for (int received = 0; received < compute_ranks; ++received) {
+    const Message m = receiveOrThrow(comm, kTagToMaster, timeout_s, "the compute ranks to load their partitions");
+    const MessageKind kind = peekMessageKind(m.payload);
+    if (kind != MessageKind::DataSummary)
+      throw RuntimeError("the master received an unexpected " + std::string(messageKindName(kind)) +
+                         " message from rank " + std::to_string(m.source) + " while the data was loading");
+    const DataSummary s = DataSummary::decode(m.payload);
+    DataExtent e;
+    if (s.lo[0] <= s.hi[0]) e.bounds = Bounds{{s.lo[0], s.lo[1], s.lo[2]}, {s.hi[0], s.hi[1], s.hi[2]}};
+    e.smin = s.smin;
+    e.smax = s.smax;
+    extent.extend(e);
+  }
+  return extent;
+}
+
+// Waits for every display rank's TileDone of `frame_id` and releases the swap; then for every rank's
+// statistics (which may arrive before, between or after). Returns them in rank order, the master's own
+// included.
+std::vector<FrameStats> finishFrame(Communicator& comm, const wall::WallConfig& wall,
+                                    const wall::RankLayout& ranks, uint64_t frame_id, double timeout_s) {
+  std::vector<FrameStats> stats;
+  int done = 0;
+  auto take = [&](const Message& m) {
+    const MessageKind kind = peekMessageKind(m.payload);
+    if (kind == MessageKind::FrameStats) {
+      stats.push_back(FrameStats::decode(m.payload));
+      if (stats.back().frame_id != frame_id)
+        throw RuntimeError("the master received the statistics of frame " + std::to_string(stats.back().frame_id) +
+                           " from rank " + std::to_string(m.source) + " during frame " + std::to_string(frame_id));
+    } else if (kind == MessageKind::TileDone) {
+      if (TileDone::decode(m.payload).frame_id != frame_id || ++done > ranks.displayCount())
+        throw RuntimeError("the master received an unexpected tile-done message from rank " +
+                           std::to_string(m.source) + " during frame " + std::to_string(frame_id));
+    } else {
+      throw RuntimeError("the master received an unexpected " + std::string(messageKindName(kind)) +
+                         " message from rank " + std::to_string(m.source));
+    }
+  };
+  while (done < ranks.displayCount())
+    take(receiveOrThrow(comm, kTagToMaster, timeout_s,
+                        "every display rank to finish frame " + std::to_string(frame_id)));
+  if (wall.swap == wall::SwapMode::Barrier) {
+    const std::vector<uint8_t> swap = Swap{frame_id}.encode();
+    for (int d = 0; d < ranks.displayCount(); ++d)
+      comm.send(ranks.displayRank(wall::DisplayIndex{d}).value, kTagToDisplay, swap);
+  }
+  while (int(stats.size()) < comm.size() - 1)
+    take(receiveOrThrow(comm, kTagToMaster, timeout_s, "the statistics of every rank for frame " +
+                                                           std::to_string(frame_id)));
+  return stats;
+}
+
+}  // namespace
+
+WallJobReport runMaster(Communicator& comm, const MasterSpec& spec) {
+  TESSERA_CHECK(spec.wall && spec.ranks && spec.scene && spec.frames);
+  const wall::WallConfig& wall = *spec.wall;
+  const wall::RankLayout& ranks = *spec.ranks;
+  const auto t_start = Clock::now();
+  WallJobReport report;
+  const DataExtent extent = gatherDataSummaries(comm, ranks.computeCount(), spec.timeout_s);
+  report.load_seconds = secondsSince(t_start);
+  std::unique_ptr<StatsCsv> csv;
+  if (!spec.stats_path.empty()) csv = std::make_unique<StatsCsv>(spec.stats_path);
+  const glm::dvec3 wall_background(wall.background[0], wall.background[1], wall.background[2]);
+
+  FrameSpec frame;
+  for (uint64_t id = 0;; ++id) {
+    const std::optional<FrameRequest> request = spec.frames->next(id);
+    if (!request) break;
+    const auto t0 = Clock::now();
+    const uint64_t sent_before = comm.bytesSent(), received_before = comm.bytesReceived();
+    const Scene scene = resolveScene(*spec.scene, extent, wall.canvas_width, wall.canvas_height, wall_background,
+                                     request->framing);
+    frame.frame_id = id;
+    frame.camera = scene.camera;
+    frame.tf = scene.tf;
+    frame.field = spec.scene->read.field;
+    frame.level = scene.level;
+    frame.repetitions = scene.repetitions;
+    frame.seed = scene.seed;
+    frame.dt = scene.dt;
+    frame.background = scene.background;
+    frame.tiles_dir = request->tiles_dir;
+    sendFrameSpec(comm, frame);
+
+    FrameReport fr;
+    fr.frame_id = id;
+    fr.camera = scene.camera;
+    fr.dt = scene.dt;
+    fr.background = scene.background;
+    fr.stats = finishFrame(comm, wall, ranks, id, spec.timeout_s);
+    fr.seconds = secondsSince(t0);
+    const auto t_poster = Clock::now();
+    assemblePoster(comm, wall, ranks, request->poster_path, scene.background, id, spec.poster_strip_rows,
+                   spec.timeout_s);
+    fr.poster_seconds = secondsSince(t_poster);
+
+    FrameStats own;
+    own.frame_id = id;
+    own.rank = comm.rank();
+    own.role = RankRole::Master;
+    own.seconds.present = fr.poster_seconds;
+    comm.flushSends();
+    own.bytes_sent = comm.bytesSent() - sent_before;
+    own.bytes_received = comm.bytesReceived() - received_before;
+    own.peak_rss_bytes = peakRssBytes();
+    fr.stats.push_back(own);
+    std::sort(fr.stats.begin(), fr.stats.end(), [](const FrameStats& a, const FrameStats& b) { return a.rank < b.rank; });
+    for (const FrameStats& s : fr.stats)
+      if (s.role == RankRole::Compute) fr.particles += s.particles;
+    if (csv) csv->write(fr.stats);
+    report.frames.push_back(std::move(fr));
+  }
+  FrameSpec quit;
+  quit.frame_id = frame.frame_id + 1;
+  quit.quit = true;
+  sendFrameSpec(comm, quit);
+  comm.flushSends();
+  report.seconds = secondsSince(t_start);
+  return report;
+}
+
+}  // namespace tessera

@@ -1,0 +1,33 @@
+// The poster of a frame, assembled strip by strip so that no process holds the whole image
+// (docs/PROTOCOL.md, section 3): the master asks the display ranks for the rows of each strip, writes
+// the strip to the PNG and moves on; each display rank answers from its resolved tiles.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "common/comm/communicator.h"
+#include "common/model/image.h"
+#include "wallconfig/rank_assignment.h"
+#include "wallconfig/tile_layout.h"
+#include "wallconfig/wall_config.h"
+
+namespace tessera {
+
+// Master: writes frame `frame_id`'s poster to `path`, `strip_rows` rows at a time (0: as many as fit
+// in 64 MB), background where no tile shows. Then sends every display rank the end marker (also
+// when `path` is empty: then nothing is written).
+void assemblePoster(Communicator& comm, const wall::WallConfig& wall, const wall::RankLayout& ranks,
+                    const std::string& path, const glm::dvec3& background, uint64_t frame_id, int strip_rows,
+                    double timeout_s);
+
+// Display rank: answers the master's requests for frame `frame_id` from `images` (one per tile of
+// `tiles`, in order) until the end marker.
+void servePosterRequests(Communicator& comm, const wall::WallConfig& wall, std::span<const wall::TileId> tiles,
+                         const std::vector<Image>& images, uint64_t frame_id, double timeout_s);
+
+}  // namespace tessera
