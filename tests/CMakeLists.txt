@@ -28,6 +28,8 @@ tessera_test(dataset_test common/io/dataset_test.cpp LIBS tessera_common ZLIB::Z
 tessera_test(cell_range_test common/io/cell_range_test.cpp LIBS tessera_common ZLIB::ZLIB TIMEOUT 300)
 tessera_test(transfer_function_test common/model/transfer_function_test.cpp LIBS tessera_common)
 tessera_test(image_test common/model/image_test.cpp LIBS tessera_common PNG::PNG)
+tessera_test(camera_test common/model/camera_test.cpp LIBS tessera_common)
+tessera_test(scene_test common/scene/scene_test.cpp LIBS tessera_common)
 tessera_test(png_strip_writer_test common/io/png_strip_writer_test.cpp LIBS tessera_common TIMEOUT 180)
 tessera_test(cell_geometry_test compute/model/cell_geometry_test.cpp LIBS tessera_compute)
 tessera_test(point_locator_test compute/reference/point_locator_test.cpp LIBS tessera_compute)
@@ -109,15 +111,22 @@ add_test(NAME wall_windows_test
 set_tests_properties(wall_windows_test PROPERTIES TIMEOUT 120 LABELS window ENVIRONMENT "SDL_VIDEODRIVER=x11")
 
 # Whole-program MPI tests of the wall pipeline (scripts driving mpirun).
-foreach(script wall_poster_identity wall_failures)
+foreach(script wall_poster_identity wall_failures wall_orbit)
   add_test(NAME ${script} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/${script}.sh $<TARGET_FILE:tessera>
                                   ${CMAKE_BINARY_DIR}/test-output/${script})
   set_tests_properties(${script} PROPERTIES TIMEOUT 300 LABELS mpi RUN_SERIAL TRUE)
 endforeach()
 tessera_test(tile_router_test compute/projection/tile_router_test.cpp LIBS tessera_compute)
+tessera_test(particle_pipeline_test compute/work/particle_pipeline_test.cpp LIBS tessera_compute)
+tessera_test(frame_source_test display/frame_source_test.cpp LIBS tessera_display)
 
 # The command line's exit codes and messages.
 add_test(NAME cli_exit_codes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/exit_codes.sh $<TARGET_FILE:tessera>
                                      ${CMAKE_BINARY_DIR}/test-output/cli_exit_codes ${PROJECT_SOURCE_DIR}/../shared/data)
 set_tests_properties(cli_exit_codes PROPERTIES TIMEOUT 120)
+# Every invalid scene option and dataset: the same status and message on every path (one process, the
+# wall in one process, the wall under mpirun).
+add_test(NAME scene_parity COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/scene_parity.sh $<TARGET_FILE:tessera>
+                                   ${CMAKE_BINARY_DIR}/test-output/scene_parity)
+set_tests_properties(scene_parity PROPERTIES TIMEOUT 300 LABELS mpi RUN_SERIAL TRUE)
 tessera_test(work_assignment_test compute/work/work_assignment_test.cpp LIBS tessera_display)

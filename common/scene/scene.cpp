@@ -3,29 +3,43 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "common/base/error.h"
+#include "common/io/reader_support.h"
 
 namespace tessera {
 namespace {
 
+std::string number(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
+
 void requireFinite(const std::optional<double>& v, const char* option) {
   if (v && !std::isfinite(*v))
-    throw InputError(std::string("option '--") + option + "' expects a finite number, found " +
-                     std::to_string(*v));
+    throw InputError(std::string("option '--") + option + "' expects a finite number, found " + number(*v));
 }
 
 void requirePositive(const std::optional<double>& v, const char* option) {
   if (v && !(*v > 0 && std::isfinite(*v)))
-    throw InputError(std::string("option '--") + option + "' expects a positive number, found " +
-                     std::to_string(*v));
+    throw InputError(std::string("option '--") + option + "' expects a positive number, found " + number(*v));
 }
 
-// The field to render when none is named: the first point field of the first file, else its first
-// cell field.
-std::string defaultField(const PartitionSource& first) {
+// The field to render: the one named, which the first file must have (so a misspelt name fails at once
+// and alike on every rank, not later on whichever ranks load a file), else the first point field of the
+// first file, else its first cell field.
+std::string chooseField(const PartitionSource& first, const std::string& named) {
   const PartitionInfo info = describePartition(first);
+  if (!named.empty()) {
+    for (const FieldInfo& f : info.fields)
+      if (f.name == named) return named;
+    throw InputError(FileLoc{first.path, -1, -1, ""}, "no field named '" + named +
+                                                          "' in point or cell data; fields in this file: " +
+                                                          reader::fieldListText(info.fields));
+  }
   for (const FieldInfo& f : info.fields)
     if (f.point_data) return f.name;
   if (!info.fields.empty()) return info.fields.front().name;
@@ -82,7 +96,7 @@ SceneRequest validateScene(const SceneOptions& o) {
 
   if (o.data.empty()) throw InputError("option '--data' is required: give a dataset file or directory");
   r.sources = resolveDataset(o.data);
-  r.read.field = o.field.empty() ? defaultField(r.sources.front()) : o.field;
+  r.read.field = chooseField(r.sources.front(), o.field);
   r.read.allow_nonfinite = o.allow_nonfinite;
   return r;
 }

@@ -7,6 +7,7 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -278,4 +279,49 @@ TEST_CASE("fewer partitions than compute ranks: partitions split into cell range
   CHECK(test::differingPixels(readPng(dir + "/poster.png"), expected) == 0);
   for (const FrameStats& s : report.frames.at(0).stats)
     if (s.role == RankRole::Compute) CHECK(s.particles > 0);
+}
+
+TEST_CASE("compute ranks with 1, 2 and 3 worker threads give the same bits") {
+  WallJobSpec spec = makeSpec(grid(2, 1, 80, 60, 0, 1));
+  const Image expected = oracle(spec);
+  const std::string dir = tempDir("wall-threads");
+  for (int threads : {1, 2, 3}) {
+    INFO(threads << " threads per compute rank");
+    spec.threads = threads;
+    outputs(spec, dir + "/poster.png");
+    runInProcess(spec, 4);
+    CHECK(test::differingPixels(readPng(dir + "/poster.png"), expected) == 0);
+  }
+}
+
+TEST_CASE("an orbit renders every frame with data loaded once; frame k is the one-frame render at its azimuth") {
+  WallJobSpec spec = makeSpec(grid(2, 2, 60, 40, 0, 2));
+  spec.scene.camera.reset();  // the framing camera
+  spec.scene.framing = Framing{10, 20, 1.0, false};
+  int loads = 0;
+  std::mutex mutex;
+  const auto load = spec.load_partition;
+  spec.load_partition = [&](uint32_t i, uint64_t first, uint64_t count) {
+    std::lock_guard lock(mutex);
+    ++loads;
+    return load(i, first, count);
+  };
+  const std::string dir = tempDir("wall-orbit");
+  spec.frames = std::make_shared<OrbitFrames>(spec.scene.framing, 3, 90.0, dir + "/p%d.png", "");
+  const WallJobReport report = runInProcess(spec, 1 + 2 + 2);
+  CHECK(loads == int(airflow().parts.size()));  // every partition once, for all three frames
+  REQUIRE(report.frames.size() == 3);
+  for (int k = 0; k < 3; ++k) {
+    INFO("frame " << k);
+    const FrameReport& f = report.frames[size_t(k)];
+    CHECK(f.frame_id == uint64_t(k));
+    CHECK(f.stats.size() == 5);
+    for (const FrameStats& s : f.stats) CHECK(s.frame_id == uint64_t(k));
+    // The single-process oracle with the framing camera of this frame's azimuth.
+    WallJobSpec one = spec;
+    one.scene.camera = Camera::framing(airflow().bounds, 120.0 / 80.0, 10 + 30.0 * k, 20);
+    one.scene.camera->near_dist = f.camera.near_dist;
+    CHECK(one.scene.camera->eye == f.camera.eye);
+    CHECK(test::differingPixels(readPng(dir + "/p" + std::to_string(k) + ".png"), oracle(one)) == 0);
+  }
 }

@@ -25,7 +25,7 @@ namespace {
 
 }  // namespace
 
-TEST_CASE("every tile window shows exactly its tile's image, swapped together") {
+TEST_CASE("the tile windows stay open over an orbit and show exactly the last frame's tiles") {
   REQUIRE(test::XScreen::get().open());
   AirflowParams ap;
   ap.cells = 4000;
@@ -52,7 +52,8 @@ TEST_CASE("every tile window shows exactly its tile's image, swapped together") 
   spec.timeout_s = 60;
   const std::string dir = test::binaryPath("test-output/wall-windows");
   std::filesystem::remove_all(dir);
-  spec.frames = std::make_shared<OrbitFrames>(spec.scene.framing, 1, 0.0, "", dir);
+  // Two frames of an orbit: the windows are opened once and show the second frame at the end.
+  spec.frames = std::make_shared<OrbitFrames>(spec.scene.framing, 2, 40.0, "", dir + "/%04d");
   spec.hold_s = 3;  // the windows stay up while the screen is read
   spec.make_presenter = [&spec](int display) -> std::unique_ptr<TilePresenter> {
     return std::make_unique<WindowPresenter>(spec.wall, display);
@@ -74,7 +75,8 @@ TEST_CASE("every tile window shows exactly its tile's image, swapped together") 
     INFO("tile " << t << " at (" << placements[size_t(t)].x << ", " << placements[size_t(t)].y << ")");
     char name[32];
     std::snprintf(name, sizeof name, "/tile_%03d.png", t);
-    const Image tile = readPng(dir + name);
+    const Image tile = readPng(dir + "/0001" + name);
+    CHECK(test::differingPixels(tile, readPng(dir + "/0000" + name)) > 0);  // the camera moved
     const size_t differing = test::differingPixels(seen[size_t(t)], tile);
     if (differing) writePng(dir + "/seen_" + std::to_string(t) + ".png", seen[size_t(t)]);
     CHECK(differing == 0);
