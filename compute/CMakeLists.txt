@@ -11,7 +11,6 @@ add_library(tessera_compute STATIC
   model/optical_depth_table.cpp
   model/particle_count.cpp
   model/tet_integral.cpp
-  projection/projector.cpp
   projection/tile_router.cpp
   work/particle_pipeline.cpp
   reference/point_locator.cpp

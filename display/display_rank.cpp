@@ -11,7 +11,6 @@
 #include "common/protocol/message_kind.h"
 #include "display/compositing/direct_send.h"
 #include "display/compositing/pixel_accumulator.h"
-#include "display/local_renderer.h"
 #include "display/presenters/poster.h"
 #include "wallconfig/tile_layout.h"
 
@@ -55,7 +54,7 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
     receiveDirectSend(comm, layout, tiles, spec.ranks->computeCount(), frame, accumulators, spec.timeout_s, stats);
 
     auto t0 = Clock::now();
-    const uint32_t background = backgroundRgb(frame.background);
+    const uint32_t background = packRgb(frame.background);
     std::vector<Image> images;
     for (const PixelAccumulator& a : accumulators) images.push_back(a.resolve(background));
     stats.seconds.resolve += secondsSince(t0);

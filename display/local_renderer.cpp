@@ -3,15 +3,10 @@
 #include "common/base/error.h"
 #include "common/base/timing.h"
 #include "compute/model/optical_depth_table.h"
-#include "compute/projection/projector.h"
 #include "compute/work/particle_pipeline.h"
 #include "display/compositing/pixel_accumulator.h"
 
 namespace tessera {
-
-uint32_t backgroundRgb(const glm::dvec3& background) {
-  return packColor(background);
-}
 
 namespace {
 
@@ -62,7 +57,7 @@ PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& 
   }
   result.active_subpixels = sink.active;
   const auto t1 = Clock::now();
-  result.image = acc.resolve(backgroundRgb(background));
+  result.image = acc.resolve(packRgb(background));
   result.seconds_resolve += secondsSince(t1);
   return result;
 }

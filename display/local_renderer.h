@@ -37,7 +37,4 @@ struct PbvrResult {
 PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& tf, const View& view,
                       const glm::dvec3& background, const PbvrOptions& options);
 
-// The background as packed 8-bit RGB (what the resolve step uses).
-uint32_t backgroundRgb(const glm::dvec3& background);
-
 }  // namespace tessera

@@ -12,12 +12,21 @@
 #include <memory>
 #include <vector>
 
+#include <glm/vec3.hpp>
+
 namespace tessera {
 
 struct Subpixel {
   float depth;
   uint32_t rgb;  // 0x00RRGGBB
 };
+
+// A colour with components in [0, 1] as 0x00RRGGBB, each rounded to 8 bits (the colour a particle
+// stores, and the background the resolve fills in).
+inline uint32_t packRgb(const glm::dvec3& rgb) {
+  auto q = [](double c) { return uint32_t(std::clamp(c, 0.0, 1.0) * 255.0 + 0.5); };
+  return (q(rgb.x) << 16) | (q(rgb.y) << 8) | q(rgb.z);
+}
 
 inline bool closer(const Subpixel& a, const Subpixel& b) {
   return a.depth < b.depth || (a.depth == b.depth && a.rgb < b.rgb);
@@ -38,6 +47,12 @@ class SubpixelBuffer {
   // `allocated_bytes` is given, the bytes of blocks and groups this buffer allocates are added to it
   // and subtracted when they are released (a running total over several buffers).
   SubpixelBuffer(int64_t x0, int64_t y0, int64_t width, int64_t height, size_t* allocated_bytes = nullptr);
+  // The sub-pixels of canvas pixels [x, x + width) x [y, y + height) at sub-pixel level `level` (a tile's
+  // buffer, on both sides of the wire).
+  static SubpixelBuffer forPixels(int x, int y, int width, int height, int level, size_t* allocated_bytes = nullptr) {
+    return SubpixelBuffer(int64_t(x) * level, int64_t(y) * level, int64_t(width) * level,
+                          int64_t(height) * level, allocated_bytes);
+  }
   ~SubpixelBuffer();
   SubpixelBuffer(SubpixelBuffer&& other) noexcept;
   SubpixelBuffer& operator=(SubpixelBuffer&&) = delete;

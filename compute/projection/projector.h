@@ -15,9 +15,6 @@
 
 namespace tessera {
 
-// The transfer function's colour as packed 8-bit RGB.
-uint32_t packColor(const glm::dvec3& rgb);
-
 // A particle projected to a canvas sub-pixel.
 struct ProjectedParticle {
   int64_t sx, sy;  // canvas sub-pixel
@@ -37,7 +34,7 @@ class Projector {
     if (!view_.project(p.position, px, py, depth)) return false;  // behind the near plane
     const double sx = std::floor(px * level_), sy = std::floor(py * level_);
     if (!(sx >= double(x0) && sy >= double(y0) && sx < double(x1) && sy < double(y1))) return false;
-    out = {int64_t(sx), int64_t(sy), float(depth), packColor(tf_.colorAt(p.scalar))};
+    out = {int64_t(sx), int64_t(sy), float(depth), packRgb(tf_.colorAt(p.scalar))};
     return true;
   }
 

@@ -72,8 +72,4 @@ class TileRouter {
   std::vector<std::unique_ptr<SubpixelBuffer>> buffers_;
 };
 
-// The sub-pixel rectangle of a tile at level L (what its buffers cover, on both sides of the wire).
-SubpixelBuffer makeTileBuffer(const wall::TileLayout& layout, int tile, int level,
-                              size_t* allocated_bytes = nullptr);
-
 }  // namespace tessera

@@ -8,7 +8,6 @@
 #include "common/base/timing.h"
 #include "common/protocol/message_kind.h"
 #include "common/protocol/tile_runs.h"
-#include "compute/projection/tile_router.h"
 
 namespace tessera {
 
@@ -113,7 +112,10 @@ void receiveDirectSend(Communicator& comm, const wall::TileLayout& layout, std::
       Pending& p = pending[h.repetition];
       if (p.tiles.empty()) p.tiles.resize(tiles.size());
       auto& buffer = p.tiles[it->second];
-      if (!buffer) buffer = std::make_unique<SubpixelBuffer>(makeTileBuffer(layout, int(h.tile), L));
+      if (!buffer) {
+        const wall::PixelRect& r = layout.tileRectAt(int(h.tile));
+        buffer = std::make_unique<SubpixelBuffer>(SubpixelBuffer::forPixels(r.x, r.y, r.width, r.height, L));
+      }
       stats.active_subpixels += mergeTileRuns(m.payload, *buffer);
       stats.seconds.composite += secondsSince(t0);
     } else if (kind == MessageKind::EndOfRepetition) {

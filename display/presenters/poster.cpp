@@ -7,7 +7,7 @@
 #include "common/io/png_strip_writer.h"
 #include "common/protocol/control_messages.h"
 #include "common/protocol/message_kind.h"
-#include "display/local_renderer.h"
+#include "common/model/subpixel_buffer.h"
 
 namespace tessera {
 
@@ -19,7 +19,7 @@ void assemblePoster(Communicator& comm, const wall::WallConfig& wall, const wall
     const wall::PosterLayout poster = wall::posterLayout(layout, wall.poster_bezels);
     const int strip = strip_rows > 0 ? strip_rows : std::max(1, int((64u << 20) / (size_t(poster.width) * 3)));
     PngStripWriter writer(path, poster.width, poster.height);
-    const uint32_t bg_rgb = backgroundRgb(background);
+    const uint32_t bg_rgb = packRgb(background);
     const uint8_t bg[3] = {uint8_t((bg_rgb >> 16) & 0xff), uint8_t((bg_rgb >> 8) & 0xff), uint8_t(bg_rgb & 0xff)};
     std::vector<uint8_t> rows;
     for (int y0 = 0; y0 < poster.height; y0 += strip) {

@@ -14,6 +14,7 @@
 
 #include "common/datasets/airflow.h"
 #include "common/model/image.h"
+#include "common/model/subpixel_buffer.h"
 #include "common/comm/local_job.h"
 #include "display/local_renderer.h"
 #include "tests/support/image_checks.h"
@@ -193,7 +194,7 @@ TEST_CASE("with bezels each tile equals the crop of the whole-canvas render, bez
   const Image poster = readPng(dir + "/poster.png");
   REQUIRE(poster.width == canvas.width);
   REQUIRE(poster.height == canvas.height);
-  const uint32_t bg = backgroundRgb(*spec.scene.background);
+  const uint32_t bg = packRgb(*spec.scene.background);
   size_t bezel_pixels = 0;
   for (int y = 0; y < canvas.height; ++y)
     for (int x = 0; x < canvas.width; ++x) {
@@ -232,7 +233,7 @@ TEST_CASE("blank tiles are exactly background and display ranks that receive not
   outputs(spec, dir + "/poster.png", dir);
   const WallJobReport report = runInProcess(spec, 1 + 4 + 2);
   CHECK(test::differingPixels(readPng(dir + "/poster.png"), expected) == 0);
-  const uint32_t bg = backgroundRgb(*spec.scene.background);
+  const uint32_t bg = packRgb(*spec.scene.background);
   for (int t : {0, 3}) {
     const Image tile = readPng(dir + (t == 0 ? "/tile_000.png" : "/tile_003.png"));
     for (size_t i = 0; i < tile.rgb.size(); i += 3) {

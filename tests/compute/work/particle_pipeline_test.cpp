@@ -21,7 +21,10 @@ class CollectSink final : public TileSink {
   void take(uint32_t, int tile, const SubpixelBuffer& b) override {
     std::lock_guard lock(mutex_);
     auto it = tiles_.find(tile);
-    if (it == tiles_.end()) it = tiles_.emplace(tile, makeTileBuffer(layout_, tile, level_)).first;
+    if (it == tiles_.end()) {
+      const wall::PixelRect& r = layout_.tileRectAt(tile);
+      it = tiles_.emplace(tile, SubpixelBuffer::forPixels(r.x, r.y, r.width, r.height, level_)).first;
+    }
     it->second.mergeFrom(b);
     ++takes;
   }
