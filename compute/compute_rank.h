@@ -35,8 +35,8 @@ struct ComputeRankSpec {
   const wall::TileLayout* layout = nullptr;  // the canvas and its tiles
   std::vector<WorkUnit> work;                // this rank's share of the dataset
   std::function<Partition(const WorkUnit&)> load;
-  std::string field;  // the field `load` reads; every frame must ask for it
-  int threads = 0;    // worker threads (0: one per core)
+  std::string field;                              // the field `load` reads; every frame must ask for it
+  int threads = 0;                                // worker threads (0: one per core)
   size_t buffer_budget_bytes = size_t(64) << 20;  // tile buffers held before they are sent
   double timeout_s = 1800;                        // longest wait for the next frame spec
 };

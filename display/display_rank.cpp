@@ -18,7 +18,8 @@ namespace tessera {
 
 namespace {
 
-void writeTilePngs(const std::string& dir, std::span<const wall::TileId> tiles, const std::vector<Image>& images) {
+void writeTilePngs(const std::string& dir, std::span<const wall::TileId> tiles,
+                   const std::vector<Image>& images) {
   std::filesystem::create_directories(dir);
   for (size_t i = 0; i < tiles.size(); ++i) {
     char name[64];
@@ -51,7 +52,8 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
       const wall::PixelRect& r = layout.tileRect(tile);
       accumulators.emplace_back(r.x, r.y, r.width, r.height, frame.level);
     }
-    receiveDirectSend(comm, layout, tiles, spec.ranks->computeCount(), frame, accumulators, spec.timeout_s, stats);
+    receiveDirectSend(comm, layout, tiles, spec.ranks->computeCount(), frame, accumulators, spec.timeout_s,
+                      stats);
 
     auto t0 = Clock::now();
     const uint32_t background = packRgb(frame.background);
@@ -72,7 +74,8 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
       const Swap swap = Swap::decode(m.payload);
       if (swap.frame_id != frame.frame_id)
         throw RuntimeError("display rank " + std::to_string(comm.rank()) + " got the swap of frame " +
-                           std::to_string(swap.frame_id) + " while showing frame " + std::to_string(frame.frame_id));
+                           std::to_string(swap.frame_id) + " while showing frame " +
+                           std::to_string(frame.frame_id));
     }
     t0 = Clock::now();
     if (presenter) presenter->present();

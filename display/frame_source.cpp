@@ -21,8 +21,8 @@ std::pair<size_t, size_t> findConversion(const std::string& pattern, const std::
     size_t j = i + 1;
     while (j < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[j])) && j - i <= 2) ++j;
     if (j >= pattern.size() || pattern[j] != 'd' || begin != std::string::npos)
-      throw InputError("option '--" + option + "' takes one frame number such as %04d (and %% for a %), found '" +
-                       pattern + "'");
+      throw InputError("option '--" + option +
+                       "' takes one frame number such as %04d (and %% for a %), found '" + pattern + "'");
     begin = i;
     end = j + 1;
     i = j;

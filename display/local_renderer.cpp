@@ -34,7 +34,8 @@ PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& 
   gs.dt = options.dt;
   gs.seed = options.seed;
   const ParticleGenerator generator(tau, view, gs);
-  const wall::TileLayout canvas(view.width(), view.height(), {wall::PixelRect{0, 0, view.width(), view.height()}});
+  const wall::TileLayout canvas(view.width(), view.height(),
+                                {wall::PixelRect{0, 0, view.width(), view.height()}});
   ParticlePipeline pipeline(view, options.level, tf, canvas, options.threads, 0);
   PixelAccumulator acc(0, 0, view.width(), view.height(), options.level);
   AccumulateSink sink(acc);

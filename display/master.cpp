@@ -19,7 +19,8 @@ namespace {
 DataExtent gatherDataSummaries(Communicator& comm, int compute_ranks, double timeout_s) {
   DataExtent extent;
   for (int received = 0; received < compute_ranks; ++received) {
-    const Message m = receiveOrThrow(comm, kTagToMaster, timeout_s, "the compute ranks to load their partitions");
+    const Message m =
+        receiveOrThrow(comm, kTagToMaster, timeout_s, "the compute ranks to load their partitions");
     const MessageKind kind = peekMessageKind(m.payload);
     if (kind != MessageKind::DataSummary)
       throw RuntimeError("the master received an unexpected " + std::string(messageKindName(kind)) +
@@ -46,8 +47,9 @@ std::vector<FrameStats> finishFrame(Communicator& comm, const wall::WallConfig& 
     if (kind == MessageKind::FrameStats) {
       stats.push_back(FrameStats::decode(m.payload));
       if (stats.back().frame_id != frame_id)
-        throw RuntimeError("the master received the statistics of frame " + std::to_string(stats.back().frame_id) +
-                           " from rank " + std::to_string(m.source) + " during frame " + std::to_string(frame_id));
+        throw RuntimeError("the master received the statistics of frame " +
+                           std::to_string(stats.back().frame_id) + " from rank " + std::to_string(m.source) +
+                           " during frame " + std::to_string(frame_id));
     } else if (kind == MessageKind::TileDone) {
       if (TileDone::decode(m.payload).frame_id != frame_id || ++done > ranks.displayCount())
         throw RuntimeError("the master received an unexpected tile-done message from rank " +
@@ -66,8 +68,8 @@ std::vector<FrameStats> finishFrame(Communicator& comm, const wall::WallConfig& 
       comm.send(ranks.displayRank(wall::DisplayIndex{d}).value, kTagToDisplay, swap);
   }
   while (int(stats.size()) < comm.size() - 1)
-    take(receiveOrThrow(comm, kTagToMaster, timeout_s, "the statistics of every rank for frame " +
-                                                           std::to_string(frame_id)));
+    take(receiveOrThrow(comm, kTagToMaster, timeout_s,
+                        "the statistics of every rank for frame " + std::to_string(frame_id)));
   return stats;
 }
 
@@ -91,8 +93,8 @@ WallJobReport runMaster(Communicator& comm, const MasterSpec& spec) {
     if (!request) break;
     const auto t0 = Clock::now();
     const uint64_t sent_before = comm.bytesSent(), received_before = comm.bytesReceived();
-    const Scene scene = resolveScene(*spec.scene, extent, wall.canvas_width, wall.canvas_height, wall_background,
-                                     request->framing);
+    const Scene scene = resolveScene(*spec.scene, extent, wall.canvas_width, wall.canvas_height,
+                                     wall_background, request->framing);
     frame.frame_id = id;
     frame.camera = scene.camera;
     frame.tf = scene.tf;
@@ -127,7 +129,8 @@ WallJobReport runMaster(Communicator& comm, const MasterSpec& spec) {
     own.bytes_received = comm.bytesReceived() - received_before;
     own.peak_rss_bytes = peakRssBytes();
     fr.stats.push_back(own);
-    std::sort(fr.stats.begin(), fr.stats.end(), [](const FrameStats& a, const FrameStats& b) { return a.rank < b.rank; });
+    std::sort(fr.stats.begin(), fr.stats.end(),
+              [](const FrameStats& a, const FrameStats& b) { return a.rank < b.rank; });
     for (const FrameStats& s : fr.stats)
       if (s.role == RankRole::Compute) fr.particles += s.particles;
     if (csv) csv->write(fr.stats);

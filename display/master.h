@@ -24,7 +24,7 @@ struct MasterSpec {
   const wall::RankLayout* ranks = nullptr;
   const SceneRequest* scene = nullptr;
   FrameSource* frames = nullptr;
-  std::string stats_path;    // empty: no CSV
+  std::string stats_path;     // empty: no CSV
   int poster_strip_rows = 0;  // 0: as many rows as fit in 64 MB
   double timeout_s = 1800;
 };
@@ -35,8 +35,8 @@ struct FrameReport {
   double dt = 0;
   glm::dvec3 background{0, 0, 0};
   uint64_t particles = 0;
-  double seconds = 0;         // from sending the frame spec to the last statistics
-  double poster_seconds = 0;  // writing the poster
+  double seconds = 0;             // from sending the frame spec to the last statistics
+  double poster_seconds = 0;      // writing the poster
   std::vector<FrameStats> stats;  // every rank's, in rank order
 };
 

@@ -13,9 +13,9 @@ StatsCsv::StatsCsv(const std::string& path) : path_(path), out_(path) {
 void StatsCsv::write(std::span<const FrameStats> frame) {
   for (const FrameStats& s : frame) {
     const StageSeconds& t = s.seconds;
-    out_ << s.frame_id << ',' << s.rank << ',' << rankRoleName(s.role) << ',' << t.load << ',' << t.generate << ','
-         << t.project << ',' << t.encode << ',' << t.send << ',' << t.composite << ',' << t.resolve << ','
-         << t.present << ',' << s.particles << ',' << s.active_subpixels << ',' << s.bytes_sent << ','
+    out_ << s.frame_id << ',' << s.rank << ',' << rankRoleName(s.role) << ',' << t.load << ',' << t.generate
+         << ',' << t.project << ',' << t.encode << ',' << t.send << ',' << t.composite << ',' << t.resolve
+         << ',' << t.present << ',' << s.particles << ',' << s.active_subpixels << ',' << s.bytes_sent << ','
          << s.bytes_received << ',' << double(s.peak_rss_bytes) / (1 << 20) << '\n';
   }
   if (!out_.flush()) throw RuntimeError("cannot write the statistics file " + path_);

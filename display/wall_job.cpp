@@ -51,7 +51,9 @@ WallJobReport runWallRank(Communicator& comm, const WallJobSpec& spec) {
   ComputeRankSpec c;
   c.layout = &layout;
   c.work = workTable(spec, ranks.computeCount())[size_t(roles.compute_index)];
-  c.load = [&spec](const WorkUnit& u) { return spec.load_partition(u.partition, u.first_cell, u.cell_count); };
+  c.load = [&spec](const WorkUnit& u) {
+    return spec.load_partition(u.partition, u.first_cell, u.cell_count);
+  };
   c.field = spec.scene.read.field;
   c.threads = spec.threads;
   c.buffer_budget_bytes = spec.compute_buffer_bytes;

@@ -158,11 +158,12 @@ void checkRankCount(const WallConfig& config, int world_size) {
   const int d = config.displayCount();
   if (world_size >= minimumWorldSize(d)) return;
   FileLoc loc{config.source, -1, -1, "display_ranks"};
-  throw InputError(loc, "this wall has " + std::to_string(d) + " display rank" + (d == 1 ? "" : "s") +
-                            ", so a job needs at least " + std::to_string(minimumWorldSize(d)) +
-                            " ranks (rank 0 master, " +
-                            (d == 1 ? std::string("rank 1 display") : "ranks 1.." + std::to_string(d) + " display") +
-                            ", at least one compute rank); the job has " + std::to_string(world_size));
+  throw InputError(
+      loc, "this wall has " + std::to_string(d) + " display rank" + (d == 1 ? "" : "s") +
+               ", so a job needs at least " + std::to_string(minimumWorldSize(d)) +
+               " ranks (rank 0 master, " +
+               (d == 1 ? std::string("rank 1 display") : "ranks 1.." + std::to_string(d) + " display") +
+               ", at least one compute rank); the job has " + std::to_string(world_size));
 }
 
 }  // namespace tessera::wall

@@ -142,7 +142,6 @@ int TileLayout::hiddenRowsBefore(int y) const {
   return hidden_rows_before_[r] + (used ? 0 : y - y_edges_[r]);
 }
 
-
 PosterLayout posterLayout(const TileLayout& layout, PosterBezels bezels) {
   PosterLayout poster;
   poster.bezels = bezels;

@@ -683,5 +683,4 @@ WallConfig loadWallConfig(const std::string& path) {
   return parseWallConfig(text.str(), path);
 }
 
-
 }  // namespace tessera::wall

@@ -13,8 +13,8 @@
 #include <optional>
 #include <string>
 
-#include "common/comm/communicator.h"
 #include "common/base/error.h"
+#include "common/comm/communicator.h"
 
 namespace tessera {
 namespace {

@@ -7,9 +7,9 @@
 #include <optional>
 #include <string_view>
 
-#include "common/io/detail/array_cursor.h"
-#include "common/io/cell_range.h"
 #include "common/base/error.h"
+#include "common/io/cell_range.h"
+#include "common/io/detail/array_cursor.h"
 #include "common/io/reader_support.h"
 
 namespace tessera {

@@ -9,10 +9,10 @@
 #include <limits>
 #include <optional>
 
+#include "common/base/error.h"
+#include "common/io/cell_range.h"
 #include "common/io/detail/array_cursor.h"
 #include "common/io/detail/base64.h"
-#include "common/io/cell_range.h"
-#include "common/base/error.h"
 #include "common/io/reader_support.h"
 #include "common/io/xml_tokenizer.h"
 

@@ -77,7 +77,8 @@ Camera Camera::framing(const Bounds& bounds, double aspect, double azimuth_deg, 
   constexpr int kAzimuths = 360;
   double dist = 0, ortho_w = 0, ortho_h = 0;
   for (int k = 0; k < kAzimuths; ++k)
-    dist = std::max(dist, cornerFitDistance(half, 2 * kPi * k / kAzimuths, el, tan_h, tan_v, ortho_w, ortho_h));
+    dist =
+        std::max(dist, cornerFitDistance(half, 2 * kPi * k / kAzimuths, el, tan_h, tan_v, ortho_w, ortho_h));
   // A 2 % margin, so the outermost particles are not cut by the canvas edge.
   dist *= 1.02 / zoom;
   c.eye = center + towardsEye(az, el) * dist;

@@ -49,7 +49,8 @@ class SubpixelBuffer {
   SubpixelBuffer(int64_t x0, int64_t y0, int64_t width, int64_t height, size_t* allocated_bytes = nullptr);
   // The sub-pixels of canvas pixels [x, x + width) x [y, y + height) at sub-pixel level `level` (a tile's
   // buffer, on both sides of the wire).
-  static SubpixelBuffer forPixels(int x, int y, int width, int height, int level, size_t* allocated_bytes = nullptr) {
+  static SubpixelBuffer forPixels(int x, int y, int width, int height, int level,
+                                  size_t* allocated_bytes = nullptr) {
     return SubpixelBuffer(int64_t(x) * level, int64_t(y) * level, int64_t(width) * level,
                           int64_t(height) * level, allocated_bytes);
   }
@@ -109,7 +110,8 @@ class SubpixelBuffer {
       for (int k = 0; k < kGroup * kGroup; ++k) {
         const Subpixel* b = g->blocks[k].get();
         if (!b) continue;
-        const int64_t bx = (gx << kGroupShift) + (k & (kGroup - 1)), by = (gy << kGroupShift) + (k >> kGroupShift);
+        const int64_t bx = (gx << kGroupShift) + (k & (kGroup - 1)),
+                      by = (gy << kGroupShift) + (k >> kGroupShift);
         for (int i = 0; i < kBlock * kBlock; ++i) {
           if (b[i].depth == kEmpty) continue;
           f(bx * kBlock + (i & (kBlock - 1)), by * kBlock + (i >> kBlockShift), b[i]);

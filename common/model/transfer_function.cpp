@@ -10,9 +10,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "common/model/color_space.h"
 #include "common/base/error.h"
 #include "common/base/json_input.h"
+#include "common/model/color_space.h"
 
 namespace tessera {
 namespace {

@@ -13,8 +13,8 @@
 #include <span>
 #include <vector>
 
-#include "common/protocol/message_kind.h"
 #include "common/model/subpixel_buffer.h"
+#include "common/protocol/message_kind.h"
 
 namespace tessera {
 

@@ -59,9 +59,9 @@ SceneRequest validateScene(const SceneOptions& o) {
                      "], found " + std::to_string(o.repetitions));
   const uint64_t samples = uint64_t(o.level) * uint64_t(o.level) * uint64_t(o.repetitions);
   if (samples > kMaxSamplesPerPixel)
-    throw InputError("--level " + std::to_string(o.level) + " with --repeat " + std::to_string(o.repetitions) +
-                     " averages " + std::to_string(samples) + " samples per pixel; at most " +
-                     std::to_string(kMaxSamplesPerPixel) + " are supported");
+    throw InputError("--level " + std::to_string(o.level) + " with --repeat " +
+                     std::to_string(o.repetitions) + " averages " + std::to_string(samples) +
+                     " samples per pixel; at most " + std::to_string(kMaxSamplesPerPixel) + " are supported");
   requireFinite(o.azimuth_deg, "azimuth");
   requireFinite(o.elevation_deg, "elevation");
   requirePositive(o.zoom, "zoom");
@@ -131,8 +131,8 @@ Scene resolveScene(const SceneRequest& request, const DataExtent& extent, int wi
 
   const double aspect = double(width) / double(height);
   s.camera = request.camera ? *request.camera
-                            : Camera::framing(extent.bounds, aspect, framing.azimuth_deg, framing.elevation_deg,
-                                              framing.zoom, framing.orthographic);
+                            : Camera::framing(extent.bounds, aspect, framing.azimuth_deg,
+                                              framing.elevation_deg, framing.zoom, framing.orthographic);
   // Every rank must use the same near plane; it is derived from the whole scene, which a compute rank
   // of a wall does not see.
   if (s.camera.near_dist == 0 && !s.camera.orthographic)

@@ -14,7 +14,8 @@ TileRouter::TileRouter(const View& view, int level, const TransferFunction& tf,
 
 std::unique_ptr<SubpixelBuffer> TileRouter::makeBuffer(int tile) {
   const wall::PixelRect& r = layout_.tileRectAt(tile);
-  auto b = std::make_unique<SubpixelBuffer>(SubpixelBuffer::forPixels(r.x, r.y, r.width, r.height, level_, &bytes_));
+  auto b = std::make_unique<SubpixelBuffer>(
+      SubpixelBuffer::forPixels(r.x, r.y, r.width, r.height, level_, &bytes_));
   bytes_ += b->memoryBytes();  // the directory; blocks and groups are counted as they come
   return b;
 }

@@ -12,8 +12,8 @@
 #include "common/model/camera.h"
 #include "common/model/subpixel_buffer.h"
 #include "common/model/transfer_function.h"
-#include "compute/sampling/particle_generator.h"
 #include "compute/projection/projector.h"
+#include "compute/sampling/particle_generator.h"
 #include "wallconfig/tile_layout.h"
 
 namespace tessera {

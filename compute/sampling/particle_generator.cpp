@@ -6,9 +6,9 @@
 
 #include <glm/glm.hpp>
 
-#include "compute/sampling/cell_sampler.h"
 #include "compute/model/density.h"
 #include "compute/model/tet_integral.h"
+#include "compute/sampling/cell_sampler.h"
 
 namespace tessera {
 

@@ -13,8 +13,8 @@
 
 #include <glm/vec3.hpp>
 
-#include "common/model/camera.h"
 #include "common/base/counter_rng.h"
+#include "common/model/camera.h"
 #include "common/model/mesh.h"
 #include "common/model/transfer_function.h"
 #include "compute/model/cell_geometry.h"

@@ -58,7 +58,8 @@ ParticlePipeline::ParticlePipeline(const View& view, int level, const TransferFu
 ParticlePipeline::~ParticlePipeline() = default;
 
 void ParticlePipeline::run(std::span<const Partition> parts, const ParticleGenerator& generator,
-                           uint32_t repetition, TileSink& sink, GenerationStats& stats, PipelineTimes& times) {
+                           uint32_t repetition, TileSink& sink, GenerationStats& stats,
+                           PipelineTimes& times) {
   struct Chunk {
     size_t part, begin, end;
   };

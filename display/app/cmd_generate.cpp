@@ -4,8 +4,8 @@
 #include <cstdio>
 #include <string>
 
-#include "common/datasets/airflow.h"
 #include "common/base/error.h"
+#include "common/datasets/airflow.h"
 #include "display/app/args.h"
 #include "display/app/commands.h"
 

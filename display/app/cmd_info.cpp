@@ -8,8 +8,8 @@
 #include <map>
 #include <string>
 
-#include "common/io/dataset.h"
 #include "common/base/error.h"
+#include "common/io/dataset.h"
 #include "display/app/args.h"
 #include "display/app/commands.h"
 

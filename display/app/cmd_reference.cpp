@@ -4,12 +4,12 @@
 #include <cstdio>
 
 #include "common/base/error.h"
+#include "common/base/timing.h"
 #include "common/model/image.h"
+#include "common/scene/scene.h"
 #include "compute/reference/reference_raycaster.h"
 #include "display/app/args.h"
 #include "display/app/commands.h"
-#include "common/base/timing.h"
-#include "common/scene/scene.h"
 #include "display/app/scene_options.h"
 
 namespace tessera::cli {
@@ -68,8 +68,8 @@ int runReference(int argc, char** argv) {
   if (!args.has("quiet")) {
     size_t cells = 0;
     for (const auto& p : parts) cells += p.cellCount();
-    std::printf("wrote %s (%dx%d, %zu cells, step %g, dt %g, supersample %d)\n", args.get("out").c_str(), w, h,
-                cells, options.step, scene.dt, options.supersample);
+    std::printf("wrote %s (%dx%d, %zu cells, step %g, dt %g, supersample %d)\n", args.get("out").c_str(), w,
+                h, cells, options.step, scene.dt, options.supersample);
     std::printf("time: load %.3f s, ray casting %.3f s\n", load_s, cast_s);
   }
   return 0;

@@ -18,34 +18,38 @@ namespace tessera::cli {
 
 namespace {
 
-void printSummary(const std::string& path, int w, int h, const Scene& scene, const PbvrResult& r, double load_s) {
+void printSummary(const std::string& path, int w, int h, const Scene& scene, const PbvrResult& r,
+                  double load_s) {
   const GenerationStats& s = r.stats;
   std::printf("wrote %s (%dx%d, L=%d, R=%d)\n", path.c_str(), w, h, scene.level, scene.repetitions);
-  std::printf("cells %llu: empty %llu, culled %llu, invalid %llu, non-finite %llu\n", (unsigned long long)s.cells,
-              (unsigned long long)s.cells_empty, (unsigned long long)s.cells_culled,
-              (unsigned long long)s.cells_invalid, (unsigned long long)s.cells_nonfinite);
-  std::printf("particles %llu (expected per repetition %.0f), given up %llu\n", (unsigned long long)s.particles,
-              s.expected_particles, (unsigned long long)s.particles_given_up);
+  std::printf("cells %llu: empty %llu, culled %llu, invalid %llu, non-finite %llu\n",
+              (unsigned long long)s.cells, (unsigned long long)s.cells_empty,
+              (unsigned long long)s.cells_culled, (unsigned long long)s.cells_invalid,
+              (unsigned long long)s.cells_nonfinite);
+  std::printf("particles %llu (expected per repetition %.0f), given up %llu\n",
+              (unsigned long long)s.particles, s.expected_particles,
+              (unsigned long long)s.particles_given_up);
   std::printf("time: load %.3f s, generate+project %.3f s (%.1f M particles/s), resolve %.3f s\n", load_s,
-              r.seconds_generate_project, double(s.particles) / std::max(1e-9, r.seconds_generate_project) * 1e-6,
-              r.seconds_resolve);
+              r.seconds_generate_project,
+              double(s.particles) / std::max(1e-9, r.seconds_generate_project) * 1e-6, r.seconds_resolve);
 }
 
 }  // namespace
 
 int runRender(int argc, char** argv) {
-  Args args("render",
-            "tessera render --data PATH [--field NAME] [--tf TF] [--size WxH] [--level L] [--repeat R] --out FILE\n"
-            "       tessera render --wall FILE --data PATH ... [--poster FILE] [--tiles-dir DIR] [--stats FILE]",
-            "Renders the dataset with particle-based volume rendering (PBVR): each cell emits opaque particles "
-            "whose\n"
-            "density follows the transfer function; L x L sub-pixels per pixel and R repetitions are averaged.\n"
-            "With --wall the distributed pipeline renders the wall's canvas (under mpirun, or as threads of one "
-            "process).");
+  Args args(
+      "render",
+      "tessera render --data PATH [--field NAME] [--tf TF] [--size WxH] [--level L] [--repeat R] --out FILE\n"
+      "       tessera render --wall FILE --data PATH ... [--poster FILE] [--tiles-dir DIR] [--stats FILE]",
+      "Renders the dataset with particle-based volume rendering (PBVR): each cell emits opaque particles "
+      "whose\n"
+      "density follows the transfer function; L x L sub-pixels per pixel and R repetitions are averaged.\n"
+      "With --wall the distributed pipeline renders the wall's canvas (under mpirun, or as threads of one "
+      "process).");
   addSceneOptions(args, true);
   args.option("size", "WxH", "image size in pixels (without --wall)", "512x512")
-      .option("out", "FILE", "output PNG (without --wall); with --frames N > 1 a pattern such as out/f%04d.png",
-              "out.png")
+      .option("out", "FILE",
+              "output PNG (without --wall); with --frames N > 1 a pattern such as out/f%04d.png", "out.png")
       .option("threads", "N", "worker threads per process or compute rank (0: one per core)", "0")
       .flag("quiet", "print nothing but errors");
   addFrameOptions(args);
@@ -60,7 +64,8 @@ int runRender(int argc, char** argv) {
   const FrameOptions frames = frameOptions(args, request);
   const std::string out = outputPattern(args, "out", frames.frames, false);
   const long long threads = args.getInt("threads");
-  if (threads < 0) throw InputError("option '--threads' expects an integer >= 0, found " + args.get("threads"));
+  if (threads < 0)
+    throw InputError("option '--threads' expects an integer >= 0, found " + args.get("threads"));
   const auto [w, h] = args.getSize("size");
 
   const auto t0 = Clock::now();

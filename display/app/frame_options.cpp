@@ -10,7 +10,8 @@ namespace tessera::cli {
 void addFrameOptions(Args& args) {
   args.option("frames", "N", "render N frames (the data is loaded once); with --orbit a camera orbit", "1")
       .option("orbit", "DEG",
-              "turn the framing camera about +y by DEG over the frames: frame k at azimuth + k * DEG / N", "0");
+              "turn the framing camera about +y by DEG over the frames: frame k at azimuth + k * DEG / N",
+              "0");
 }
 
 FrameOptions frameOptions(const Args& args, const SceneRequest& scene) {
@@ -33,8 +34,8 @@ std::string outputPattern(const Args& args, const std::string& option, int frame
   if (value.empty()) throw InputError("option '--" + option + "' expects a path, found an empty one");
   if (hasFrameNumber(value, option) || frames == 1) return value;
   if (directory) return value + "/%04d";
-  throw InputError("option '--" + option + "' needs a frame number such as " + option + "%04d.png with --frames " +
-                   std::to_string(frames) + ", found '" + value + "'");
+  throw InputError("option '--" + option + "' needs a frame number such as " + option +
+                   "%04d.png with --frames " + std::to_string(frames) + ", found '" + value + "'");
 }
 
 }  // namespace tessera::cli

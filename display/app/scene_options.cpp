@@ -35,7 +35,8 @@ void addSceneOptions(Args& args, bool quality) {
               "dataset: a .vtk/.vtu/.pvtu file or a directory of partition files (repeatable)", "", true)
       .option("field", "NAME",
               "field to render (vectors as magnitude); default: the first field of the first file")
-      .flag("allow-nonfinite", "skip (and count) cells with NaN/Inf field values instead of refusing the file")
+      .flag("allow-nonfinite",
+            "skip (and count) cells with NaN/Inf field values instead of refusing the file")
       .option("tf", "NAME|FILE", "transfer function: a preset name or a JSON file (own or ParaView format)",
               "default")
       .option("camera", "FILE", "camera JSON (eye, center, up, fovy | orthographic, height, near)")
@@ -46,7 +47,8 @@ void addSceneOptions(Args& args, bool quality) {
       .option("dt", "LENGTH",
               "object-space reference length of the TF opacity (default: the TF's, else "
               "bounding-box diagonal / 100)")
-      .option("background", "R,G,B", "background colour, components in [0, 1] (default: the TF's, else black)");
+      .option("background", "R,G,B",
+              "background colour, components in [0, 1] (default: the TF's, else black)");
   if (quality)
     args.option("level", "L", "sub-pixel level: L x L sub-pixels per pixel, particle radius l/(2L)", "1")
         .option("repeat", "R", "repetitions (independent particle sets averaged)", "1")

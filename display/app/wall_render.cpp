@@ -6,16 +6,16 @@
 
 #include <nlohmann/json.hpp>
 
-#include "common/io/dataset.h"
 #include "common/base/error.h"
 #include "common/base/json_input.h"
+#include "common/comm/local_job.h"
+#include "common/io/dataset.h"
 #include "common/mpi/mpi_communicator.h"
 #include "display/app/frame_options.h"
 #include "display/app/scene_options.h"
-#include "common/comm/local_job.h"
 #include "display/frame_source.h"
-#include "display/wall_job.h"
 #include "display/presenters/window/window_presenter.h"
+#include "display/wall_job.h"
 #include "wallconfig/rank_assignment.h"
 
 namespace tessera::cli {
@@ -70,14 +70,15 @@ void addWallOptions(Args& args) {
               "with --wall: the assembled poster PNG of the whole canvas (written in strips); with --frames "
               "N > 1 a pattern such as out/p%04d.png")
       .option("tiles-dir", "DIR",
-              "with --wall: one PNG per tile (tile_000.png, ...); with --frames N > 1 in DIR/0000/, DIR/0001/, ...")
+              "with --wall: one PNG per tile (tile_000.png, ...); with --frames N > 1 in DIR/0000/, "
+              "DIR/0001/, ...")
       .option("stats", "FILE", "with --wall: per-frame, per-rank statistics CSV")
       .option("timeout", "S",
               "with --wall: longest wait for any message before the job gives up (raise it for frames whose "
               "repetitions take longer)",
               "1800")
-      .option("ranks", "N", "with --wall in one process: compute ranks (threads of the process; 0: one per core)",
-              "0")
+      .option("ranks", "N",
+              "with --wall in one process: compute ranks (threads of the process; 0: one per core)", "0")
       .option("map", "FILE",
               "with --wall: explicit partition-to-compute-rank table {\"ranks\": [[0, 3], [1, 2]]}")
       .option("windows", "auto|on|off",
@@ -85,7 +86,8 @@ void addWallOptions(Args& args) {
               "has windows)",
               "auto")
       .option("hold", "S",
-              "with --wall and windows: keep the windows up S seconds after the last frame (Escape closes)", "0");
+              "with --wall and windows: keep the windows up S seconds after the last frame (Escape closes)",
+              "0");
 }
 
 int runWallRender(const Args& args, int argc, char** argv) {
@@ -111,7 +113,8 @@ int runWallRender(const Args& args, int argc, char** argv) {
     spec.timeout_s = args.getDouble("timeout");
     if (!(spec.timeout_s > 0)) throw InputError("option '--timeout' expects a positive number of seconds");
     const long long threads = args.getInt("threads"), ranks = args.getInt("ranks");
-    if (threads < 0) throw InputError("option '--threads' expects an integer >= 0, found " + args.get("threads"));
+    if (threads < 0)
+      throw InputError("option '--threads' expects an integer >= 0, found " + args.get("threads"));
     if (ranks < 0) throw InputError("option '--ranks' expects an integer >= 0, found " + args.get("ranks"));
     if (args.has("map")) spec.partition_map = loadPartitionMap(args.get("map"), spec.scene.sources.size());
     const std::string windows = args.get("windows");
@@ -126,7 +129,8 @@ int runWallRender(const Args& args, int argc, char** argv) {
     if (open_windows && !session && spec.wall.displayCount() > 1) {
       if (windows == "on")
         throw InputError("'--windows on' in one process needs a wall with one display rank; this one has " +
-                         std::to_string(spec.wall.displayCount()) + " (run it under mpirun to open its windows)");
+                         std::to_string(spec.wall.displayCount()) +
+                         " (run it under mpirun to open its windows)");
       open_windows = false;
     }
     spec.hold_s = args.getDouble("hold");

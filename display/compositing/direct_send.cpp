@@ -74,17 +74,18 @@ void DirectSendOutput::addStats(FrameStats& stats) const {
 // ---------------------------------------------------------------------------------------------------
 // Display side.
 
-void receiveDirectSend(Communicator& comm, const wall::TileLayout& layout, std::span<const wall::TileId> tiles,
-                       int compute_ranks, const FrameSpec& frame, std::vector<PixelAccumulator>& accumulators,
-                       double timeout_s, FrameStats& stats) {
+void receiveDirectSend(Communicator& comm, const wall::TileLayout& layout,
+                       std::span<const wall::TileId> tiles, int compute_ranks, const FrameSpec& frame,
+                       std::vector<PixelAccumulator>& accumulators, double timeout_s, FrameStats& stats) {
   TESSERA_CHECK_EQ(tiles.size(), accumulators.size());
   const int L = frame.level;
   std::map<int, size_t> slot;  // tile id -> position in `tiles`
   for (size_t i = 0; i < tiles.size(); ++i) slot[tiles[i].value] = i;
   auto unexpected = [&](const Message& m, const std::string& what) {
     return RuntimeError("display rank " + std::to_string(comm.rank()) + " received " + what + " from rank " +
-                        std::to_string(m.source) + " while rendering frame " + std::to_string(frame.frame_id) +
-                        " with " + std::to_string(frame.repetitions) + " repetitions");
+                        std::to_string(m.source) + " while rendering frame " +
+                        std::to_string(frame.frame_id) + " with " + std::to_string(frame.repetitions) +
+                        " repetitions");
   };
 
   // Per repetition in flight: one buffer per tile (created when runs arrive) and how many compute ranks
@@ -98,16 +99,16 @@ void receiveDirectSend(Communicator& comm, const wall::TileLayout& layout, std::
   for (int resolved = 0; resolved < frame.repetitions;) {
     const Message m = receiveOrThrow(comm, kTagTileData, timeout_s,
                                      "tile data of frame " + std::to_string(frame.frame_id) + " (" +
-                                         std::to_string(resolved) + " of " + std::to_string(frame.repetitions) +
-                                         " repetitions complete)");
+                                         std::to_string(resolved) + " of " +
+                                         std::to_string(frame.repetitions) + " repetitions complete)");
     const auto t0 = Clock::now();
     const MessageKind kind = peekMessageKind(m.payload);
     if (kind == MessageKind::TileRuns) {
       const TileRunsHeader h = peekTileRunsHeader(m.payload);
       const auto it = slot.find(int(h.tile));
       if (it == slot.end() || h.frame_id != frame.frame_id || h.repetition >= uint32_t(frame.repetitions))
-        throw unexpected(m, "runs for tile " + std::to_string(h.tile) + ", frame " + std::to_string(h.frame_id) +
-                                ", repetition " + std::to_string(h.repetition) +
+        throw unexpected(m, "runs for tile " + std::to_string(h.tile) + ", frame " +
+                                std::to_string(h.frame_id) + ", repetition " + std::to_string(h.repetition) +
                                 ", which it does not own or expect,");
       Pending& p = pending[h.repetition];
       if (p.tiles.empty()) p.tiles.resize(tiles.size());
@@ -120,7 +121,8 @@ void receiveDirectSend(Communicator& comm, const wall::TileLayout& layout, std::
       stats.seconds.composite += secondsSince(t0);
     } else if (kind == MessageKind::EndOfRepetition) {
       const EndOfRepetition e = EndOfRepetition::decode(m.payload);
-      if (e.frame_id != frame.frame_id || e.repetition >= uint32_t(frame.repetitions) || complete[e.repetition])
+      if (e.frame_id != frame.frame_id || e.repetition >= uint32_t(frame.repetitions) ||
+          complete[e.repetition])
         throw unexpected(m, "the end of repetition " + std::to_string(e.repetition) + " of frame " +
                                 std::to_string(e.frame_id));
       Pending& p = pending[e.repetition];

@@ -33,7 +33,7 @@ class DirectSendOutput final : public ComputeOutput {
 
   void beginFrame(const FrameSpec& frame) override;
   void take(uint32_t repetition, int tile, const SubpixelBuffer& buffer) override;  // worker threads
-  void poll() override;                                        // the rank's thread: sends
+  void poll() override;  // the rank's thread: sends
   void endRepetition(uint32_t repetition, uint64_t particles) override;
   void addStats(FrameStats& stats) const override;
 
@@ -56,8 +56,8 @@ class DirectSendOutput final : public ComputeOutput {
 // The display side: receives frame `frame`'s tile data for this display rank's `tiles` (accumulators in
 // the same order) until all of its repetitions are resolved. Adds composite and resolve seconds and the
 // merged sub-pixels to `stats`. Throws RuntimeError for a message it does not expect.
-void receiveDirectSend(Communicator& comm, const wall::TileLayout& layout, std::span<const wall::TileId> tiles,
-                       int compute_ranks, const FrameSpec& frame, std::vector<PixelAccumulator>& accumulators,
-                       double timeout_s, FrameStats& stats);
+void receiveDirectSend(Communicator& comm, const wall::TileLayout& layout,
+                       std::span<const wall::TileId> tiles, int compute_ranks, const FrameSpec& frame,
+                       std::vector<PixelAccumulator>& accumulators, double timeout_s, FrameStats& stats);
 
 }  // namespace tessera

@@ -5,9 +5,9 @@
 
 #include "common/base/error.h"
 #include "common/io/png_strip_writer.h"
+#include "common/model/subpixel_buffer.h"
 #include "common/protocol/control_messages.h"
 #include "common/protocol/message_kind.h"
-#include "common/model/subpixel_buffer.h"
 
 namespace tessera {
 
@@ -17,10 +17,12 @@ void assemblePoster(Communicator& comm, const wall::WallConfig& wall, const wall
   if (!path.empty()) {
     const wall::TileLayout layout(wall);
     const wall::PosterLayout poster = wall::posterLayout(layout, wall.poster_bezels);
-    const int strip = strip_rows > 0 ? strip_rows : std::max(1, int((64u << 20) / (size_t(poster.width) * 3)));
+    const int strip =
+        strip_rows > 0 ? strip_rows : std::max(1, int((64u << 20) / (size_t(poster.width) * 3)));
     PngStripWriter writer(path, poster.width, poster.height);
     const uint32_t bg_rgb = packRgb(background);
-    const uint8_t bg[3] = {uint8_t((bg_rgb >> 16) & 0xff), uint8_t((bg_rgb >> 8) & 0xff), uint8_t(bg_rgb & 0xff)};
+    const uint8_t bg[3] = {uint8_t((bg_rgb >> 16) & 0xff), uint8_t((bg_rgb >> 8) & 0xff),
+                           uint8_t(bg_rgb & 0xff)};
     std::vector<uint8_t> rows;
     for (int y0 = 0; y0 < poster.height; y0 += strip) {
       const int y1 = std::min(poster.height, y0 + strip);
@@ -40,7 +42,8 @@ void assemblePoster(Communicator& comm, const wall::WallConfig& wall, const wall
       for (int got = 0; got < expected; ++got) {
         const Message m = receiveOrThrow(comm, kTagToMaster, timeout_s, "poster rows");
         const PosterRows r = PosterRows::decode(m.payload);
-        if (r.frame_id != frame_id || r.y0 < y0 || r.y0 + r.rows > y1 || r.x < 0 || r.x + r.width > poster.width)
+        if (r.frame_id != frame_id || r.y0 < y0 || r.y0 + r.rows > y1 || r.x < 0 ||
+            r.x + r.width > poster.width)
           throw RuntimeError("poster rows from rank " + std::to_string(m.source) +
                              " fall outside the strip or the frame");
         for (int y = 0; y < r.rows; ++y)
@@ -56,24 +59,27 @@ void assemblePoster(Communicator& comm, const wall::WallConfig& wall, const wall
     comm.send(ranks.displayRank(wall::DisplayIndex{d}).value, kTagToDisplay, end);
 }
 
-void servePosterRequests(Communicator& comm, const wall::WallConfig& wall, std::span<const wall::TileId> tiles,
-                         const std::vector<Image>& images, uint64_t frame_id, double timeout_s) {
+void servePosterRequests(Communicator& comm, const wall::WallConfig& wall,
+                         std::span<const wall::TileId> tiles, const std::vector<Image>& images,
+                         uint64_t frame_id, double timeout_s) {
   const wall::TileLayout layout(wall);
   const wall::PosterLayout poster = wall::posterLayout(layout, wall.poster_bezels);
   std::map<int, size_t> slot;
   for (size_t i = 0; i < tiles.size(); ++i) slot[tiles[i].value] = i;
   for (;;) {
-    const Message m = receiveOrThrow(comm, kTagToDisplay, timeout_s, "poster requests of frame " +
-                                                                          std::to_string(frame_id));
+    const Message m = receiveOrThrow(comm, kTagToDisplay, timeout_s,
+                                     "poster requests of frame " + std::to_string(frame_id));
     const PosterRequest request = PosterRequest::decode(m.payload);
     if (request.frame_id != frame_id)
       throw RuntimeError("display rank " + std::to_string(comm.rank()) + " got a poster request of frame " +
-                         std::to_string(request.frame_id) + " while showing frame " + std::to_string(frame_id));
+                         std::to_string(request.frame_id) + " while showing frame " +
+                         std::to_string(frame_id));
     if (request.isEnd()) return;
     for (const wall::PosterPiece& piece : poster.pieces) {
       const auto it = slot.find(piece.tile.value);
       if (it == slot.end()) continue;
-      const int y0 = std::max(request.y0, piece.dest_y), y1 = std::min(request.y1, piece.dest_y + piece.source.height);
+      const int y0 = std::max(request.y0, piece.dest_y),
+                y1 = std::min(request.y1, piece.dest_y + piece.source.height);
       if (y0 >= y1) continue;
       const Image& image = images[it->second];
       PosterRows rows;

@@ -27,7 +27,8 @@ void assemblePoster(Communicator& comm, const wall::WallConfig& wall, const wall
 
 // Display rank: answers the master's requests for frame `frame_id` from `images` (one per tile of
 // `tiles`, in order) until the end marker.
-void servePosterRequests(Communicator& comm, const wall::WallConfig& wall, std::span<const wall::TileId> tiles,
-                         const std::vector<Image>& images, uint64_t frame_id, double timeout_s);
+void servePosterRequests(Communicator& comm, const wall::WallConfig& wall,
+                         std::span<const wall::TileId> tiles, const std::vector<Image>& images,
+                         uint64_t frame_id, double timeout_s);
 
 }  // namespace tessera

@@ -17,14 +17,14 @@
 #include <string>
 #include <vector>
 
-#include "common/model/camera.h"
-#include "common/io/dataset.h"
 #include "common/base/error.h"
+#include "common/io/dataset.h"
+#include "common/model/camera.h"
 #include "common/model/subpixel_buffer.h"
 #include "common/model/transfer_function.h"
 #include "compute/model/optical_depth_table.h"
-#include "compute/sampling/particle_generator.h"
 #include "compute/projection/projector.h"
+#include "compute/sampling/particle_generator.h"
 #include "display/app/args.h"
 
 namespace {

@@ -12,10 +12,10 @@
 
 #include <catch2/catch.hpp>
 
+#include "common/comm/local_job.h"
 #include "common/datasets/airflow.h"
 #include "common/model/image.h"
 #include "common/model/subpixel_buffer.h"
-#include "common/comm/local_job.h"
 #include "display/local_renderer.h"
 #include "tests/support/image_checks.h"
 #include "tests/support/test_paths.h"
@@ -295,7 +295,8 @@ TEST_CASE("compute ranks with 1, 2 and 3 worker threads give the same bits") {
   }
 }
 
-TEST_CASE("an orbit renders every frame with data loaded once; frame k is the one-frame render at its azimuth") {
+TEST_CASE(
+    "an orbit renders every frame with data loaded once; frame k is the one-frame render at its azimuth") {
   WallJobSpec spec = makeSpec(grid(2, 2, 60, 40, 0, 2));
   spec.scene.camera.reset();  // the framing camera
   spec.scene.framing = Framing{10, 20, 1.0, false};

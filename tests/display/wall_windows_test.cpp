@@ -6,16 +6,16 @@
 #include <exception>
 #include <filesystem>
 
+#include "common/comm/local_job.h"
 #include "common/datasets/airflow.h"
 #include "common/model/image.h"
-#include "common/comm/local_job.h"
-#include "display/wall_job.h"
 #include "display/presenters/window/window_presenter.h"
+#include "display/wall_job.h"
 #include "tests/support/image_checks.h"
 #include "tests/support/test_paths.h"
+#include "tests/support/x_screen.h"
 #include "wallconfig/tile_layout.h"
 #include "wallconfig/window_layout.h"
-#include "tests/support/x_screen.h"
 
 using namespace tessera;
 

@@ -6,8 +6,8 @@
 #include <catch2/catch.hpp>
 
 #include "common/datasets/airflow.h"
-#include "common/model/camera.h"
 #include "common/io/dataset.h"
+#include "common/model/camera.h"
 #include "common/model/image.h"
 #include "compute/reference/reference_raycaster.h"
 #include "display/local_renderer.h"

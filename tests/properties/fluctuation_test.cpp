@@ -7,11 +7,11 @@
 #include <catch2/catch.hpp>
 
 #include "common/model/camera.h"
-#include "tests/support/box_mesh.h"
 #include "compute/model/optical_depth_table.h"
-#include "compute/sampling/particle_generator.h"
 #include "compute/projection/projector.h"
+#include "compute/sampling/particle_generator.h"
 #include "display/compositing/pixel_accumulator.h"
+#include "tests/support/box_mesh.h"
 #include "tests/support/test_tf.h"
 
 using namespace tessera;

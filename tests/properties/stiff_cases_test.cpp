@@ -5,9 +5,9 @@
 #include <catch2/catch.hpp>
 
 #include "common/model/camera.h"
-#include "tests/support/box_mesh.h"
 #include "compute/reference/reference_raycaster.h"
 #include "display/local_renderer.h"
+#include "tests/support/box_mesh.h"
 #include "tests/support/image_checks.h"
 
 using namespace tessera;

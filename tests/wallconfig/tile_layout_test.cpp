@@ -59,7 +59,8 @@ int64_t checkExhaustively(const WallConfig& cfg, int level) {
   for (int t = 0; t < cfg.tileCount(); ++t)
     hits[t].assign(size_t(layout.tileRect(TileId{t}).area()) * size_t(level) * size_t(level), 0);
   int64_t visible = 0, mismatches = 0, double_hits = 0;
-  const int64_t canvas_w = int64_t(layout.canvasWidth()) * level, canvas_h = int64_t(layout.canvasHeight()) * level;
+  const int64_t canvas_w = int64_t(layout.canvasWidth()) * level,
+                canvas_h = int64_t(layout.canvasHeight()) * level;
   for (int64_t sy = -1; sy <= canvas_h; ++sy)
     for (int64_t sx = -1; sx <= canvas_w; ++sx) {
       const bool on_canvas = sx >= 0 && sy >= 0 && sx < canvas_w && sy < canvas_h;
@@ -72,7 +73,8 @@ int64_t checkExhaustively(const WallConfig& cfg, int level) {
       if (owner < 0) continue;
       ++visible;
       const PixelRect& r = layout.tileRect(TileId{owner});
-      const int64_t index = (sy - int64_t(r.y) * level) * int64_t(r.width) * level + (sx - int64_t(r.x) * level);
+      const int64_t index =
+          (sy - int64_t(r.y) * level) * int64_t(r.width) * level + (sx - int64_t(r.x) * level);
       if (hits[owner][size_t(index)]++ > 0) ++double_hits;
     }
   CHECK(mismatches == 0);

@@ -10,8 +10,8 @@
 
 #include <catch2/catch.hpp>
 
-#include "common/comm/communicator.h"
 #include "common/base/error.h"
+#include "common/comm/communicator.h"
 
 using namespace tessera;
 using Clock = std::chrono::steady_clock;

@@ -16,8 +16,8 @@
 
 #include <glm/geometric.hpp>
 
-#include "common/io/dataset.h"
 #include "common/base/error.h"
+#include "common/io/dataset.h"
 #include "compute/model/cell_geometry.h"
 #include "tests/support/test_paths.h"
 

@@ -12,11 +12,11 @@
 #include <string>
 #include <vector>
 
+#include "common/base/error.h"
 #include "common/datasets/airflow.h"
 #include "common/io/dataset.h"
-#include "common/base/error.h"
-#include "tests/support/vtk_test_files.h"
 #include "tests/support/test_paths.h"
+#include "tests/support/vtk_test_files.h"
 
 using namespace tessera;
 

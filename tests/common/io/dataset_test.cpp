@@ -9,8 +9,8 @@
 #include <iterator>
 
 #include "common/base/error.h"
-#include "tests/support/vtk_test_files.h"
 #include "tests/support/test_paths.h"
+#include "tests/support/vtk_test_files.h"
 
 using namespace tessera;
 using tessera::test::contains;

@@ -16,8 +16,8 @@
 #include <regex>
 #include <sstream>
 
-#include "common/io/dataset.h"
 #include "common/base/error.h"
+#include "common/io/dataset.h"
 #include "tests/support/test_paths.h"
 
 using namespace tessera;

@@ -23,7 +23,8 @@ Extent projectedCorners(const Bounds& b, const View& view) {
     const glm::dvec3 p(i & 1 ? b.hi.x : b.lo.x, i & 2 ? b.hi.y : b.lo.y, i & 4 ? b.hi.z : b.lo.z);
     double px, py, depth;
     REQUIRE(view.project(p, px, py, depth));
-    e.x0 = std::min(e.x0, px), e.x1 = std::max(e.x1, px), e.y0 = std::min(e.y0, py), e.y1 = std::max(e.y1, py);
+    e.x0 = std::min(e.x0, px), e.x1 = std::max(e.x1, px), e.y0 = std::min(e.y0, py),
+    e.y1 = std::max(e.y1, py);
   }
   return e;
 }
@@ -36,7 +37,8 @@ TEST_CASE("the framing camera keeps every corner of the box on the canvas from e
     for (bool ortho : {false, true})
       for (double elevation : {0.0, 25.0, -60.0})
         for (double azimuth = 0; azimuth < 360; azimuth += 15) {
-          INFO(w << "x" << h << (ortho ? " ortho" : "") << " elevation " << elevation << " azimuth " << azimuth);
+          INFO(w << "x" << h << (ortho ? " ortho" : "") << " elevation " << elevation << " azimuth "
+                 << azimuth);
           const View view(Camera::framing(box, double(w) / h, azimuth, elevation, 1.0, ortho), w, h, box);
           const Extent e = projectedCorners(box, view);
           CHECK(e.x0 >= 0);

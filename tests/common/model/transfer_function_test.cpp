@@ -10,8 +10,8 @@
 #include <fstream>
 #include <limits>
 
-#include "common/model/color_space.h"
 #include "common/base/error.h"
+#include "common/model/color_space.h"
 #include "tests/support/test_paths.h"
 
 using Catch::Matchers::Contains;

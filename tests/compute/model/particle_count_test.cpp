@@ -7,9 +7,9 @@
 #include <glm/glm.hpp>
 
 #include "common/base/counter_rng.h"
-#include "tests/support/box_mesh.h"
 #include "compute/model/cell_geometry.h"
 #include "compute/model/density.h"
+#include "tests/support/box_mesh.h"
 #include "tests/support/test_tf.h"
 
 using namespace tessera;

@@ -12,9 +12,9 @@
 #include <glm/glm.hpp>
 
 #include "common/model/subpixel_buffer.h"
-#include "tests/support/box_mesh.h"
-#include "compute/sampling/cell_sampler.h"
 #include "compute/projection/projector.h"
+#include "compute/sampling/cell_sampler.h"
+#include "tests/support/box_mesh.h"
 #include "tests/support/test_tf.h"
 
 using namespace tessera;

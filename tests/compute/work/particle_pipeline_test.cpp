@@ -59,7 +59,8 @@ TEST_CASE("any thread count and memory budget give the same sub-pixels in every 
   for (const auto& p : parts) bounds.extend(p.bounds());
   TransferFunction tf = TransferFunction::preset("default");
   tf.resolveRange(-1, 1);
-  const wall::TileLayout layout(150, 90, {{0, 0, 70, 90}, {80, 0, 70, 45}, {80, 45, 70, 45}});  // a gap at 70..80
+  const wall::TileLayout layout(150, 90,
+                                {{0, 0, 70, 90}, {80, 0, 70, 45}, {80, 45, 70, 45}});  // a gap at 70..80
   Camera cam = Camera::framing(bounds, 150.0 / 90.0, 30, 20);
   const View view(cam, 150, 90, bounds);
   const OpticalDepthTable tau(tf);
@@ -80,7 +81,8 @@ TEST_CASE("any thread count and memory budget give the same sub-pixels in every 
   REQUIRE(particles > 1000);
   const auto expected = reference.contents();
   REQUIRE(!expected.empty());
-  for (const auto& [threads, budget] : std::vector<std::pair<int, size_t>>{{2, 0}, {3, 0}, {1, 1}, {3, 1}, {2, 1 << 16}}) {
+  for (const auto& [threads, budget] :
+       std::vector<std::pair<int, size_t>>{{2, 0}, {3, 0}, {1, 1}, {3, 1}, {2, 1 << 16}}) {
     INFO(threads << " threads, budget " << budget);
     CollectSink sink(layout, 2);
     CHECK(run(threads, budget, sink) == particles);
