@@ -1,0 +1,82 @@
+// The blocked sub-pixel buffer: memory follows the covered area (two-level directory), the running byte
+// count of several buffers, and the depth test's order independence.
+#include "common/model/subpixel_buffer.h"
+
+#include <catch2/catch.hpp>
+
+#include <random>
+#include <vector>
+
+using namespace tessera;
+
+TEST_CASE("a huge tile costs a small directory until particles land, then a block and a group each") {
+  // A 4096^2 tile at L = 16: 65536^2 sub-pixels, 4 M blocks. A dense block directory would be 32 MiB.
+  size_t counted = 0;
+  SubpixelBuffer b = SubpixelBuffer::forPixels(0, 0, 4096, 4096, 16, &counted);
+  const size_t empty = b.memoryBytes();
+  CHECK(empty <= 256 * 1024);
+  CHECK(counted == 0);                        // the directory is the owner's to count
+  b.splat(70000 - 1, 65535, 1.0f, 0x123456);  // outside: ignored
+  b.splat(65535, 65535, 1.0f, 0x123456);
+  b.splat(0, 0, 2.0f, 0x654321);
+  CHECK(b.allocatedBlocks() == 2);
+  const size_t block = SubpixelBuffer::kBlock * SubpixelBuffer::kBlock * sizeof(Subpixel);
+  CHECK(counted == b.memoryBytes() - empty);
+  CHECK(counted >= 2 * block);
+  CHECK(counted < 2 * block + 2 * 8 * 1024);  // two groups of 256 block pointers
+  CHECK(b.activeCount() == 2);
+  CHECK(b.at(65535, 65535).rgb == 0x123456);
+  b.clear();
+  CHECK(counted == 0);
+  CHECK(b.memoryBytes() == empty);
+  CHECK(b.at(0, 0).depth == SubpixelBuffer::kEmpty);
+}
+
+TEST_CASE("the running count follows allocations and releases across buffers, moves included") {
+  size_t counted = 0;
+  {
+    SubpixelBuffer a(0, 0, 100, 100, &counted), b(0, 0, 100, 100, &counted);
+    a.splat(5, 5, 1, 1);
+    b.splat(99, 99, 1, 1);
+    b.splat(40, 40, 1, 1);
+    const size_t after = counted;
+    CHECK(after > 0);
+    SubpixelBuffer moved(std::move(b));
+    CHECK(counted == after);
+    a.mergeFrom(moved);
+    CHECK(a.activeCount() == 3);
+    CHECK(counted > after);
+  }
+  CHECK(counted == 0);  // destroyed buffers give their bytes back
+}
+
+TEST_CASE("splats in any order leave the same content, and row-major order visits every active sub-pixel") {
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> coord(0, 299), colour(0, 3);
+  std::uniform_real_distribution<float> depth(0, 1);
+  struct Splat {
+    int x, y;
+    float depth;
+    uint32_t rgb;
+  };
+  std::vector<Splat> splats;
+  for (int i = 0; i < 5000; ++i)
+    splats.push_back({coord(rng), coord(rng) / 3, float(int(depth(rng) * 8)) / 8, uint32_t(colour(rng))});
+  SubpixelBuffer forward(10, 20, 300, 100), backward(10, 20, 300, 100);
+  for (const Splat& s : splats) forward.splat(10 + s.x, 20 + s.y, s.depth, s.rgb);
+  for (auto it = splats.rbegin(); it != splats.rend(); ++it)
+    backward.splat(10 + it->x, 20 + it->y, it->depth, it->rgb);
+  uint64_t active = 0, previous = 0;
+  bool ordered = true;
+  forward.forEachActiveRowMajor([&](int64_t x, int64_t y, const Subpixel& s) {
+    const uint64_t index = uint64_t(y) * 300 + uint64_t(x);
+    ordered = ordered && (active == 0 || index > previous);
+    previous = index;
+    ++active;
+    const Subpixel o = backward.at(x, y);
+    CHECK((o.depth == s.depth && o.rgb == s.rgb));
+  });
+  CHECK(ordered);
+  CHECK(active == forward.activeCount());
+  CHECK(active == backward.activeCount());
+}
