@@ -14,13 +14,13 @@ namespace {
 
 // Loads the share and summarises it for the master: bounds frame the camera, the field's range
 // resolves a relative transfer function.
-std::vector<Partition> loadShare(const ComputeRankSpec& spec, DataSummary& summary) {
+std::vector<Partition> loadShare(const ComputeRankSpec& spec, const std::string& field, DataSummary& summary) {
   std::vector<Partition> parts;
   Bounds bounds;
   summary.smin = INFINITY;
   summary.smax = -INFINITY;
   for (const WorkUnit& unit : spec.work) {
-    parts.push_back(spec.load(unit));
+    parts.push_back(spec.load(unit, field));
     const Partition& p = parts.back();
     bounds.extend(p.bounds());
     summary.cells += p.cellCount();
@@ -39,24 +39,39 @@ std::vector<Partition> loadShare(const ComputeRankSpec& spec, DataSummary& summa
 void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutput& output) {
   TESSERA_CHECK(spec.layout != nullptr);
   const wall::TileLayout& layout = *spec.layout;
-  const auto t_load = Clock::now();
-  DataSummary summary;
-  summary.rank = comm.rank();
-  const std::vector<Partition> parts = loadShare(spec, summary);
-  summary.load_seconds = secondsSince(t_load);
-  comm.send(0, kTagToMaster, summary.encode());
+  std::string field = spec.field;
+  std::vector<Partition> parts;
+  double load_seconds = 0;  // reported with the next frame
+  auto load = [&] {
+    const auto t0 = Clock::now();
+    DataSummary summary;
+    summary.rank = comm.rank();
+    parts.clear();
+    parts = loadShare(spec, field, summary);
+    summary.load_seconds = secondsSince(t0);
+    load_seconds += summary.load_seconds;
+    comm.send(0, kTagToMaster, summary.encode());
+  };
+  load();
 
-  for (bool first = true;; first = false) {
-    const FrameSpec frame = receiveFrameSpec(comm, spec.timeout_s);
+  for (;;) {
+    const Message m = receiveOrThrow(comm, kTagFrame, spec.timeout_s, "the next frame spec from the master");
+    if (peekMessageKind(m.payload) == MessageKind::DataRequest) {
+      field = DataRequest::decode(m.payload).field;
+      load();
+      continue;
+    }
+    const FrameSpec frame = decodeFrameSpec(m.payload);
     if (frame.quit) break;
-    if (frame.field != spec.field)
+    if (frame.field != field)
       throw RuntimeError("the master asked for field '" + frame.field + "', but this compute rank loaded '" +
-                         spec.field + "'");
+                         field + "'");
     FrameStats stats;
     stats.frame_id = frame.frame_id;
     stats.rank = comm.rank();
     stats.role = RankRole::Compute;
-    if (first) stats.seconds.load = summary.load_seconds;
+    stats.seconds.load = load_seconds;
+    load_seconds = 0;
     const uint64_t sent_before = comm.bytesSent(), received_before = comm.bytesReceived();
 
     // The view's near plane comes with the camera (the master fixed it from the whole scene).
@@ -72,7 +87,7 @@ void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutp
     output.beginFrame(frame);
     GenerationStats generation;
     PipelineTimes times;
-    for (int rep = 0; rep < frame.repetitions; ++rep) {
+    for (int rep = frame.first_repetition; rep < frame.first_repetition + frame.repetitions; ++rep) {
       const uint64_t before = generation.particles;
       pipeline.run(parts, generator, uint32_t(rep), output, generation, times);
       output.endRepetition(uint32_t(rep), generation.particles - before);

@@ -34,14 +34,16 @@ class ComputeOutput : public TileSink {
 struct ComputeRankSpec {
   const wall::TileLayout* layout = nullptr;  // the canvas and its tiles
   std::vector<WorkUnit> work;                // this rank's share of the dataset
-  std::function<Partition(const WorkUnit&)> load;
-  std::string field;                              // the field `load` reads; every frame must ask for it
+  // Loads one unit with one field (the master may ask for another field between frames).
+  std::function<Partition(const WorkUnit&, const std::string& field)> load;
+  std::string field;  // the field loaded first
   int threads = 0;                                // worker threads (0: one per core)
   size_t buffer_budget_bytes = size_t(64) << 20;  // tile buffers held before they are sent
   double timeout_s = 1800;                        // longest wait for the next frame spec
 };
 
-// Runs the compute role until the master's quit. Throws on errors (the caller ends the job).
+// Runs the compute role until the master's quit: frame specs render a frame, data requests reload
+// the share with another field. Throws on errors (the caller ends the job).
 void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutput& output);
 
 }  // namespace tessera

@@ -1,5 +1,6 @@
 #include "display/display_rank.h"
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 
@@ -38,6 +39,8 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
   std::unique_ptr<TilePresenter> presenter;
   if (spec.make_presenter) presenter = spec.make_presenter(spec.display_index);
 
+  std::vector<PixelAccumulator> accumulators;  // kept from frame to frame for progressive refinement
+  int level = 0;
   for (;;) {
     const FrameSpec frame = receiveFrameSpec(comm, spec.timeout_s);
     if (frame.quit) break;
@@ -47,10 +50,18 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
     stats.role = RankRole::Display;
     const uint64_t sent_before = comm.bytesSent(), received_before = comm.bytesReceived();
 
-    std::vector<PixelAccumulator> accumulators;
-    for (const wall::TileId tile : tiles) {
-      const wall::PixelRect& r = layout.tileRect(tile);
-      accumulators.emplace_back(r.x, r.y, r.width, r.height, frame.level);
+    // A frame that accumulates adds to the previous frame's sums (the same view and level, refined).
+    if (frame.accumulate && (accumulators.empty() || frame.level != level))
+      throw RuntimeError("display rank " + std::to_string(comm.rank()) + ": frame " + std::to_string(frame.frame_id) +
+                         " accumulates at L = " + std::to_string(frame.level) + " onto " +
+                         (accumulators.empty() ? "nothing" : "L = " + std::to_string(level)));
+    if (!frame.accumulate) {
+      accumulators.clear();
+      for (const wall::TileId tile : tiles) {
+        const wall::PixelRect& r = layout.tileRect(tile);
+        accumulators.emplace_back(r.x, r.y, r.width, r.height, frame.level);
+      }
+      level = frame.level;
     }
     receiveDirectSend(comm, layout, tiles, spec.ranks->computeCount(), frame, accumulators, spec.timeout_s,
                       stats);
@@ -79,6 +90,7 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
     }
     t0 = Clock::now();
     if (presenter) presenter->present();
+    stats.presented_at = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
     if (!frame.tiles_dir.empty()) writeTilePngs(frame.tiles_dir, tiles, images);
     stats.seconds.present = secondsSince(t0);
     comm.flushSends();

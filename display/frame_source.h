@@ -5,22 +5,52 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
+#include "common/model/camera.h"
+#include "common/model/transfer_function.h"
+#include "common/protocol/control_messages.h"
 #include "common/scene/scene.h"
 
 namespace tessera {
 
+// One frame as its source wants it. What is not set comes from the scene request.
 struct FrameRequest {
-  Framing framing;          // the framing camera of this frame (ignored when the scene has a camera file)
-  std::string poster_path;  // empty: no poster
-  std::string tiles_dir;    // empty: no tile PNGs
+  Framing framing;               // the framing camera (unless `camera` or the scene's camera file)
+  std::optional<Camera> camera;  // an explicit camera (a trackball, a camera path)
+  std::optional<std::string> field;   // a field other than the loaded one: compute ranks reload first
+  std::optional<TransferFunction> tf;  // as loaded (the master resolves it over the field's range)
+  std::optional<int> level;
+  std::optional<int> repetitions;  // this frame's repetitions (0 only when accumulating)
+  int first_repetition = 0;        // the index of the first one (progressive refinement)
+  bool accumulate = false;         // add to the previous frame's image (same view and level)
+  std::string poster_path;         // empty: no poster
+  std::string tiles_dir;           // empty: no tile PNGs
+  double preview_scale = 0;        // display ranks send the master scaled copies of their tiles
+};
+
+// What the master knows about a frame once it is done.
+struct FrameReport {
+  uint64_t frame_id = 0;
+  Camera camera;
+  std::string field;
+  int level = 1, first_repetition = 0, repetitions = 1;
+  double dt = 0;
+  glm::dvec3 background{0, 0, 0};
+  uint64_t particles = 0;
+  double seconds = 0;             // from sending the frame spec to the last statistics
+  double poster_seconds = 0;      // writing the poster
+  std::vector<FrameStats> stats;  // every rank's, in rank order
 };
 
 class FrameSource {
  public:
   virtual ~FrameSource() = default;
-  // The request for frame `frame_id` (0, 1, ...), or nullopt when the run is over.
+  // The request for frame `frame_id` (0, 1, ...), or nullopt when the run is over. A live source may
+  // block here until there is something to render.
   virtual std::optional<FrameRequest> next(uint64_t frame_id) = 0;
+  // Called after every frame (its poster written).
+  virtual void finished(const FrameReport&) {}
 };
 
 // N frames; frame k's azimuth is the base framing's plus k * degrees / N (elevation and zoom

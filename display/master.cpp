@@ -35,6 +35,12 @@ DataExtent gatherDataSummaries(Communicator& comm, int compute_ranks, double tim
   return extent;
 }
 
+// Asks every compute rank to load its share again with another field.
+void sendDataRequest(Communicator& comm, const wall::RankLayout& ranks, const std::string& field) {
+  const std::vector<uint8_t> message = DataRequest{field}.encode();
+  for (int c = 0; c < ranks.computeCount(); ++c) comm.send(ranks.computeRank(c).value, kTagFrame, message);
+}
+
 // Waits for every display rank's TileDone of `frame_id` and releases the swap; then for every rank's
 // statistics (which may arrive before, between or after). Returns them in rank order, the master's own
 // included.
@@ -81,35 +87,54 @@ WallJobReport runMaster(Communicator& comm, const MasterSpec& spec) {
   const wall::RankLayout& ranks = *spec.ranks;
   const auto t_start = Clock::now();
   WallJobReport report;
-  const DataExtent extent = gatherDataSummaries(comm, ranks.computeCount(), spec.timeout_s);
+  DataExtent extent = gatherDataSummaries(comm, ranks.computeCount(), spec.timeout_s);
   report.load_seconds = secondsSince(t_start);
   std::unique_ptr<StatsCsv> csv;
   if (!spec.stats_path.empty()) csv = std::make_unique<StatsCsv>(spec.stats_path);
   const glm::dvec3 wall_background(wall.background[0], wall.background[1], wall.background[2]);
 
-  FrameSpec frame;
-  for (uint64_t id = 0;; ++id) {
+  SceneRequest scene_request = *spec.scene;  // what frames change of it (field, TF, L, R) sticks
+  uint64_t id = 0;
+  for (;; ++id) {
     const std::optional<FrameRequest> request = spec.frames->next(id);
     if (!request) break;
     const auto t0 = Clock::now();
     const uint64_t sent_before = comm.bytesSent(), received_before = comm.bytesReceived();
-    const Scene scene = resolveScene(*spec.scene, extent, wall.canvas_width, wall.canvas_height,
+    if (request->field && *request->field != scene_request.read.field) {
+      // Another field: every compute rank reloads its share, and its range resolves the TF anew.
+      scene_request.read.field = *request->field;
+      sendDataRequest(comm, ranks, *request->field);
+      extent = gatherDataSummaries(comm, ranks.computeCount(), spec.timeout_s);
+    }
+    if (request->tf) scene_request.tf = *request->tf;
+    if (request->level) scene_request.level = *request->level;
+    SceneRequest frame_request = scene_request;
+    if (request->camera) frame_request.camera = *request->camera;
+    const Scene scene = resolveScene(frame_request, extent, wall.canvas_width, wall.canvas_height,
                                      wall_background, request->framing);
+    FrameSpec frame;
     frame.frame_id = id;
     frame.camera = scene.camera;
     frame.tf = scene.tf;
-    frame.field = spec.scene->read.field;
+    frame.field = scene_request.read.field;
     frame.level = scene.level;
-    frame.repetitions = scene.repetitions;
+    frame.repetitions = request->repetitions ? *request->repetitions : scene.repetitions;
+    frame.first_repetition = request->first_repetition;
+    frame.accumulate = request->accumulate;
     frame.seed = scene.seed;
     frame.dt = scene.dt;
     frame.background = scene.background;
     frame.tiles_dir = request->tiles_dir;
+    frame.preview_scale = request->preview_scale;
     sendFrameSpec(comm, frame);
 
     FrameReport fr;
     fr.frame_id = id;
     fr.camera = scene.camera;
+    fr.field = frame.field;
+    fr.level = frame.level;
+    fr.first_repetition = frame.first_repetition;
+    fr.repetitions = frame.repetitions;
     fr.dt = scene.dt;
     fr.background = scene.background;
     fr.stats = finishFrame(comm, wall, ranks, id, spec.timeout_s);
@@ -134,10 +159,11 @@ WallJobReport runMaster(Communicator& comm, const MasterSpec& spec) {
     for (const FrameStats& s : fr.stats)
       if (s.role == RankRole::Compute) fr.particles += s.particles;
     if (csv) csv->write(fr.stats);
+    spec.frames->finished(fr);
     report.frames.push_back(std::move(fr));
   }
   FrameSpec quit;
-  quit.frame_id = frame.frame_id + 1;
+  quit.frame_id = id;
   quit.quit = true;
   sendFrameSpec(comm, quit);
   comm.flushSends();

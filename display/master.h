@@ -29,17 +29,6 @@ struct MasterSpec {
   double timeout_s = 1800;
 };
 
-struct FrameReport {
-  uint64_t frame_id = 0;
-  Camera camera;
-  double dt = 0;
-  glm::dvec3 background{0, 0, 0};
-  uint64_t particles = 0;
-  double seconds = 0;             // from sending the frame spec to the last statistics
-  double poster_seconds = 0;      // writing the poster
-  std::vector<FrameStats> stats;  // every rank's, in rank order
-};
-
 // What the master knows at the end (for the command line and tests).
 struct WallJobReport {
   std::vector<FrameReport> frames;

@@ -1,13 +1,24 @@
 #include "display/stats_csv.h"
 
+#include <cstdio>
+
 #include "common/base/error.h"
 
 namespace tessera {
 
+namespace {
+// Seconds of the real-time clock with microseconds (the frame-lock skew is measured in milliseconds).
+std::string presentedAt(const FrameStats& s) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6f", s.presented_at);
+  return text;
+}
+}  // namespace
+
 StatsCsv::StatsCsv(const std::string& path) : path_(path), out_(path) {
   if (!out_) throw RuntimeError("cannot write the statistics file " + path);
   out_ << "frame,rank,role,load_s,generate_s,project_s,encode_s,send_s,composite_s,resolve_s,present_s,"
-          "particles,active_subpixels,bytes_sent,bytes_received,peak_rss_mb\n";
+          "particles,active_subpixels,bytes_sent,bytes_received,peak_rss_mb,presented_at\n";
 }
 
 void StatsCsv::write(std::span<const FrameStats> frame) {
@@ -16,7 +27,7 @@ void StatsCsv::write(std::span<const FrameStats> frame) {
     out_ << s.frame_id << ',' << s.rank << ',' << rankRoleName(s.role) << ',' << t.load << ',' << t.generate
          << ',' << t.project << ',' << t.encode << ',' << t.send << ',' << t.composite << ',' << t.resolve
          << ',' << t.present << ',' << s.particles << ',' << s.active_subpixels << ',' << s.bytes_sent << ','
-         << s.bytes_received << ',' << double(s.peak_rss_bytes) / (1 << 20) << '\n';
+         << s.bytes_received << ',' << double(s.peak_rss_bytes) / (1 << 20) << ',' << presentedAt(s) << '\n';
   }
   if (!out_.flush()) throw RuntimeError("cannot write the statistics file " + path_);
 }

@@ -51,8 +51,8 @@ WallJobReport runWallRank(Communicator& comm, const WallJobSpec& spec) {
   ComputeRankSpec c;
   c.layout = &layout;
   c.work = workTable(spec, ranks.computeCount())[size_t(roles.compute_index)];
-  c.load = [&spec](const WorkUnit& u) {
-    return spec.load_partition(u.partition, u.first_cell, u.cell_count);
+  c.load = [&spec](const WorkUnit& u, const std::string& field) {
+    return spec.load_partition(u.partition, u.first_cell, u.cell_count, field);
   };
   c.field = spec.scene.read.field;
   c.threads = spec.threads;

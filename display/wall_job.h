@@ -27,10 +27,11 @@ struct WallJobSpec {
   wall::WallConfig wall;
 
   // The dataset: how many partitions, their cell counts (for the mapping table) and how a compute
-  // rank loads cells [first_cell, first_cell + cell_count) of one (readPartition with a cell range in
-  // production, extractCells of an in-memory mesh in tests).
+  // rank loads cells [first_cell, first_cell + cell_count) of one with a field (readPartition with a
+  // cell range in production, extractCells of an in-memory mesh in tests).
   std::vector<uint64_t> partition_cells;
-  std::function<Partition(uint32_t partition, uint64_t first_cell, uint64_t cell_count)> load_partition;
+  std::function<Partition(uint32_t partition, uint64_t first_cell, uint64_t cell_count, const std::string& field)>
+      load_partition;
   // Explicit mapping table (per compute rank, its whole partitions); empty: balanced by cell count,
   // splitting partitions into cell ranges when there are fewer than compute ranks.
   std::vector<std::vector<uint32_t>> partition_map;

@@ -119,6 +119,7 @@ std::vector<uint8_t> FrameStats::encode() const {
   w.u64(bytes_sent);
   w.u64(bytes_received);
   w.u64(peak_rss_bytes);
+  w.f64(presented_at);
   return w.take();
 }
 
@@ -138,8 +139,10 @@ FrameStats FrameStats::decode(std::span<const uint8_t> message) {
   m.bytes_sent = r.u64();
   m.bytes_received = r.u64();
   m.peak_rss_bytes = r.u64();
+  m.presented_at = r.f64();
   r.expectEnd();
   if (m.rank < 0) invalid(MessageKind::FrameStats, "rank " + std::to_string(m.rank));
+  if (!(m.presented_at >= 0)) invalid(MessageKind::FrameStats, "presentation time " + std::to_string(m.presented_at));
   return m;
 }
 
@@ -236,6 +239,22 @@ DataSummary DataSummary::decode(std::span<const uint8_t> message) {
   m.smax = r.f64();
   r.expectEnd();
   if (m.rank < 0) invalid(MessageKind::DataSummary, "rank " + std::to_string(m.rank));
+  return m;
+}
+
+std::vector<uint8_t> DataRequest::encode() const {
+  TESSERA_CHECK(!field.empty());
+  WireWriter w = start(MessageKind::DataRequest, 1 + 4 + field.size());
+  w.str(field);
+  return w.take();
+}
+
+DataRequest DataRequest::decode(std::span<const uint8_t> message) {
+  WireReader r = open(message, MessageKind::DataRequest);
+  DataRequest m;
+  m.field = r.str();
+  r.expectEnd();
+  if (m.field.empty()) invalid(MessageKind::DataRequest, "empty field name");
   return m;
 }
 

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "common/protocol/message_kind.h"
@@ -84,8 +85,11 @@ struct FrameStats {
   uint64_t bytes_sent = 0;
   uint64_t bytes_received = 0;
   uint64_t peak_rss_bytes = 0;  // the rank's peak resident memory so far
+  // Display ranks: when the frame was presented, in seconds of the host's real-time clock (the
+  // frame-lock measurement compares display ranks of one host); 0 for other roles.
+  double presented_at = 0;
 
-  static constexpr size_t kBytes = 1 + 8 + 4 + 1 + 8 * 8 + 5 * 8;
+  static constexpr size_t kBytes = 1 + 8 + 4 + 1 + 8 * 8 + 5 * 8 + 8;
   std::vector<uint8_t> encode() const;
   static FrameStats decode(std::span<const uint8_t> message);
   bool operator==(const FrameStats&) const = default;
@@ -126,7 +130,17 @@ struct PosterRows {
   bool operator==(const PosterRows&) const = default;
 };
 
-// What a compute rank loaded (sent once, before the first frame): the master needs the bounds to
+// Sent by the master to every compute rank between frames: load your share again with this field
+// (the live service switches fields); each answers with a new DataSummary.
+struct DataRequest {
+  std::string field;
+
+  std::vector<uint8_t> encode() const;
+  static DataRequest decode(std::span<const uint8_t> message);
+  bool operator==(const DataRequest&) const = default;
+};
+
+// What a compute rank loaded (sent once, before the first frame, and after every DataRequest): the master needs the bounds to
 // frame the camera and the field's range to resolve a relative transfer function.
 struct DataSummary {
   int32_t rank = 0;

@@ -62,7 +62,9 @@ int32_t getAtLeastOne(WireReader& r, const char* field) {
 std::vector<uint8_t> encodeFrameSpec(const FrameSpec& spec) {
   // The decoder rejects these, so a bad spec fails at the master instead of on every other rank.
   TESSERA_CHECK_LE(1, spec.level);
-  TESSERA_CHECK_LE(1, spec.repetitions);
+  TESSERA_CHECK_LE(spec.accumulate ? 0 : 1, spec.repetitions);
+  TESSERA_CHECK_LE(0, spec.first_repetition);
+  TESSERA_CHECK(spec.preview_scale >= 0 && spec.preview_scale <= 1);
   WireWriter w;
   w.u8(uint8_t(MessageKind::FrameSpec));
   w.u64(spec.frame_id);
@@ -97,10 +99,13 @@ std::vector<uint8_t> encodeFrameSpec(const FrameSpec& spec) {
   w.str(spec.field);
   w.i32(spec.level);
   w.i32(spec.repetitions);
+  w.i32(spec.first_repetition);
+  w.u8(spec.accumulate ? 1 : 0);
   w.u64(spec.seed);
   w.f64(spec.dt);
   putVec(w, spec.background);
   w.str(spec.tiles_dir);
+  w.f64(spec.preview_scale);
   return w.take();
 }
 
@@ -140,11 +145,25 @@ FrameSpec decodeFrameSpec(std::span<const uint8_t> bytes) {
 
   spec.field = r.str();
   spec.level = getAtLeastOne(r, "sub-pixel level");
-  spec.repetitions = getAtLeastOne(r, "repetition count");
+  const size_t repetitions_at = r.offset();
+  spec.repetitions = r.i32();
+  spec.first_repetition = r.i32();
+  spec.accumulate = getBool(r, "accumulate flag");
+  if (spec.repetitions < (spec.accumulate ? 0 : 1) || spec.first_repetition < 0)
+    throw RuntimeError(std::string("malformed ") + kWhat + " message: repetition count at offset " +
+                       std::to_string(repetitions_at) + " is " + std::to_string(spec.repetitions) +
+                       " from repetition " + std::to_string(spec.first_repetition) +
+                       (spec.accumulate ? ", expected at least 0 from 0" : ", expected at least 1 from 0"));
   spec.seed = r.u64();
   spec.dt = r.f64();
   spec.background = getVec(r);
   spec.tiles_dir = r.str();
+  const size_t scale_at = r.offset();
+  spec.preview_scale = r.f64();
+  if (!(spec.preview_scale >= 0 && spec.preview_scale <= 1))
+    throw RuntimeError(std::string("malformed ") + kWhat + " message: preview scale at offset " +
+                       std::to_string(scale_at) + " is " + std::to_string(spec.preview_scale) +
+                       ", expected a number in [0, 1]");
   r.expectEnd();
   return spec;
 }

@@ -22,12 +22,20 @@ struct FrameSpec {
   Camera camera;
   TransferFunction tf;  // resolved (data units)
   std::string field;    // the field the compute ranks must have loaded
-  int level = 1;        // L
-  int repetitions = 1;  // R
+  int level = 1;             // L
+  int repetitions = 1;       // repetitions rendered in this frame: [first_repetition, + repetitions)
+  int first_repetition = 0;  // the repetitions' indices (their random numbers) start here
+  // Display ranks add this frame's repetitions to the previous frame's (progressive refinement of one
+  // view at one L): the image then equals one frame of all those repetitions, bit for bit. A frame
+  // that accumulates may have 0 repetitions (present the same image again, and write outputs).
+  bool accumulate = false;
   uint64_t seed = 1;
   double dt = 1;
   glm::dvec3 background{0, 0, 0};
   std::string tiles_dir;  // display ranks write their tile PNGs here (empty: none)
+  // Display ranks send the master a copy of their tiles scaled by this factor (0 < s <= 1) for the
+  // control window's preview; 0: none.
+  double preview_scale = 0;
 };
 
 std::vector<uint8_t> encodeFrameSpec(const FrameSpec& spec);

@@ -144,8 +144,9 @@ int runWallRender(const Args& args, int argc, char** argv) {
   }
   const std::vector<PartitionSource>& sources = spec.scene.sources;
   const ReadOptions read = spec.scene.read;
-  spec.load_partition = [&sources, read](uint32_t i, uint64_t first, uint64_t count) {
+  spec.load_partition = [&sources, read](uint32_t i, uint64_t first, uint64_t count, const std::string& field) {
     ReadOptions range = read;
+    range.field = field;
     range.first_cell = first;
     range.cell_count = count;
     return readPartition(sources[i], range);

@@ -84,8 +84,8 @@ void receiveDirectSend(Communicator& comm, const wall::TileLayout& layout,
   auto unexpected = [&](const Message& m, const std::string& what) {
     return RuntimeError("display rank " + std::to_string(comm.rank()) + " received " + what + " from rank " +
                         std::to_string(m.source) + " while rendering frame " +
-                        std::to_string(frame.frame_id) + " with " + std::to_string(frame.repetitions) +
-                        " repetitions");
+                        std::to_string(frame.frame_id) + " (repetitions " + std::to_string(frame.first_repetition) +
+                        " to " + std::to_string(frame.first_repetition + frame.repetitions - 1) + ")");
   };
 
   // Per repetition in flight: one buffer per tile (created when runs arrive) and how many compute ranks
@@ -95,6 +95,7 @@ void receiveDirectSend(Communicator& comm, const wall::TileLayout& layout,
     int ends = 0;
   };
   std::map<uint32_t, Pending> pending;
+  const uint32_t first = uint32_t(frame.first_repetition), end = first + uint32_t(frame.repetitions);
   std::vector<bool> complete(size_t(frame.repetitions), false);
   for (int resolved = 0; resolved < frame.repetitions;) {
     const Message m = receiveOrThrow(comm, kTagTileData, timeout_s,
@@ -106,7 +107,7 @@ void receiveDirectSend(Communicator& comm, const wall::TileLayout& layout,
     if (kind == MessageKind::TileRuns) {
       const TileRunsHeader h = peekTileRunsHeader(m.payload);
       const auto it = slot.find(int(h.tile));
-      if (it == slot.end() || h.frame_id != frame.frame_id || h.repetition >= uint32_t(frame.repetitions))
+      if (it == slot.end() || h.frame_id != frame.frame_id || h.repetition < first || h.repetition >= end)
         throw unexpected(m, "runs for tile " + std::to_string(h.tile) + ", frame " +
                                 std::to_string(h.frame_id) + ", repetition " + std::to_string(h.repetition) +
                                 ", which it does not own or expect,");
@@ -121,8 +122,8 @@ void receiveDirectSend(Communicator& comm, const wall::TileLayout& layout,
       stats.seconds.composite += secondsSince(t0);
     } else if (kind == MessageKind::EndOfRepetition) {
       const EndOfRepetition e = EndOfRepetition::decode(m.payload);
-      if (e.frame_id != frame.frame_id || e.repetition >= uint32_t(frame.repetitions) ||
-          complete[e.repetition])
+      if (e.frame_id != frame.frame_id || e.repetition < first || e.repetition >= end ||
+          complete[e.repetition - first])
         throw unexpected(m, "the end of repetition " + std::to_string(e.repetition) + " of frame " +
                                 std::to_string(e.frame_id));
       Pending& p = pending[e.repetition];
@@ -136,7 +137,7 @@ void receiveDirectSend(Communicator& comm, const wall::TileLayout& layout,
           accumulators[i].addEmpty();
       }
       pending.erase(e.repetition);
-      complete[e.repetition] = true;
+      complete[e.repetition - first] = true;
       ++resolved;
       stats.seconds.resolve += secondsSince(t0);
     } else {

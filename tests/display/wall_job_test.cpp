@@ -56,7 +56,7 @@ WallJobSpec makeSpec(const std::string& wall_json, int level = 2, int reps = 2) 
   WallJobSpec spec;
   spec.wall = wall::parseWallConfig(wall_json, "test-wall.json");
   for (const auto& p : d.parts) spec.partition_cells.push_back(p.cellCount());
-  spec.load_partition = [&d](uint32_t i, uint64_t first, uint64_t count) {
+  spec.load_partition = [&d](uint32_t i, uint64_t first, uint64_t count, const std::string&) {
     return extractCells(d.parts[i], first, count);
   };
   SceneRequest& scene = spec.scene;
@@ -259,7 +259,7 @@ TEST_CASE("compute ranks flushing small buffers many times give the same bits") 
 
 TEST_CASE("an error on one rank ends every rank with that error") {
   WallJobSpec spec = makeSpec(grid(2, 1, 64, 48, 0, 1));
-  spec.load_partition = [](uint32_t i, uint64_t first, uint64_t count) -> Partition {
+  spec.load_partition = [](uint32_t i, uint64_t first, uint64_t count, const std::string&) -> Partition {
     if (i == 3) throw InputError(FileLoc{"part_3.vtu", -1, 1234, ""}, "truncated appended data");
     return extractCells(airflow().parts[i], first, count);
   };
@@ -303,10 +303,10 @@ TEST_CASE(
   int loads = 0;
   std::mutex mutex;
   const auto load = spec.load_partition;
-  spec.load_partition = [&](uint32_t i, uint64_t first, uint64_t count) {
+  spec.load_partition = [&](uint32_t i, uint64_t first, uint64_t count, const std::string& field) {
     std::lock_guard lock(mutex);
     ++loads;
-    return load(i, first, count);
+    return load(i, first, count, field);
   };
   const std::string dir = tempDir("wall-orbit");
   spec.frames = std::make_shared<OrbitFrames>(spec.scene.framing, 3, 90.0, dir + "/p%d.png", "");

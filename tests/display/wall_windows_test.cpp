@@ -40,7 +40,7 @@ TEST_CASE("the tile windows stay open over an orbit and show exactly the last fr
       "bezel_x": 12, "bezel_y": 8}, "windows": {"mode": "windowed", "scale": 1}, "display_ranks": {"count": 1}})",
                             "windows-test.json");
   for (const auto& p : parts) spec.partition_cells.push_back(p.cellCount());
-  spec.load_partition = [&parts](uint32_t i, uint64_t first, uint64_t count) {
+  spec.load_partition = [&parts](uint32_t i, uint64_t first, uint64_t count, const std::string&) {
     return extractCells(parts[i], first, count);
   };
   spec.scene.tf = TransferFunction::preset("default");

@@ -34,6 +34,7 @@ FrameStats sampleStats() {
   s.bytes_sent = 99;
   s.bytes_received = std::numeric_limits<uint64_t>::max();
   s.peak_rss_bytes = 123456789012ull;
+  s.presented_at = 1765766400.123456;
   return s;
 }
 PosterRequest sampleRequest() {
@@ -98,6 +99,10 @@ TEST_CASE("Every control message round-trips and rejects truncated, padded and r
   SECTION("poster rows") {
     checkWireContract(sampleRows(), MessageKind::PosterRows);
   }
+  SECTION("data request") {
+    checkWireContract(DataRequest{"velocity"}, MessageKind::DataRequest);
+    CHECK_THROWS_WITH(DataRequest::decode(std::vector<uint8_t>{10, 0, 0, 0, 0}), Catch::Contains("empty field"));
+  }
 }
 
 TEST_CASE("Control messages have the documented sizes and little-endian layout") {
@@ -106,7 +111,7 @@ TEST_CASE("Control messages have the documented sizes and little-endian layout")
   CHECK(sampleDone().encode().size() == TileDone::kBytes);
   CHECK(TileDone::kBytes == 17);
   CHECK(sampleStats().encode().size() == FrameStats::kBytes);
-  CHECK(FrameStats::kBytes == 118);
+  CHECK(FrameStats::kBytes == 126);
   CHECK(sampleRequest().encode().size() == PosterRequest::kBytes);
   CHECK(PosterRequest::kBytes == 17);
   CHECK(sampleRows().encode().size() == PosterRows::kHeaderBytes + 5 * 3 * 3);
@@ -164,10 +169,10 @@ TEST_CASE("The poster end marker is an empty strip and round-trips") {
 TEST_CASE("The kind of a message is read from its first byte") {
   CHECK(peekMessageKind(sampleRows().encode()) == MessageKind::PosterRows);
   CHECK(peekMessageKind(encodeFrameSpec(FrameSpec{})) == MessageKind::FrameSpec);
-  const std::vector<uint8_t> empty, zero{0}, ten{10};
+  const std::vector<uint8_t> empty, zero{0}, ten{11};
   CHECK_THROWS_WITH(peekMessageKind(empty), Catch::Contains("empty"));
   CHECK_THROWS_WITH(peekMessageKind(zero), Catch::Contains("unknown kind byte 0"));
-  CHECK_THROWS_WITH(peekMessageKind(ten), Catch::Contains("unknown kind byte 10"));
+  CHECK_THROWS_WITH(peekMessageKind(ten), Catch::Contains("unknown kind byte 11"));
 }
 
 TEST_CASE("A data summary round-trips and rejects a wrong size") {

@@ -6,6 +6,7 @@
 
 #include <bit>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "common/protocol/message_kind.h"
@@ -54,6 +55,9 @@ void requireIdentical(const FrameSpec& a, const FrameSpec& b) {
   CHECK(sameBits(a.dt, b.dt));
   CHECK(sameBits(a.background, b.background));
   CHECK(a.tiles_dir == b.tiles_dir);
+  CHECK(a.first_repetition == b.first_repetition);
+  CHECK(a.accumulate == b.accumulate);
+  CHECK(sameBits(a.preview_scale, b.preview_scale));
 }
 
 // Values whose decimal printing would lose bits: a text format would not round-trip these.
@@ -79,6 +83,9 @@ FrameSpec awkwardSpec() {
   s.dt = 0.1 + 0.2;
   s.background = {1.0 / 255.0, 0.5, 1};
   s.tiles_dir = "out/tiles/0042";
+  s.first_repetition = 12;
+  s.accumulate = true;
+  s.preview_scale = 1.0 / 3.0;
   return s;
 }
 
@@ -149,6 +156,27 @@ TEST_CASE("A frame spec with impossible values is rejected") {
     for (int i = 0; i < 4; ++i) bytes[at + i] = 0xff;
     CHECK_THROWS_WITH(decodeFrameSpec(bytes), Catch::Contains("colour point count"));
   }
+  SECTION("no repetitions unless accumulating") {
+    FrameSpec s;
+    s.accumulate = true;
+    s.repetitions = 0;
+    s.first_repetition = 7;
+    const FrameSpec d = decodeFrameSpec(encodeFrameSpec(s));
+    CHECK(d.repetitions == 0);
+    CHECK(d.first_repetition == 7);
+    CHECK(d.accumulate);
+    auto bytes = encodeFrameSpec(s);
+    const size_t at = bytes.size() - (1 + 8 + 8 + 24 + 4 + 8);  // the accumulate flag
+    REQUIRE(bytes[at] == 1);
+    bytes[at] = 0;
+    CHECK_THROWS_WITH(decodeFrameSpec(bytes), Catch::Contains("repetition count") && Catch::Contains("at least 1"));
+  }
+  SECTION("a preview scale outside [0, 1]") {
+    auto bytes = encodeFrameSpec(FrameSpec{});
+    const double two = 2.0;
+    std::memcpy(bytes.data() + bytes.size() - 8, &two, 8);
+    CHECK_THROWS_WITH(decodeFrameSpec(bytes), Catch::Contains("preview scale"));
+  }
   SECTION("another message kind") {
     auto bytes = encodeFrameSpec(FrameSpec{});
     bytes[0] = uint8_t(MessageKind::Swap);
@@ -157,9 +185,9 @@ TEST_CASE("A frame spec with impossible values is rejected") {
   SECTION("a sub-pixel level below 1") {
     FrameSpec s;
     auto bytes = encodeFrameSpec(s);
-    // level i32, repetitions i32, seed u64, dt f64, background 3 x f64 and the tiles directory (length
-    // 4, empty) end the message.
-    const size_t at = bytes.size() - (4 + 4 + 8 + 8 + 24 + 4);
+    // level i32, repetitions i32, first repetition i32, accumulate u8, seed u64, dt f64, background
+    // 3 x f64, the tiles directory (length 4, empty) and the preview scale f64 end the message.
+    const size_t at = bytes.size() - (4 + 4 + 4 + 1 + 8 + 8 + 24 + 4 + 8);
     REQUIRE(bytes[at] == 1);
     bytes[at] = 0;
     CHECK_THROWS_WITH(decodeFrameSpec(bytes),
