@@ -16,6 +16,7 @@ add_library(tessera_common STATIC
   io/cell_range.cpp
   io/dataset.cpp
   io/detail/array_cursor.cpp
+  io/detail/compressor.cpp
   io/png_strip_writer.cpp
   io/reader_support.cpp
   io/vtk_legacy_reader.cpp
@@ -32,10 +33,15 @@ add_library(tessera_common STATIC
   protocol/frame_spec.cpp
   protocol/tile_runs.cpp
 )
+# The VTK XML readers decompress vtkLZ4DataCompressor and vtkLZMADataCompressor blocks (Debian: liblz4-dev,
+# liblzma-dev), besides zlib.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TESSERA_LZ4 REQUIRED IMPORTED_TARGET GLOBAL liblz4)
+pkg_check_modules(TESSERA_LZMA REQUIRED IMPORTED_TARGET GLOBAL liblzma)
 target_include_directories(tessera_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tessera_common
   PUBLIC glm::glm nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE tessera_warnings PNG::PNG ZLIB::ZLIB)
+  PRIVATE tessera_warnings PNG::PNG ZLIB::ZLIB PkgConfig::TESSERA_LZ4 PkgConfig::TESSERA_LZMA)
 
 add_library(tessera_mpi STATIC mpi/mpi_communicator.cpp)
 target_link_libraries(tessera_mpi PUBLIC tessera_common PRIVATE tessera_warnings MPI::MPI_CXX)

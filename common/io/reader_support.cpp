@@ -194,6 +194,13 @@ bool FieldSelector::wants(const FieldInfo& field) {
   return field.point_data ? !point_values_ : !cell_values_;
 }
 
+void FieldSelector::skipUnrenderable(const std::string& name, const std::string& type_name,
+                                     const FileLoc& loc) const {
+  if (options_.field.empty() || name != options_.field) return;
+  throw InputError(loc, "field '" + name + "' is an array of type '" + type_name +
+                            "', which cannot be rendered; only numeric arrays can");
+}
+
 void FieldSelector::checkComponents(const FieldInfo& field, const FileLoc& loc) const {
   if (field.components == 1 || field.components == 3) return;
   throw InputError(loc, "field '" + field.name + "' has " + std::to_string(field.components) +
@@ -258,6 +265,23 @@ std::string fieldListText(const std::vector<FieldInfo>& fields) {
     s += f.name + (f.point_data ? " (point data, " : " (cell data, ") + std::to_string(f.components) +
          (f.components == 1 ? " component)" : " components)");
   }
+  return s;
+}
+
+std::string printable(std::string_view tok) {
+  static const char* hex = "0123456789abcdef";
+  std::string s;
+  for (char c : tok.substr(0, 40)) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u >= 32 && u < 127) {
+      s += c;
+    } else {
+      s += "\\x";
+      s += hex[u >> 4];
+      s += hex[u & 15];
+    }
+  }
+  if (tok.size() > 40) s += "...";
   return s;
 }
 

@@ -160,6 +160,9 @@ class FieldSelector {
   // Whether an array met in the file is the one to load. Records every array for the message that
   // lists the fields when the requested one is missing.
   bool wants(const FieldInfo& field);
+  // An array that can never become a scalar field (strings, bits, variants) is skipped; asking for it
+  // by name is an InputError at loc. Not listed among the fields.
+  void skipUnrenderable(const std::string& name, const std::string& type_name, const FileLoc& loc) const;
   // Throws unless the array can become a scalar (1 component or a 3-component vector).
   void checkComponents(const FieldInfo& field, const FileLoc& loc) const;
   // Hands over the values (one per tuple after reduction) of the array wants() accepted.
@@ -183,6 +186,9 @@ std::vector<float> cellToPointAverage(const Partition& part, std::span<const flo
 
 // "p (point data, 1 component), U (point data, 3 components), T (cell data, 1 component)" or "none".
 std::string fieldListText(const std::vector<FieldInfo>& fields);
+
+// A token as it may appear in a message: at most 40 characters, bytes outside printable ASCII as \xNN.
+std::string printable(std::string_view tok);
 
 // Lowercase copy, for case-insensitive keywords and file extensions.
 std::string lowercase(std::string_view s);

@@ -1,7 +1,5 @@
 #include "common/io/vtu_reader.h"
 
-#include <zlib.h>
-
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -9,10 +7,10 @@
 #include <limits>
 #include <optional>
 
-#include "common/io/detail/array_cursor.h"
-#include "common/io/detail/base64.h"
-#include "common/io/cell_range.h"
 #include "common/base/error.h"
+#include "common/io/cell_range.h"
+#include "common/io/detail/array_cursor.h"
+#include "common/io/detail/compressor.h"
 #include "common/io/reader_support.h"
 #include "common/io/xml_tokenizer.h"
 
@@ -20,10 +18,6 @@ namespace tessera {
 namespace {
 
 using reader::ValueType;
-
-// zlib never expands data by more than about 1032:1; a block header claiming more is corrupt, and
-// refusing it keeps a damaged file from triggering a huge allocation.
-constexpr uint64_t kMaxZlibRatio = 1032;
 
 enum class Format { Ascii, Binary, Appended };
 
@@ -34,8 +28,9 @@ struct ArrayDesc {
   int components = 1;
   Format format = Format::Ascii;
   uint64_t offset = 0;    // appended: offset from the start of the appended data
-  std::string_view text;  // inline: the element's text
+  std::string_view text;  // inline: the element's own text (not that of child elements)
   size_t tag_offset = 0;  // file offset of the <DataArray> tag
+  bool numeric = true;    // false: an <Array> of strings, which is skipped unless asked for
 };
 
 struct PieceDesc {
@@ -82,58 +77,29 @@ class VtuReader {
   uint64_t first_cell_, cell_count_;
   bool big_endian_ = false;
   bool header64_ = false;
-  bool compressed_ = false;
+  reader::Compressor compressor_ = reader::Compressor::None;
   bool have_appended_ = false;
   bool appended_base64_ = false;
   size_t appended_start_ = 0;
   std::vector<PieceDesc> pieces_;
 
-  // Where the values of the array being decoded come from, for error locations.
-  struct Context {
-    const ArrayDesc* array = nullptr;
-    std::string what;
-    bool ascii = false;
-    const char* token = nullptr;  // ascii: the current value's text
-    size_t data_offset = 0;       // binary: file offset where the (encoded) data starts
-    bool exact = false;           // binary: raw uncompressed, so value i sits at data_offset + i * size
-  } ctx_;
-
   FileLoc lineLoc(size_t offset) const { return xml_.locAt(offset); }
-  FileLoc byteLoc(size_t offset) const {
-    FileLoc loc = reader::fileLoc(file_.path());
-    loc.byte_offset = int64_t(offset);
-    return loc;
-  }
   [[noreturn]] void failAtTag(size_t tag_offset, const std::string& m) const {
     throw InputError(lineLoc(tag_offset), m);
-  }
-  [[noreturn]] void failAtByte(size_t offset, const std::string& m) const {
-    throw InputError(byteLoc(offset), m);
-  }
-  // A problem with value i of the array being decoded.
-  [[noreturn]] void failValue(size_t i, const std::string& m) const {
-    if (ctx_.ascii) throw InputError(lineLoc(size_t(ctx_.token - file_.data())), m);
-    if (ctx_.exact) failAtByte(ctx_.data_offset + i * reader::valueSize(*ctx_.array->type), m);
-    failAtByte(ctx_.data_offset, m + " (value " + std::to_string(i) + " of the decoded " + ctx_.what + ")");
   }
 
   void parseStructure();
   ArrayDesc parseDataArray(const reader::XmlTag& tag);
   uint64_t countAttribute(const reader::XmlTag& tag, const char* key);
 
-  struct Decoded {
-    std::vector<unsigned char> owned;
-    const unsigned char* data = nullptr;
-  };
-  Decoded decodeBinary(const ArrayDesc& a, uint64_t expected_bytes);
-  template <typename Prepare, typename F>
-  void forEachValue(const ArrayDesc& a, uint64_t n, const std::string& what, Prepare&& prepare, F&& f);
-
   void readPiece(const PieceDesc& piece);
   void readPieceRange(const PieceDesc& piece);
   reader::ArrayCursor cursor(const ArrayDesc& a, uint64_t n, const std::string& what) const;
   void checkPieceCounts(const PieceDesc& piece) const;
   void describePiece(const PieceDesc& piece);
+  // Whether the point or cell array `a` is the field to load (string and bit arrays never are; asking
+  // for one is an error).
+  bool wantsField(const ArrayDesc& a, bool point_data);
   void readField(const ArrayDesc& a, bool point_data, uint64_t tuples);
   const ArrayDesc& cellArray(const PieceDesc& piece, const char* name) const;
 };
@@ -151,20 +117,21 @@ uint64_t VtuReader::countAttribute(const reader::XmlTag& tag, const char* key) {
 ArrayDesc VtuReader::parseDataArray(const reader::XmlTag& tag) {
   ArrayDesc a;
   a.tag_offset = tag.begin;
+  a.numeric = tag.name == "DataArray";
   if (const auto* n = tag.attribute("Name")) a.name = *n;
   const auto* type = tag.attribute("type");
-  if (!type) failAtTag(tag.begin, "<DataArray> '" + a.name + "' has no type attribute");
+  if (!type) failAtTag(tag.begin, "<" + tag.name + "> '" + a.name + "' has no type attribute");
   a.type_name = *type;
   a.type = parseValueType(*type);
   if (tag.attribute("NumberOfComponents")) {
     const uint64_t c = countAttribute(tag, "NumberOfComponents");
     if (c == 0 || c > 1024)
-      failAtTag(tag.begin,
-                "<DataArray> '" + a.name + "': NumberOfComponents=" + std::to_string(c) + " is invalid");
+      failAtTag(tag.begin, "<" + tag.name + "> '" + a.name + "': NumberOfComponents=" + std::to_string(c) +
+                               " is invalid");
     a.components = int(c);
   }
   const auto* format = tag.attribute("format");
-  if (!format) failAtTag(tag.begin, "<DataArray> '" + a.name + "' has no format attribute");
+  if (!format) failAtTag(tag.begin, "<" + tag.name + "> '" + a.name + "' has no format attribute");
   if (*format == "ascii") {
     a.format = Format::Ascii;
   } else if (*format == "binary") {
@@ -173,7 +140,7 @@ ArrayDesc VtuReader::parseDataArray(const reader::XmlTag& tag) {
     a.format = Format::Appended;
     a.offset = countAttribute(tag, "offset");
   } else {
-    failAtTag(tag.begin, "<DataArray> '" + a.name + "': format=\"" + *format +
+    failAtTag(tag.begin, "<" + tag.name + "> '" + a.name + "': format=\"" + *format +
                              "\" is not one of \"ascii\", \"binary\", \"appended\"");
   }
   return a;
@@ -186,14 +153,14 @@ void VtuReader::parseStructure() {
   bool seen_root = false;
   std::optional<ArrayDesc> open_array;  // the DataArray being read, with its parent element
   std::string open_array_parent;
-  size_t array_text_begin = 0;
+  size_t open_array_depth = 0;  // stack size inside the open DataArray
   // Files the finished DataArray under its piece by the element it sits in.
   auto commit = [&] {
     PieceDesc& piece = pieces_.back();
     if (open_array_parent == "Points") {
-      if (!piece.coordinates) piece.coordinates = std::move(*open_array);
+      if (!piece.coordinates && open_array->numeric) piece.coordinates = std::move(*open_array);
     } else if (open_array_parent == "Cells") {
-      piece.cell_arrays.push_back(std::move(*open_array));
+      if (open_array->numeric) piece.cell_arrays.push_back(std::move(*open_array));
     } else if (open_array_parent == "PointData") {
       piece.point_data.push_back(std::move(*open_array));
     } else {
@@ -202,18 +169,25 @@ void VtuReader::parseStructure() {
     open_array.reset();
   };
   while (xml_.next(tag, between)) {
+    // The array's data is its own text: VTK 9 writes <InformationKey> children after the values of an
+    // inline array (the Points' L2_NORM_RANGE); their text is not data.
+    if (open_array && stack.size() == open_array_depth && open_array->format != Format::Appended &&
+        between.find_first_not_of(" \t\r\n") != std::string_view::npos) {
+      if (!open_array->text.empty())
+        failAtTag(size_t(between.data() - file_.data()),
+                  "<DataArray> '" + open_array->name +
+                      "' has data text on both sides of a child element; expected its values in one run");
+      open_array->text = between;
+    }
     if (tag.end_tag) {
       if (stack.empty() || stack.back() != tag.name)
         failAtTag(tag.begin, "unexpected </" + tag.name + ">" +
                                  (stack.empty() ? std::string() : ", expected </" + stack.back() + ">"));
       stack.pop_back();
-      if (tag.name == "DataArray" && open_array) {
-        if (open_array->format != Format::Appended)
-          open_array->text = file_.view().substr(array_text_begin, tag.begin - array_text_begin);
+      if (open_array && stack.size() + 1 == open_array_depth) {
+        if (open_array->format != Format::Appended && open_array->text.empty())
+          open_array->text = file_.view().substr(tag.begin, 0);  // no values: empty text at the end tag
         commit();
-      } else if (open_array) {
-        // Data follows the InformationKey children VTK 9 writes inside a DataArray.
-        array_text_begin = tag.end;
       }
       continue;
     }
@@ -227,7 +201,8 @@ void VtuReader::parseStructure() {
             tag.begin,
             "unsupported VTK XML dataset type '" + (type ? *type : std::string()) +
                 "'; only UnstructuredGrid (.vtu) is supported here" +
-                (type && *type == "PUnstructuredGrid" ? " (name a .pvtu file with its extension)" : ""));
+                (type && *type == "PUnstructuredGrid" ? " (name a .pvtu file with its extension)" : "") +
+                (type && *type == "vtkMultiBlockDataSet" ? " (name a .vtm file with its extension)" : ""));
       if (const auto* bo = tag.attribute("byte_order")) {
         if (*bo == "BigEndian")
           big_endian_ = true;
@@ -241,11 +216,11 @@ void VtuReader::parseStructure() {
           failAtTag(tag.begin, "header_type=\"" + *ht + "\" is not \"UInt32\" or \"UInt64\"");
       }
       if (const auto* c = tag.attribute("compressor")) {
-        if (*c == "vtkZLibDataCompressor")
-          compressed_ = true;
-        else if (!c->empty())
-          failAtTag(tag.begin, "compressor=\"" + *c +
-                                   "\" is not supported; only vtkZLibDataCompressor (or no compressor) is");
+        const auto comp = reader::compressorFromXml(*c);
+        if (!comp)
+          failAtTag(tag.begin, "compressor=\"" + *c + "\" is not supported; supported: " +
+                                   reader::supportedCompressorsText());
+        compressor_ = *comp;
       }
     } else if (stack.empty()) {
       failAtTag(tag.begin, "unexpected <" + tag.name + "> after the root element");
@@ -257,13 +232,16 @@ void VtuReader::parseStructure() {
       p.points = countAttribute(tag, "NumberOfPoints");
       p.cells = countAttribute(tag, "NumberOfCells");
       pieces_.push_back(std::move(p));
-    } else if (tag.name == "DataArray" && !pieces_.empty() &&
+    } else if ((tag.name == "DataArray" || tag.name == "Array") && !open_array && !pieces_.empty() &&
                (parent == "Points" || parent == "Cells" || parent == "PointData" || parent == "CellData") &&
                std::find(stack.begin(), stack.end(), "Piece") != stack.end()) {
       open_array = parseDataArray(tag);
       open_array_parent = parent;
-      array_text_begin = tag.end;
-      if (tag.self_closing) commit();
+      open_array_depth = stack.size() + 1;
+      if (tag.self_closing) {
+        if (open_array->format != Format::Appended) open_array->text = file_.view().substr(tag.end, 0);
+        commit();
+      }
     } else if (tag.name == "AppendedData") {
       const auto* enc = tag.attribute("encoding");
       if (!enc || (*enc != "raw" && *enc != "base64"))
@@ -287,178 +265,6 @@ void VtuReader::parseStructure() {
   if (!stack.empty()) xml_.fail(file_.size(), "unexpected end of file: <" + stack.back() + "> is not closed");
 }
 
-VtuReader::Decoded VtuReader::decodeBinary(const ArrayDesc& a, uint64_t expected_bytes) {
-  const std::string what = ctx_.what;
-  const size_t hw = header64_ ? 8 : 4;
-  const bool base64 = a.format == Format::Binary || appended_base64_;
-  const char* begin;
-  const char* end;
-  if (a.format == Format::Binary) {
-    begin = a.text.data();
-    end = a.text.data() + a.text.size();
-  } else {
-    if (!have_appended_)
-      failAtTag(a.tag_offset, what + " is format=\"appended\" but the file has no <AppendedData>");
-    if (a.offset > file_.size() - appended_start_)
-      failAtTag(a.tag_offset,
-                what + ": offset " + std::to_string(a.offset) + " lies beyond the end of the file");
-    begin = file_.data() + appended_start_ + a.offset;
-    end = file_.end();
-  }
-  const size_t start_offset = size_t(begin - file_.data());
-  ctx_.data_offset = start_offset;
-  Base64Reader b64(begin, end);
-  const char* raw = begin;  // raw appended: read position
-  auto truncated = [&](const char* at, uint64_t need) {
-    failAtByte(size_t(at - file_.data()), "truncated " + what + ": expected " + std::to_string(need) +
-                                              " more bytes, the file ends first");
-  };
-  // Reads n bytes into out (base64) or returns a view of them (raw).
-  auto take = [&](size_t n, unsigned char* out) -> const unsigned char* {
-    if (base64) {
-      if (!b64.read(n, out)) {
-        if (b64.badCharacter())
-          failAtByte(size_t(b64.badCharacter() - file_.data()),
-                     what + ": invalid base64 character '" + std::string(1, *b64.badCharacter()) + "'");
-        truncated(b64.position(), n);
-      }
-      return out;
-    }
-    if (size_t(end - raw) < n) truncated(raw, n);
-    const auto* p = reinterpret_cast<const unsigned char*>(raw);
-    raw += n;
-    return p;
-  };
-  auto word = [&]() -> uint64_t {
-    unsigned char buf[8];
-    const unsigned char* p = take(hw, buf);
-    return header64_ ? reader::loadValue<uint64_t>(p, big_endian_ != reader::kHostBigEndian)
-                     : reader::loadValue<uint32_t>(p, big_endian_ != reader::kHostBigEndian);
-  };
-  // Upper bound of what the remaining input can hold, to check sizes before allocating.
-  auto bytesLeft = [&]() -> uint64_t {
-    return base64 ? uint64_t(b64.charsLeft()) / 4 * 3 + 3 : uint64_t(end - raw);
-  };
-  auto mismatch = [&](uint64_t declared) {
-    failAtByte(start_offset, what + ": the data block holds " + std::to_string(declared) +
-                                 " bytes, expected " + std::to_string(expected_bytes) + " (" + a.type_name +
-                                 " values for the declared counts)");
-  };
-
-  Decoded d;
-  if (!compressed_) {
-    const uint64_t nbytes = word();
-    if (nbytes != expected_bytes) mismatch(nbytes);
-    if (nbytes > bytesLeft()) truncated(base64 ? b64.position() : raw, nbytes);
-    if (base64) {
-      d.owned.resize(nbytes);
-      take(nbytes, d.owned.data());
-      d.data = d.owned.data();
-    } else {
-      d.data = take(nbytes, nullptr);
-      ctx_.exact = true;
-      ctx_.data_offset = size_t(reinterpret_cast<const char*>(d.data) - file_.data());
-    }
-    return d;
-  }
-  // vtkZLibDataCompressor: [nblocks][block size][last block size][compressed size of each block].
-  const uint64_t nblocks = word();
-  const uint64_t block = word();
-  const uint64_t last = word();
-  if (nblocks > bytesLeft() / hw) truncated(base64 ? b64.position() : raw, nblocks * hw);
-  if (nblocks > 0 && (block == 0 || last > block))
-    failAtByte(start_offset, what + ": corrupt compression header (block size " + std::to_string(block) +
-                                 ", last block size " + std::to_string(last) + ")");
-  std::vector<uint64_t> csize(nblocks);
-  uint64_t total_compressed = 0;
-  for (auto& c : csize) {
-    c = word();
-    total_compressed += c;
-  }
-  const uint64_t total = nblocks == 0 ? 0 : (nblocks - 1) * block + (last ? last : block);
-  if (total != expected_bytes) mismatch(total);
-  if (total_compressed > bytesLeft()) truncated(base64 ? b64.position() : raw, total_compressed);
-  if (total > kMaxZlibRatio * total_compressed + 64 * nblocks)
-    failAtByte(start_offset, what + ": corrupt compression header: " + std::to_string(total_compressed) +
-                                 " compressed bytes cannot hold " + std::to_string(total) + " bytes");
-  d.owned.resize(total);
-  std::vector<unsigned char> scratch;
-  uint64_t out = 0;
-  for (uint64_t k = 0; k < nblocks; ++k) {
-    const uint64_t usize = (k + 1 == nblocks && last) ? last : block;
-    const char* at = base64 ? b64.position() : raw;
-    if (base64) scratch.resize(csize[k]);
-    const unsigned char* src = take(csize[k], base64 ? scratch.data() : nullptr);
-    uLongf len = uLongf(usize);
-    const int rc = uncompress(d.owned.data() + out, &len, src, uLong(csize[k]));
-    if (rc != Z_OK || len != usize)
-      failAtByte(size_t(at - file_.data()), what + ": zlib block " + std::to_string(k) + " of " +
-                                                std::to_string(nblocks) + " does not decompress to " +
-                                                std::to_string(usize) + " bytes (" + zError(rc) + ")");
-    out += usize;
-  }
-  d.data = d.owned.data();
-  return d;
-}
-
-template <typename Prepare, typename F>
-void VtuReader::forEachValue(const ArrayDesc& a, uint64_t n, const std::string& what, Prepare&& prepare,
-                             F&& f) {
-  ctx_ = Context{};
-  ctx_.array = &a;
-  ctx_.what = what;
-  if (!a.type)
-    failAtTag(a.tag_offset,
-              what + ": unsupported type \"" + a.type_name +
-                  "\"; expected Int8, UInt8, Int16, UInt16, Int32, UInt32, Int64, UInt64, Float32 "
-                  "or Float64");
-  if (a.format == Format::Ascii) {
-    ctx_.ascii = true;
-    const char* p = a.text.data();
-    const char* end = p + a.text.size();
-    // Every value takes at least one character and one separator.
-    if (n > (a.text.size() + 1) / 2)
-      failAtTag(a.tag_offset, what + ": expected " + std::to_string(n) +
-                                  " values, but the element text has only " + std::to_string(a.text.size()) +
-                                  " characters (wrong count or truncated)");
-    prepare();
-    const bool real = reader::isFloat(*a.type);
-    auto space = [](char c) { return c == ' ' || c == '\n' || c == '\r' || c == '\t'; };
-    for (uint64_t i = 0; i < n; ++i) {
-      while (p < end && space(*p)) ++p;
-      const char* b = p;
-      while (p < end && !space(*p)) ++p;
-      ctx_.token = b;
-      if (b == p)
-        failValue(i, what + ": expected " + std::to_string(n) + " values, found " + std::to_string(i));
-      if (real) {
-        double v = 0.0;
-        const auto r = std::from_chars(b, p, v);
-        if (r.ptr != p || (r.ec != std::errc() && r.ec != std::errc::result_out_of_range))
-          failValue(i, what + ": expected a number, found '" +
-                           std::string(b, size_t(std::min<ptrdiff_t>(p - b, 40))) + "'");
-        if (r.ec == std::errc::result_out_of_range) v = (*b == '-' ? -1.0 : 1.0) * HUGE_VAL;
-        // Values declared Float32 are floats, whether written as text or as bytes.
-        if (*a.type == ValueType::Float32) v = double(float(v));
-        f(i, v);
-      } else {
-        int64_t v = 0;
-        const auto r = std::from_chars(b, p, v);
-        if (r.ec != std::errc() || r.ptr != p)
-          failValue(i, what + ": expected an integer, found '" +
-                           std::string(b, size_t(std::min<ptrdiff_t>(p - b, 40))) + "'");
-        f(i, v);
-      }
-    }
-    return;
-  }
-  const size_t sz = reader::valueSize(*a.type);
-  if (n > std::numeric_limits<uint64_t>::max() / sz) failAtTag(a.tag_offset, what + ": count too large");
-  const Decoded d = decodeBinary(a, n * sz);
-  prepare();
-  reader::forEachBinaryValue(d.data, n, *a.type, big_endian_, f);
-}
-
 const ArrayDesc& VtuReader::cellArray(const PieceDesc& piece, const char* name) const {
   for (const auto& a : piece.cell_arrays)
     if (a.name == name) return a;
@@ -466,42 +272,47 @@ const ArrayDesc& VtuReader::cellArray(const PieceDesc& piece, const char* name) 
             std::string("the <Cells> of this <Piece> have no DataArray named '") + name + "'");
 }
 
+bool VtuReader::wantsField(const ArrayDesc& a, bool point_data) {
+  if (!a.numeric || !a.type) {
+    fields_.skipUnrenderable(a.name, a.type_name, lineLoc(a.tag_offset));
+    return false;
+  }
+  return fields_.wants(FieldInfo{a.name, a.components, point_data});
+}
+
 void VtuReader::describePiece(const PieceDesc& piece) {
   info.points = piece.points;
   info.cells = piece.cells;
   if (piece.cells > 0) {
-    const ArrayDesc& types = cellArray(piece, "types");
-    forEachValue(
-        types, piece.cells, "DataArray 'types'", [] {},
-        [&](size_t c, auto v) {
-          const auto t = reader::cellTypeFromVtk(int64_t(v));
-          if (!t) failValue(c, reader::unsupportedCellTypeMessage(c, int64_t(v)));
-          reader::countCellType(info, *t);
-        });
+    reader::ArrayCursor types = cursor(cellArray(piece, "types"), piece.cells, "DataArray 'types'");
+    types.forEachRemaining([&](uint64_t c, auto v) {
+      const auto t = reader::cellTypeFromVtk(int64_t(v));
+      if (!t) types.failAt(c, reader::unsupportedCellTypeMessage(c, int64_t(v)));
+      reader::countCellType(info, *t);
+    });
   }
-  for (const auto& a : piece.point_data) fields_.wants(FieldInfo{a.name, a.components, true});
-  for (const auto& a : piece.cell_data) fields_.wants(FieldInfo{a.name, a.components, false});
+  for (const auto& a : piece.point_data) wantsField(a, true);
+  for (const auto& a : piece.cell_data) wantsField(a, false);
 }
 
 void VtuReader::readField(const ArrayDesc& a, bool point_data, uint64_t tuples) {
   const FieldInfo field{a.name, a.components, point_data};
   fields_.checkComponents(field, lineLoc(a.tag_offset));
   const uint64_t n = tuples * uint64_t(a.components);
-  std::vector<float> values;
+  reader::ArrayCursor values = cursor(a, n, "DataArray '" + a.name + "'");
+  std::vector<float> out;
+  out.reserve(n);
   const bool allow_nonfinite = fields_.allowNonfinite();
-  forEachValue(
-      a, n, "DataArray '" + a.name + "'", [&] { values.reserve(n); },
-      [&](size_t i, auto v) {
-        const float f = float(v);
-        if (!allow_nonfinite && !std::isfinite(f))
-          failValue(i, std::string(point_data ? "point " : "cell ") +
-                           std::to_string(i / size_t(a.components)) + ": field '" + a.name +
-                           "' has the non-finite value " + std::to_string(v) +
+  values.forEachRemaining([&](uint64_t i, auto v) {
+    const float f = float(v);
+    if (!allow_nonfinite && !std::isfinite(f))
+      values.failAt(i, std::string(point_data ? "point " : "cell ") + std::to_string(i / uint64_t(a.components)) +
+                           ": field '" + a.name + "' has the non-finite value " + std::to_string(v) +
                            " (NaN/Inf are rejected unless allowed)");
-        values.push_back(f);
-      });
-  reader::reduceToScalars(values, a.components);
-  fields_.store(field, std::move(values));
+    out.push_back(f);
+  });
+  reader::reduceToScalars(out, a.components);
+  fields_.store(field, std::move(out));
 }
 
 void VtuReader::checkPieceCounts(const PieceDesc& piece) const {
@@ -525,6 +336,7 @@ reader::ArrayCursor VtuReader::cursor(const ArrayDesc& a, uint64_t n, const std:
                   "\"; expected Int8, UInt8, Int16, UInt16, Int32, UInt32, Int64, UInt64, Float32 "
                   "or Float64");
   if (a.format == Format::Ascii) {
+    // Every value takes at least one character and one separator.
     if (n > (a.text.size() + 1) / 2)
       failAtTag(a.tag_offset, what + ": expected " + std::to_string(n) +
                                   " values, but the element text has only " + std::to_string(a.text.size()) +
@@ -549,7 +361,7 @@ reader::ArrayCursor VtuReader::cursor(const ArrayDesc& a, uint64_t n, const std:
   enc.base64 = a.format == Format::Binary || appended_base64_;
   enc.has_header = true;
   enc.header64 = header64_;
-  enc.zlib = compressed_;
+  enc.compressor = compressor_;
   return reader::ArrayCursor::binary(file_, begin, end, *a.type, n, enc, what);
 }
 
@@ -582,8 +394,8 @@ void VtuReader::readPieceRange(const PieceDesc& piece) {
   }
   auto addField = [&](const ArrayDesc& a, bool point_data, uint64_t tuples,
                       std::optional<reader::RangeField>& slot) {
+    if (!wantsField(a, point_data) || slot) return;
     const FieldInfo field{a.name, a.components, point_data};
-    if (!fields_.wants(field) || slot) return;
     fields_.checkComponents(field, lineLoc(a.tag_offset));
     const ArrayDesc* ap = &a;
     const uint64_t n = tuples * uint64_t(a.components);
@@ -600,66 +412,60 @@ void VtuReader::readPiece(const PieceDesc& piece) {
   const uint64_t np = piece.points, nc = piece.cells;
   checkPieceCounts(piece);
   if (np > 0) {
-    const ArrayDesc& a = *piece.coordinates;
-    forEachValue(
-        a, 3 * np, "DataArray 'Points'", [&] { part.points.reserve(np); },
-        [&, point = glm::dvec3()](size_t i, auto v) mutable {
-          if constexpr (std::is_floating_point_v<decltype(v)>) {
-            if (!std::isfinite(v))
-              failValue(i, "point " + std::to_string(i / 3) + " has a non-finite coordinate (" +
-                               std::to_string(v) + ")");
-          }
-          point[int(i % 3)] = double(v);
-          if (i % 3 == 2) part.points.push_back(point);
-        });
+    reader::ArrayCursor pts = cursor(*piece.coordinates, 3 * np, "DataArray 'Points'");
+    part.points.reserve(np);
+    glm::dvec3 point(0.0);
+    pts.forEachRemaining([&](uint64_t i, auto v) {
+      if constexpr (std::is_floating_point_v<decltype(v)>) {
+        if (!std::isfinite(v))
+          pts.failAt(i, "point " + std::to_string(i / 3) + " has a non-finite coordinate (" +
+                            std::to_string(v) + ")");
+      }
+      point[int(i % 3)] = double(v);
+      if (i % 3 == 2) part.points.push_back(point);
+    });
   }
   if (nc > 0) {
     // XML offsets are the end of each cell's node list (no leading 0).
-    const ArrayDesc& off = cellArray(piece, "offsets");
-    forEachValue(
-        off, nc, "DataArray 'offsets'",
-        [&] {
-          part.offsets.assign(1, 0);
-          part.offsets.reserve(nc + 1);
-        },
-        [&](size_t c, auto v) {
-          const int64_t x = int64_t(v);
-          if (x < 0 || uint64_t(x) < part.offsets[c] || x - int64_t(part.offsets[c]) > 1000)
-            failValue(c, "cell " + std::to_string(c) + ": offset " + std::to_string(x) +
-                             " does not follow the previous offset " + std::to_string(part.offsets[c]));
-          part.offsets.push_back(uint64_t(x));
-        });
+    reader::ArrayCursor off = cursor(cellArray(piece, "offsets"), nc, "DataArray 'offsets'");
+    part.offsets.assign(1, 0);
+    part.offsets.reserve(nc + 1);
+    off.forEachRemaining([&](uint64_t c, auto v) {
+      const int64_t x = int64_t(v);
+      if (x < 0 || uint64_t(x) < part.offsets[c] || x - int64_t(part.offsets[c]) > 1000)
+        off.failAt(c, "cell " + std::to_string(c) + ": offset " + std::to_string(x) +
+                          " does not follow the previous offset " + std::to_string(part.offsets[c]));
+      part.offsets.push_back(uint64_t(x));
+    });
     const uint64_t nconn = part.offsets.back();
-    const ArrayDesc& conn = cellArray(piece, "connectivity");
-    forEachValue(
-        conn, nconn, "DataArray 'connectivity'", [&] { part.connectivity.reserve(nconn); },
-        [&](size_t i, auto v) {
-          const int64_t x = int64_t(v);
-          if (x < 0 || uint64_t(x) >= np) {
-            const auto c =
-                std::upper_bound(part.offsets.begin(), part.offsets.end(), i) - part.offsets.begin() - 1;
-            failValue(i, "cell " + std::to_string(c) + ": node index " + std::to_string(x) +
-                             " out of range, the piece has " + std::to_string(np) + " points");
-          }
-          part.connectivity.push_back(uint32_t(x));
-        });
-    const ArrayDesc& types = cellArray(piece, "types");
-    forEachValue(
-        types, nc, "DataArray 'types'", [&] { part.types.reserve(nc); },
-        [&](size_t c, auto v) {
-          const int64_t x = int64_t(v);
-          const auto t = reader::cellTypeFromVtk(x);
-          if (!t) failValue(c, reader::unsupportedCellTypeMessage(c, x));
-          const uint64_t nodes = part.offsets[c + 1] - part.offsets[c];
-          if (nodes != uint64_t(nodeCount(*t))) failValue(c, reader::nodeCountMessage(c, x, nodes));
-          if (x == reader::kVtkVoxel) reader::voxelToHexahedron(part.connectivity.data() + part.offsets[c]);
-          part.types.push_back(*t);
-        });
+    reader::ArrayCursor conn = cursor(cellArray(piece, "connectivity"), nconn, "DataArray 'connectivity'");
+    part.connectivity.reserve(nconn);
+    conn.forEachRemaining([&](uint64_t i, auto v) {
+      const int64_t x = int64_t(v);
+      if (x < 0 || uint64_t(x) >= np) {
+        const auto c =
+            std::upper_bound(part.offsets.begin(), part.offsets.end(), i) - part.offsets.begin() - 1;
+        conn.failAt(i, "cell " + std::to_string(c) + ": node index " + std::to_string(x) +
+                           " out of range, the piece has " + std::to_string(np) + " points");
+      }
+      part.connectivity.push_back(uint32_t(x));
+    });
+    reader::ArrayCursor types = cursor(cellArray(piece, "types"), nc, "DataArray 'types'");
+    part.types.reserve(nc);
+    types.forEachRemaining([&](uint64_t c, auto v) {
+      const int64_t x = int64_t(v);
+      const auto t = reader::cellTypeFromVtk(x);
+      if (!t) types.failAt(c, reader::unsupportedCellTypeMessage(c, x));
+      const uint64_t nodes = part.offsets[c + 1] - part.offsets[c];
+      if (nodes != uint64_t(nodeCount(*t))) types.failAt(c, reader::nodeCountMessage(c, x, nodes));
+      if (x == reader::kVtkVoxel) reader::voxelToHexahedron(part.connectivity.data() + part.offsets[c]);
+      part.types.push_back(*t);
+    });
   }
   for (const auto& a : piece.point_data)
-    if (fields_.wants(FieldInfo{a.name, a.components, true})) readField(a, true, np);
+    if (wantsField(a, true)) readField(a, true, np);
   for (const auto& a : piece.cell_data)
-    if (fields_.wants(FieldInfo{a.name, a.components, false})) readField(a, false, nc);
+    if (wantsField(a, false)) readField(a, false, nc);
 }
 
 void VtuReader::run() {

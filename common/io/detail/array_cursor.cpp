@@ -2,8 +2,6 @@
 
 #include "common/io/detail/base64.h"
 
-#include <zlib.h>
-
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -12,8 +10,6 @@
 namespace tessera::reader {
 namespace {
 
-// zlib never expands data by more than about 1032:1 (the same bound the whole-file reader uses).
-constexpr uint64_t kMaxZlibRatio = 1032;
 // Decoded bytes per chunk of an uncompressed base64 array (a multiple of 3 and of every value size).
 constexpr size_t kBase64Chunk = 3 * 16384;
 // Consumed file bytes after which their pages are handed back.
@@ -21,13 +17,6 @@ constexpr size_t kDropBytes = size_t(16) << 20;
 
 bool isSpace(char c) {
   return c == ' ' || c == '\n' || c == '\r' || c == '\t' || c == '\f' || c == '\v';
-}
-
-std::string printable(std::string_view tok) {
-  std::string s;
-  for (char c : tok.substr(0, 40)) s += (c >= 32 && c < 127) ? c : '?';
-  if (tok.size() > 40) s += "...";
-  return s;
 }
 
 // The value at p as R (int64_t or double), converting as forEachBinaryValue does.
@@ -72,7 +61,7 @@ ArrayCursor ArrayCursor::text(const MappedFile& file, size_t begin, size_t end, 
                               std::string what) {
   ArrayCursor c(file, t, n, std::move(what));
   c.ascii_ = true;
-  c.p_ = file.data() + begin;
+  c.p_ = file.data() + std::min(begin, file.size());
   c.end_ = file.data() + std::min(end, file.size());
   c.released_ = c.p_;
   return c;
@@ -82,6 +71,7 @@ ArrayCursor ArrayCursor::binary(const MappedFile& file, size_t begin, size_t end
                                 const Binary& encoding, std::string what) {
   ArrayCursor c(file, t, n, std::move(what));
   c.enc_ = encoding;
+  if (!encoding.has_header) c.enc_.compressor = Compressor::None;
   c.src_ = file.data() + std::min(begin, file.size());
   c.src_end_ = file.data() + std::min(end, file.size());
   c.released_ = c.src_;
@@ -103,7 +93,7 @@ ArrayCursor ArrayCursor::binary(const MappedFile& file, size_t begin, size_t end
                             std::to_string(expected) + " (" + valueTypeName(t) +
                             " values for the declared counts)");
   };
-  if (!encoding.has_header || !encoding.zlib) {
+  if (c.enc_.compressor == Compressor::None) {
     if (encoding.has_header) {
       const uint64_t nbytes = c.headerWord();
       if (nbytes != expected) mismatch(nbytes);
@@ -118,7 +108,7 @@ ArrayCursor ArrayCursor::binary(const MappedFile& file, size_t begin, size_t end
     }
     return c;
   }
-  // vtkZLibDataCompressor: [nblocks][block size][last block size][compressed size of each block].
+  // The compression header: [nblocks][block size][last block size][compressed size of each block].
   c.nblocks_ = c.headerWord();
   c.block_ = c.headerWord();
   c.last_ = c.headerWord();
@@ -131,12 +121,17 @@ ArrayCursor ArrayCursor::binary(const MappedFile& file, size_t begin, size_t end
   uint64_t total_compressed = 0;
   for (auto& s : c.csize_) {
     s = c.headerWord();
+    if (s > bytesLeft()) truncated(s);
     total_compressed += s;
   }
-  const uint64_t total = c.nblocks_ == 0 ? 0 : (c.nblocks_ - 1) * c.block_ + (c.last_ ? c.last_ : c.block_);
+  const uint64_t ratio = maxCompressionRatio(c.enc_.compressor);
+  uint64_t total = 0;
+  const bool overflow = c.nblocks_ > 0 && (__builtin_mul_overflow(c.nblocks_ - 1, c.block_, &total) ||
+                                           __builtin_add_overflow(total, c.last_ ? c.last_ : c.block_, &total));
+  if (overflow) mismatch(UINT64_MAX);
   if (total != expected) mismatch(total);
   if (total_compressed > bytesLeft()) truncated(total_compressed);
-  if (total > kMaxZlibRatio * total_compressed + 64 * c.nblocks_)
+  if (total > ratio * total_compressed + 64 * c.nblocks_)
     c.failAtByte(begin, c.what_ + ": corrupt compression header: " + std::to_string(total_compressed) +
                             " compressed bytes cannot hold " + std::to_string(total) + " bytes");
   return c;
@@ -149,14 +144,28 @@ void ArrayCursor::failAtByte(size_t offset, const std::string& message) const {
 }
 
 void ArrayCursor::fail(const std::string& message) const {
+  failAt(next_ > 0 ? next_ - 1 : 0, message);
+}
+
+void ArrayCursor::failAt(uint64_t i, const std::string& message) const {
   if (ascii_) {
     FileLoc loc = fileLoc(file_->path());
     loc.line = lineOf(file_->view(), size_t((token_ ? token_ : p_) - file_->data()));
     throw InputError(loc, message);
   }
-  const uint64_t i = next_ > 0 ? next_ - 1 : 0;
   if (exact_) failAtByte(data_offset_ + i * valueSize(type_), message);
   failAtByte(data_offset_, message + " (value " + std::to_string(i) + " of the decoded " + what_ + ")");
+}
+
+void ArrayCursor::failEndOfText() const {
+  // The values of a legacy file run to its end; an XML element's text ends at its end tag.
+  const std::string where = end_ == file_->end() ? "unexpected end of file in " + what_
+                                                 : "unexpected end of the text of " + what_;
+  fail(where + ": expected " + std::to_string(n_) + " values, found " + std::to_string(next_));
+}
+
+void ArrayCursor::failDataEnds() const {
+  fail(what_ + ": the data ends before value " + std::to_string(next_));
 }
 
 void ArrayCursor::readEncoded(size_t n, unsigned char* out) {
@@ -168,7 +177,7 @@ void ArrayCursor::readEncoded(size_t n, unsigned char* out) {
   const bool ok = b64.read(n, out);
   if (!ok && b64.badCharacter())
     failAtByte(size_t(b64.badCharacter() - file_->data()),
-               what_ + ": invalid base64 character '" + std::string(1, *b64.badCharacter()) + "'");
+               what_ + ": invalid base64 character '" + printable({b64.badCharacter(), 1}) + "'");
   if (!ok)
     failAtByte(size_t(src_end_ - file_->data()),
                "truncated " + what_ + ": the file ends before the base64 data does");
@@ -206,7 +215,7 @@ void ArrayCursor::dropConsumedPages() {
 bool ArrayCursor::loadNextChunk() {
   const uint64_t begin = chunk_begin_ + chunk_size_;
   if (begin >= total_bytes_ || exact_) return false;
-  if (!enc_.zlib) {
+  if (enc_.compressor == Compressor::None) {
     const size_t k = size_t(std::min<uint64_t>(kBase64Chunk, total_bytes_ - begin));
     buffer_.resize(k);
     readEncoded(k, buffer_.data());
@@ -216,8 +225,9 @@ bool ArrayCursor::loadNextChunk() {
     dropConsumedPages();
     return true;
   }
+  if (next_block_ >= nblocks_) return false;
   const uint64_t k = next_block_++;
-  const uint64_t usize = (k + 1 == nblocks_ && last_) ? last_ : block_;
+  const uint64_t usize = blockSize(k);
   const char* at = src_;
   const unsigned char* src;
   if (enc_.base64) {
@@ -228,12 +238,16 @@ bool ArrayCursor::loadNextChunk() {
     src = readRaw(csize_[k]);
   }
   buffer_.resize(usize);
-  uLongf len = uLongf(usize);
-  const int rc = uncompress(buffer_.data(), &len, src, uLong(csize_[k]));
-  if (rc != Z_OK || len != usize)
-    failAtByte(size_t(at - file_->data()), what_ + ": zlib block " + std::to_string(k) + " of " +
+  const std::string problem =
+      decompressBlock(enc_.compressor, src, size_t(csize_[k]), buffer_.data(), size_t(usize));
+  if (!problem.empty()) {
+    const char* kind = enc_.compressor == Compressor::ZLib  ? "zlib"
+                       : enc_.compressor == Compressor::LZ4 ? "LZ4"
+                                                            : "LZMA";
+    failAtByte(size_t(at - file_->data()), what_ + ": " + kind + " block " + std::to_string(k) + " of " +
                                                std::to_string(nblocks_) + " does not decompress to " +
-                                               std::to_string(usize) + " bytes (" + zError(rc) + ")");
+                                               std::to_string(usize) + " bytes (" + problem + ")");
+  }
   chunk_ = buffer_.data();
   chunk_begin_ = begin;
   chunk_size_ = usize;
@@ -247,13 +261,13 @@ const unsigned char* ArrayCursor::bytesAt(uint64_t b, size_t size) {
     return chunk_ + b;
   }
   while (b >= chunk_begin_ + chunk_size_)
-    if (!loadNextChunk()) fail(what_ + ": the data ends before value " + std::to_string(next_));
+    if (!loadNextChunk()) failDataEnds();
   if (b + size <= chunk_begin_ + chunk_size_) return chunk_ + (b - chunk_begin_);
-  // A value across two chunks (zlib blocks need not be multiples of the value size).
+  // A value across two chunks (compressed blocks need not be multiples of the value size).
   size_t have = size_t(chunk_begin_ + chunk_size_ - b);
   std::memcpy(straddle_, chunk_ + (b - chunk_begin_), have);
   while (have < size) {
-    if (!loadNextChunk()) fail(what_ + ": the data ends before value " + std::to_string(next_));
+    if (!loadNextChunk()) failDataEnds();
     const size_t take = std::min<size_t>(size - have, size_t(chunk_size_));
     std::memcpy(straddle_ + have, chunk_, take);
     have += take;
@@ -266,20 +280,18 @@ void ArrayCursor::skipTo(uint64_t i) {
   if (i <= next_) return;
   if (ascii_) {
     while (next_ < i) {
-      if (nextToken().empty())
-        fail("unexpected end of " + what_ + ": expected " + std::to_string(n_) + " values, found " +
-             std::to_string(next_));
+      if (nextToken().empty()) failEndOfText();
       ++next_;
     }
     dropConsumedPages();
     return;
   }
-  if (enc_.zlib) {
+  if (enc_.compressor != Compressor::None) {
     // Whole blocks before the target byte are passed over without decompressing them.
     const uint64_t b = i * valueSize(type_);
     while (next_block_ < nblocks_) {
       const uint64_t start = next_block_ * block_;
-      const uint64_t usize = (next_block_ + 1 == nblocks_ && last_) ? last_ : block_;
+      const uint64_t usize = blockSize(next_block_);
       if (start + usize > b) break;
       if (enc_.base64) {
         scratch_.resize(csize_[next_block_]);
@@ -305,6 +317,37 @@ std::string_view ArrayCursor::nextToken() {
   return {b, size_t(p_ - b)};
 }
 
+int64_t ArrayCursor::parseInt(std::string_view tok) const {
+  int64_t v = 0;
+  const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), v);
+  if (r.ec != std::errc() || r.ptr != tok.data() + tok.size())
+    fail("expected an integer in " + what_ + ", found '" + printable(tok) + "'");
+  return v;
+}
+
+double ArrayCursor::parseReal(std::string_view tok) const {
+  double v = 0.0;
+  const char* b = tok.data();
+  const char* e = b + tok.size();
+  const auto r = std::from_chars(b, e, v);
+  if (r.ptr != e || (r.ec != std::errc() && r.ec != std::errc::result_out_of_range))
+    fail("expected a number in " + what_ + ", found '" + printable(tok) + "'");
+  // Out-of-range values saturate to infinity (or underflow to zero), which the finiteness checks then
+  // report; from_chars leaves v unset in that case.
+  if (r.ec == std::errc::result_out_of_range) {
+    const bool tiny = [&] {
+      const char* x = b + (*b == '-' || *b == '+');
+      for (; x < e && *x != 'e' && *x != 'E'; ++x) {
+      }
+      return x + 1 < e && x[1] == '-';
+    }();
+    v = tiny ? 0.0 : (*b == '-' ? -1.0 : 1.0) * HUGE_VAL;
+    if (tiny && *b == '-') v = -0.0;
+  }
+  if (type_ == ValueType::Float32) v = double(float(v));
+  return v;
+}
+
 int64_t ArrayCursor::nextInt() {
   if (next_ >= n_) fail(what_ + ": read past its " + std::to_string(n_) + " values");
   if (!ascii_) {
@@ -315,15 +358,9 @@ int64_t ArrayCursor::nextInt() {
   }
   if (isFloat(type_)) return int64_t(nextReal());
   const auto tok = nextToken();
+  if (tok.empty()) failEndOfText();
   ++next_;
-  if (tok.empty())
-    fail("unexpected end of " + what_ + ": expected " + std::to_string(n_) + " values, found " +
-         std::to_string(next_ - 1));
-  int64_t v = 0;
-  const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), v);
-  if (r.ec != std::errc() || r.ptr != tok.data() + tok.size())
-    fail("expected an integer in " + what_ + ", found '" + printable(tok) + "'");
-  return v;
+  return parseInt(tok);
 }
 
 double ArrayCursor::nextReal() {
@@ -336,20 +373,9 @@ double ArrayCursor::nextReal() {
   }
   if (!isFloat(type_)) return double(nextInt());
   const auto tok = nextToken();
+  if (tok.empty()) failEndOfText();
   ++next_;
-  if (tok.empty())
-    fail("unexpected end of " + what_ + ": expected " + std::to_string(n_) + " values, found " +
-         std::to_string(next_ - 1));
-  double v = 0.0;
-  const char* b = tok.data();
-  const char* e = b + tok.size();
-  const auto r = std::from_chars(b, e, v);
-  if (r.ptr != e || (r.ec != std::errc() && r.ec != std::errc::result_out_of_range))
-    fail("expected a number in " + what_ + ", found '" + printable(tok) + "'");
-  // Out-of-range values saturate to infinity, which the finiteness checks then report.
-  if (r.ec == std::errc::result_out_of_range) v = (*b == '-' ? -1.0 : 1.0) * HUGE_VAL;
-  if (type_ == ValueType::Float32) v = double(float(v));
-  return v;
+  return parseReal(tok);
 }
 
 }  // namespace tessera::reader

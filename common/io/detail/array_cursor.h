@@ -1,14 +1,18 @@
-// Sequential, skippable reading of one typed array of a mapped VTK file, in any of its encodings:
-// ASCII text, raw bytes (either byte order), base64, and vtkZLibDataCompressor blocks (raw or base64).
-// Only one decoded chunk (one zlib block, or a few KiB of base64) is held at a time, so cell-range
-// reads can walk arrays of any size in memory that does not grow with the file.
-// Internal to the readers.
+// The one decoder of VTK array values, used by whole reads and cell-range reads of every format:
+// sequential, skippable reading of one typed array of a mapped file in any of its encodings: ASCII
+// text, raw bytes (either byte order), base64, and compressed blocks (vtkZLibDataCompressor,
+// vtkLZ4DataCompressor, vtkLZMADataCompressor; raw or base64) behind a UInt32/UInt64 block header.
+// Only one decoded chunk (one compressed block, or a few KiB of base64) is held at a time, so arrays
+// of any size are walked in memory that does not grow with the file. Internal to the readers.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "common/io/detail/compressor.h"
 #include "common/io/reader_support.h"
 
 namespace tessera::reader {
@@ -19,18 +23,18 @@ class ArrayCursor {
   struct Binary {
     bool big_endian = false;
     bool base64 = false;
-    // VTK XML block header: none (legacy files), or a UInt32/UInt64 byte count or zlib header.
+    // VTK XML block header: none (legacy files), or a UInt32/UInt64 byte count or compression header.
     bool has_header = false;
     bool header64 = false;
-    bool zlib = false;
+    Compressor compressor = Compressor::None;  // only with a header
   };
 
   // n values of type t written as text in [begin, end) of the file. Errors name the line.
   static ArrayCursor text(const MappedFile& file, size_t begin, size_t end, ValueType t, uint64_t n,
                           std::string what);
   // n values of type t encoded from file offset begin up to end. Checks the block header (declared
-  // sizes against n, truncation, corrupt zlib headers) before anything else is read. Errors name the
-  // byte offset.
+  // sizes against n, truncation, corrupt compression headers) before anything else is read. Errors
+  // name the byte offset.
   static ArrayCursor binary(const MappedFile& file, size_t begin, size_t end, ValueType t, uint64_t n,
                             const Binary& encoding, std::string what);
 
@@ -38,16 +42,28 @@ class ArrayCursor {
   uint64_t position() const { return next_; }
   ValueType type() const { return type_; }
   // Moves forward to value i (i >= position(), i <= size()). Compressed blocks before it are not
-  // decompressed and raw bytes before it are not touched.
+  // decompressed and raw bytes before it are not touched; text before it is tokenized, not parsed.
   void skipTo(uint64_t i);
   // The next value as an integer (floats truncated, as the whole-file readers convert them) or as a
   // double (integers converted). Float32 text is rounded to float, as the binary value would be.
   int64_t nextInt();
   double nextReal();
+  // Calls f(i, value) for every value from position() to the end, value being int64_t for integer
+  // types and double for floats (converted as nextInt/nextReal do). The type switch sits outside the
+  // loop, so whole reads run a tight conversion loop per chunk. f reports a problem with value i
+  // through failAt(i, ...).
+  template <typename F>
+  void forEachRemaining(F&& f);
+
   // Throws an InputError located at the value read last (its line, or its byte offset when it is
   // known exactly, else the array's data offset and the value's index).
   [[noreturn]] void fail(const std::string& message) const;
+  // The same for value i, inside forEachRemaining (text: i must be the value read last).
+  [[noreturn]] void failAt(uint64_t i, const std::string& message) const;
   const std::string& what() const { return what_; }
+  // Text cursors: the file offset just past the last value read or skipped, where the text that
+  // follows the array begins.
+  size_t textEnd() const { return size_t(p_ - file_->data()); }
 
  private:
   ArrayCursor(const MappedFile& file, ValueType t, uint64_t n, std::string what)
@@ -59,9 +75,14 @@ class ArrayCursor {
   void readEncoded(size_t n, unsigned char* out);  // base64 or raw bytes from the source, checked
   const unsigned char* readRaw(size_t n);
   uint64_t headerWord();
+  uint64_t blockSize(uint64_t k) const { return (k + 1 == nblocks_ && last_) ? last_ : block_; }
   void dropConsumedPages();
   [[noreturn]] void failAtByte(size_t offset, const std::string& message) const;
+  [[noreturn]] void failEndOfText() const;
+  [[noreturn]] void failDataEnds() const;
   std::string_view nextToken();
+  int64_t parseInt(std::string_view tok) const;
+  double parseReal(std::string_view tok) const;
 
   const MappedFile* file_;
   ValueType type_;
@@ -84,7 +105,7 @@ class ArrayCursor {
   // base64 decoding state (VTK pads header and data separately: '=' ends a quantum).
   uint32_t acc_ = 0;
   int bits_ = 0;
-  // zlib blocks.
+  // Compressed blocks.
   uint64_t nblocks_ = 0, block_ = 0, last_ = 0, next_block_ = 0;
   std::vector<uint64_t> csize_;
   // The decoded chunk: bytes [chunk_begin_, chunk_begin_ + chunk_size_) of the array.
@@ -95,5 +116,46 @@ class ArrayCursor {
   unsigned char straddle_[8];
   const char* released_ = nullptr;  // file pages before this were handed back to the kernel
 };
+
+template <typename F>
+void ArrayCursor::forEachRemaining(F&& f) {
+  if (ascii_) {
+    const bool real = isFloat(type_);
+    while (next_ < n_) {
+      const std::string_view tok = nextToken();
+      if (tok.empty()) failEndOfText();
+      const uint64_t i = next_++;
+      if (real)
+        f(i, parseReal(tok));
+      else
+        f(i, parseInt(tok));
+    }
+    return;
+  }
+  const size_t sz = valueSize(type_);
+  while (next_ < n_) {
+    const uint64_t b = next_ * sz;
+    const unsigned char* src;
+    uint64_t count;
+    if (exact_) {
+      src = chunk_ + b;
+      count = n_ - next_;
+    } else {
+      while (b >= chunk_begin_ + chunk_size_)
+        if (!loadNextChunk()) failDataEnds();
+      count = std::min<uint64_t>((chunk_begin_ + chunk_size_ - b) / sz, n_ - next_);
+      if (count == 0) {
+        src = bytesAt(b, sz);  // one value across two chunks
+        count = 1;
+      } else {
+        src = chunk_ + (b - chunk_begin_);
+      }
+    }
+    const uint64_t base = next_;
+    next_ += count;
+    forEachBinaryValue(src, size_t(count), type_, enc_.big_endian,
+                       [&](size_t k, auto v) { f(base + k, v); });
+  }
+}
 
 }  // namespace tessera::reader

@@ -51,18 +51,22 @@ class VtuWriter {
  public:
   explicit VtuWriter(VtuOptions o) : o_(o) {}
 
+  // `before` and `after`: child elements written before or after the values (VTK 9 writes its
+  // <InformationKey> elements after them).
   std::string dataArray(const std::string& name, int components, const Values& v,
-                        const std::string& extra = "") {
+                        const std::string& before = "", const std::string& after = "") {
     std::string tag = "<DataArray type=\"" + v.type + "\" Name=\"" + name + "\" NumberOfComponents=\"" +
                       std::to_string(components) + "\"";
     switch (o_.encoding) {
       case Encoding::Ascii:
-        return tag + " format=\"ascii\">" + extra + "\n" + v.text + "\n</DataArray>\n";
+        return tag + " format=\"ascii\">" + before + "\n" + v.text + "\n" + after + "</DataArray>\n";
       case Encoding::Base64Inline:
-        return tag + " format=\"binary\">" + extra + "\n" + encodedBlock(v, true) + "\n</DataArray>\n";
+        return tag + " format=\"binary\">" + before + "\n" + encodedBlock(v, true) + "\n" + after +
+               "</DataArray>\n";
       case Encoding::AppendedRaw:
       case Encoding::AppendedBase64: {
-        tag += " format=\"appended\" offset=\"" + std::to_string(appended_.size()) + "\"/>\n";
+        tag += " format=\"appended\" offset=\"" + std::to_string(appended_.size()) + "\"";
+        tag += before.empty() && after.empty() ? "/>\n" : ">" + before + after + "</DataArray>\n";
         appended_ += encodedBlock(v, o_.encoding == Encoding::AppendedBase64);
         return tag;
       }
@@ -121,7 +125,12 @@ std::string vtuFile(const test::SampleGrid& g, VtuOptions o, const std::string& 
   body += w.dataArray("temperature", 1, values<float>("Float32", g.point_scalar, o.big_endian));
   std::vector<float> vel;
   for (const auto& v : g.point_vector) vel.insert(vel.end(), v.begin(), v.end());
-  body += w.dataArray("velocity", 3, values<float>("Float32", vel, o.big_endian));
+  // VTK 9 writes InformationKey elements (with text of their own) inside a DataArray: after the values
+  // of the Points, and in any position a reader must not take their text for data.
+  const std::string info =
+      "\n<InformationKey name=\"L2_NORM_RANGE\" location=\"vtkDataArray\" length=\"2\">\n"
+      "<Value index=\"0\">\n0\n</Value>\n<Value index=\"1\">\n2\n</Value>\n</InformationKey>\n";
+  body += w.dataArray("velocity", 3, values<float>("Float32", vel, o.big_endian), info);
   body += "</PointData>\n<CellData>\n";
   body +=
       w.dataArray("pressure", 1,
@@ -130,16 +139,12 @@ std::string vtuFile(const test::SampleGrid& g, VtuOptions o, const std::string& 
   body += "</CellData>\n<Points>\n";
   std::vector<double> pd;
   for (const auto& p : g.points) pd.insert(pd.end(), p.begin(), p.end());
-  // VTK 9 puts InformationKey elements before the data of an inline array.
-  const std::string info =
-      "\n<InformationKey name=\"L2_NORM_RANGE\" location=\"vtkDataArray\" length=\"2\">\n"
-      "<Value index=\"0\">0</Value>\n<Value index=\"1\">2</Value>\n</InformationKey>";
   if (o.points_double) {
-    body += w.dataArray("Points", 3, values<double>("Float64", pd, o.big_endian), info);
+    body += w.dataArray("Points", 3, values<double>("Float64", pd, o.big_endian), "", info);
   } else {
     Values v = values<float>("Float32", std::vector<float>(pd.begin(), pd.end()), o.big_endian);
     if (!points_text_override.empty()) v.text = points_text_override;
-    body += w.dataArray("Points", 3, v, info);
+    body += w.dataArray("Points", 3, v, "", info);
   }
   body += "</Points>\n<Cells>\n";
   if (o.connectivity32)
@@ -402,8 +407,30 @@ TEST_CASE("malformed .vtu files give an InputError naming the file and the line 
   }
   SECTION("an unsupported compressor") {
     const auto text = replaced(vtuFile(g, {Encoding::AppendedRaw, false, false, true}),
-                               "vtkZLibDataCompressor", "vtkLZ4DataCompressor");
-    CHECK(contains(readError(dir.write("lz4.vtu", text)),
-                   "compressor=\"vtkLZ4DataCompressor\" is not supported"));
+                               "vtkZLibDataCompressor", "vtkZstdDataCompressor");
+    const auto path = dir.write("zstd.vtu", text);
+    CHECK(contains(readError(path),
+                   path + ":3: compressor=\"vtkZstdDataCompressor\" is not supported; supported: "
+                          "vtkZLibDataCompressor, vtkLZ4DataCompressor, vtkLZMADataCompressor (or no "
+                          "compressor)"));
+  }
+  SECTION("zlib blocks declared as LZ4 or LZMA") {
+    for (const std::string name : {"LZ4", "LZMA"}) {
+      const std::string text =
+          replaced(vtuFile(g, {Encoding::AppendedRaw, false, false, true}), "vtkZLib", "vtk" + name);
+      const size_t d = text.find('_', text.find("<AppendedData")) + 1;
+      const size_t attr = text.find("offset=\"", text.find("Name=\"Points\"")) + 8;
+      const size_t first_stream = d + std::stoul(text.substr(attr, text.find('"', attr) - attr)) + 7 * 4;
+      const auto path = dir.write("mislabelled.vtu", text);
+      const auto msg = readError(path);
+      CHECK(contains(msg, byteAt(path, first_stream)));
+      CHECK(contains(msg, "DataArray 'Points': " + name + " block 0 of 4 does not decompress to 40 bytes ("));
+    }
+  }
+  SECTION("values on both sides of a child element") {
+    const auto path = dir.write(
+        "split.vtu", replaced(vtuFile(g, {}), "<InformationKey", "0.5\n<InformationKey"));
+    const auto msg = readError(path);
+    CHECK(contains(msg, "<DataArray> 'velocity' has data text on both sides of a child element"));
   }
 }
