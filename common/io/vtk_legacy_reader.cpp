@@ -15,7 +15,16 @@
 namespace tessera {
 namespace {
 
+using reader::printable;
 using reader::ValueType;
+
+// A legacy data type: a number type, or one of the kinds VTK writes that are only ever skipped.
+struct LegacyType {
+  enum class Kind { Number, Bit, String, Variant };
+  Kind kind = Kind::Number;
+  ValueType number = ValueType::Int32;
+  std::string name;  // as written, for messages
+};
 
 bool isSpace(char c) {
   return c == ' ' || c == '\n' || c == '\r' || c == '\t' || c == '\f' || c == '\v';
@@ -27,24 +36,6 @@ bool equalsNoCase(std::string_view a, std::string_view b) {
     if (std::tolower(static_cast<unsigned char>(a[i])) != std::tolower(static_cast<unsigned char>(b[i])))
       return false;
   return true;
-}
-
-// A token as it may appear in a message: short, and without raw binary bytes.
-std::string printable(std::string_view tok) {
-  std::string s;
-  for (char c : tok.substr(0, 40)) {
-    const auto u = static_cast<unsigned char>(c);
-    if (u >= 32 && u < 127) {
-      s += c;
-    } else {
-      static const char* hex = "0123456789abcdef";
-      s += "\\x";
-      s += hex[u >> 4];
-      s += hex[u & 15];
-    }
-  }
-  if (tok.size() > 40) s += "...";
-  return s;
 }
 
 // VTK encodes spaces and other special characters in array names as %XX.
@@ -174,25 +165,42 @@ class LegacyReader {
   }
   uint64_t requireCount(const std::string& what) { return parseCount(requireToken(what), what); }
 
-  ValueType parseType(std::string_view tok) {
+  LegacyType parseType(std::string_view tok) {
     const std::string t = reader::lowercase(tok);
-    if (t == "float") return ValueType::Float32;
-    if (t == "double") return ValueType::Float64;
-    if (t == "int") return ValueType::Int32;
-    if (t == "unsigned_int") return ValueType::UInt32;
-    if (t == "char") return ValueType::Int8;
-    if (t == "unsigned_char") return ValueType::UInt8;
-    if (t == "short") return ValueType::Int16;
-    if (t == "unsigned_short") return ValueType::UInt16;
-    if (t == "long" || t == "vtktypeint64") return ValueType::Int64;
-    if (t == "unsigned_long" || t == "vtktypeuint64") return ValueType::UInt64;
-    if (t == "vtktypeint32") return ValueType::Int32;
-    if (t == "vtktypeuint32") return ValueType::UInt32;
+    LegacyType r;
+    r.name = printable(tok);
+    auto number = [&](ValueType v) {
+      r.number = v;
+      return r;
+    };
+    if (t == "float") return number(ValueType::Float32);
+    if (t == "double") return number(ValueType::Float64);
+    if (t == "int" || t == "vtktypeint32") return number(ValueType::Int32);
+    if (t == "unsigned_int" || t == "vtktypeuint32") return number(ValueType::UInt32);
+    if (t == "char" || t == "signed_char" || t == "vtktypeint8") return number(ValueType::Int8);
+    if (t == "unsigned_char" || t == "vtktypeuint8") return number(ValueType::UInt8);
+    if (t == "short" || t == "vtktypeint16") return number(ValueType::Int16);
+    if (t == "unsigned_short" || t == "vtktypeuint16") return number(ValueType::UInt16);
+    if (t == "long" || t == "vtktypeint64" || t == "long_long") return number(ValueType::Int64);
+    if (t == "unsigned_long" || t == "vtktypeuint64" || t == "unsigned_long_long")
+      return number(ValueType::UInt64);
     // vtkDataWriter writes vtkIdType arrays as 32-bit int.
-    if (t == "vtkidtype") return ValueType::Int32;
-    fail(tok.data(), "unsupported data type '" + printable(tok) +
-                         "'; expected float, double, char, unsigned_char, short, unsigned_short, int, "
-                         "unsigned_int, long, unsigned_long, vtktypeint32, vtktypeint64 or vtkIdType");
+    if (t == "vtkidtype") return number(ValueType::Int32);
+    if (t == "bit") r.kind = LegacyType::Kind::Bit;
+    else if (t == "string" || t == "utf8_string") r.kind = LegacyType::Kind::String;
+    else if (t == "variant") r.kind = LegacyType::Kind::Variant;
+    else
+      fail(tok.data(), "unsupported data type '" + printable(tok) +
+                           "'; expected float, double, char, signed_char, unsigned_char, short, unsigned_short, "
+                           "int, unsigned_int, long, unsigned_long, vtktypeint8 ... vtktypeuint64, vtkIdType, "
+                           "bit, string, utf8_string or variant");
+    return r;
+  }
+  // The type of an array that must hold numbers (points, cells, offsets).
+  ValueType requireNumber(const LegacyType& t, const char* where, const std::string& what) {
+    if (t.kind != LegacyType::Kind::Number)
+      fail(where, what + " must have a number type, found '" + t.name + "'");
+    return t.number;
   }
 
   // Rejects a declared count that cannot fit in the rest of the file before anything is allocated:
@@ -210,44 +218,21 @@ class LegacyReader {
     }
   }
 
-  // Calls f(i, value, position) for n values; value is int64_t for integer types, double for floats.
-  template <typename F>
-  void readValues(uint64_t n, ValueType t, const std::string& what, F&& f) {
+  // The n values of type t at the read position (after ensureFits), for a whole read;
+  // endValues() then moves the read position past them.
+  reader::ArrayCursor valuesHere(uint64_t n, ValueType t, const std::string& what) {
     ensureFits(n, t, what);
-    if (binary_) {
-      const size_t sz = reader::valueSize(t);
-      const auto* src = reinterpret_cast<const unsigned char*>(p_);
-      reader::forEachBinaryValue(src, n, t, /*big_endian=*/true,
-                                 [&](size_t i, auto v) { f(i, v, p_ + i * sz); });
-      p_ += n * sz;
-      return;
-    }
-    const bool real = reader::isFloat(t);
-    for (uint64_t i = 0; i < n; ++i) {
-      const auto tok = nextToken();
-      if (tok.empty())
-        fail(p_, "unexpected end of file in " + what + ": expected " + std::to_string(n) + " values, found " +
-                     std::to_string(i));
-      const char* b = tok.data();
-      const char* e = b + tok.size();
-      if (real) {
-        double v = 0.0;
-        const auto r = std::from_chars(b, e, v);
-        if (r.ptr != e || (r.ec != std::errc() && r.ec != std::errc::result_out_of_range))
-          fail(b, "expected a number in " + what + ", found '" + printable(tok) + "'");
-        // Out-of-range values saturate to infinity, which the finiteness checks then report.
-        if (r.ec == std::errc::result_out_of_range) v = (*b == '-' ? -1.0 : 1.0) * HUGE_VAL;
-        // Values declared float are floats, whether written as text or as bytes.
-        if (t == ValueType::Float32) v = double(float(v));
-        f(i, v, b);
-      } else {
-        int64_t v = 0;
-        const auto r = std::from_chars(b, e, v);
-        if (r.ec != std::errc() || r.ptr != e)
-          fail(b, "expected an integer in " + what + ", found '" + printable(tok) + "'");
-        f(i, v, b);
-      }
-    }
+    const size_t begin = size_t(p_ - file_.data());
+    if (!binary_) return reader::ArrayCursor::text(file_, begin, file_.size(), t, n, what);
+    reader::ArrayCursor::Binary enc;
+    enc.big_endian = true;
+    return reader::ArrayCursor::binary(file_, begin, begin + n * reader::valueSize(t), t, n, enc, what);
+  }
+  void endValues(const reader::ArrayCursor& c) {
+    if (binary_)
+      p_ += c.size() * reader::valueSize(c.type());
+    else
+      p_ = file_.data() + c.textEnd();
   }
 
   // Skips n values, recording where they are for a range read.
@@ -266,16 +251,19 @@ class LegacyReader {
   void readRange();
 
   void skipValues(uint64_t n, ValueType t, const std::string& what) {
-    ensureFits(n, t, what);
     if (binary_) {
+      ensureFits(n, t, what);
       p_ += n * reader::valueSize(t);
       return;
     }
-    for (uint64_t i = 0; i < n; ++i)
-      if (nextToken().empty())
-        fail(p_, "unexpected end of file in " + what + ": expected " + std::to_string(n) + " values, found " +
-                     std::to_string(i));
+    reader::ArrayCursor c = valuesHere(n, t, what);
+    c.skipTo(n);
+    endValues(c);
   }
+  // Skips an array of any type VTK writes: numbers, bits (packed 8 to a byte in BINARY files),
+  // strings (one per line, or length-prefixed in BINARY files) and variants (type and text, as text).
+  void skipArray(uint64_t n, const LegacyType& t, const std::string& what);
+  void skipStrings(uint64_t n, const std::string& what);
 
   void parseHeader();
   void readPoints();
@@ -284,7 +272,7 @@ class LegacyReader {
   void readOffsetCells(uint64_t noffsets, uint64_t nconn);
   void readCellTypes();
   void readAttributeHeader(Attributes kind, const char* where);
-  void readArray(const FieldInfo& field, uint64_t tuples, ValueType t, const char* where);
+  void readArray(const FieldInfo& field, uint64_t tuples, const LegacyType& t, const char* where);
   void readFieldBlock();
   void skipMetadata();
   void requireAttributes(std::string_view keyword) {
@@ -331,7 +319,8 @@ void LegacyReader::readPoints() {
   if (npoints_ >= std::numeric_limits<uint32_t>::max())
     fail(p_, "POINTS " + std::to_string(npoints_) +
                  ": more than 2^32-2 points in one partition are not supported");
-  const ValueType t = parseType(requireToken("the POINTS data type"));
+  const char* type_at = p_;
+  const ValueType t = requireNumber(parseType(requireToken("the POINTS data type")), type_at, "POINTS");
   endHeaderLine();
   have_points_ = true;
   info.points = npoints_;
@@ -340,18 +329,19 @@ void LegacyReader::readPoints() {
     points_span_ = skipRecorded(3 * npoints_, t, "POINTS");
     return;
   }
-  ensureFits(3 * npoints_, t, "POINTS");
+  reader::ArrayCursor values = valuesHere(3 * npoints_, t, "POINTS");
   part.points.reserve(npoints_);
   glm::dvec3 point(0.0);
-  readValues(3 * npoints_, t, "POINTS", [&](size_t i, auto v, const char* pos) {
+  values.forEachRemaining([&](uint64_t i, auto v) {
     if constexpr (std::is_floating_point_v<decltype(v)>) {
       if (!std::isfinite(v))
-        fail(pos,
-             "point " + std::to_string(i / 3) + " has a non-finite coordinate (" + std::to_string(v) + ")");
+        values.failAt(i, "point " + std::to_string(i / 3) + " has a non-finite coordinate (" +
+                             std::to_string(v) + ")");
     }
     point[int(i % 3)] = double(v);
     if (i % 3 == 2) part.points.push_back(point);
   });
+  endValues(values);
 }
 
 void LegacyReader::readCells() {
@@ -381,31 +371,32 @@ void LegacyReader::readClassicCells(uint64_t ncells, uint64_t size, const char* 
     classic_span_ = skipRecorded(size, ValueType::Int32, "CELLS");
     return;
   }
-  ensureFits(size, ValueType::Int32, "CELLS");
   part.offsets.assign(1, 0);
   part.offsets.reserve(ncells + 1);
   part.connectivity.reserve(size - ncells);
   uint64_t cell = 0, remaining = 0;
-  readValues(size, ValueType::Int32, "CELLS", [&](size_t, auto value, const char* pos) {
+  reader::ArrayCursor values = valuesHere(size, ValueType::Int32, "CELLS");
+  values.forEachRemaining([&](uint64_t i, auto value) {
     const auto v = int64_t(value);
     if (remaining == 0) {
       if (cell == ncells)
-        fail(pos, "CELLS " + std::to_string(ncells) + " " + std::to_string(size) +
+        values.failAt(i, "CELLS " + std::to_string(ncells) + " " + std::to_string(size) +
                       ": the values describe more than the declared " + std::to_string(ncells) +
                       " cells (wrong size or counts)");
       if (v < 0 || v > 1000)
-        fail(pos, "cell " + std::to_string(cell) + ": invalid node count " + std::to_string(v));
+        values.failAt(i, "cell " + std::to_string(cell) + ": invalid node count " + std::to_string(v));
       remaining = uint64_t(v);
       part.offsets.push_back(part.offsets.back() + remaining);
       ++cell;
       return;
     }
     if (v < 0 || uint64_t(v) >= npoints_)
-      fail(pos, "cell " + std::to_string(cell - 1) + ": node index " + std::to_string(v) +
+      values.failAt(i, "cell " + std::to_string(cell - 1) + ": node index " + std::to_string(v) +
                     " out of range, the file has " + std::to_string(npoints_) + " points");
     part.connectivity.push_back(uint32_t(v));
     --remaining;
   });
+  endValues(values);
   if (cell != ncells || remaining != 0)
     fail(p_, "CELLS " + std::to_string(ncells) + " " + std::to_string(size) + ": the " +
                  std::to_string(size) + " values describe " + std::to_string(cell) + " cells" +
@@ -415,7 +406,8 @@ void LegacyReader::readClassicCells(uint64_t ncells, uint64_t size, const char* 
 
 void LegacyReader::readOffsetCells(uint64_t noffsets, uint64_t nconn) {
   ncells_ = noffsets > 0 ? noffsets - 1 : 0;
-  const ValueType ot = parseType(requireToken("the OFFSETS data type"));
+  const char* type_at = p_;
+  const ValueType ot = requireNumber(parseType(requireToken("the OFFSETS data type")), type_at, "OFFSETS");
   if (reader::isFloat(ot)) fail(p_, "OFFSETS must have an integer data type");
   endHeaderLine();
   if (describe_) {
@@ -424,19 +416,20 @@ void LegacyReader::readOffsetCells(uint64_t noffsets, uint64_t nconn) {
     classic_cells_ = false;
     offsets_span_ = skipRecorded(noffsets, ot, "OFFSETS");
   } else {
-    ensureFits(noffsets, ot, "OFFSETS");
+    reader::ArrayCursor values = valuesHere(noffsets, ot, "OFFSETS");
     part.offsets.clear();
     part.offsets.reserve(std::max<uint64_t>(noffsets, 1));
-    readValues(noffsets, ot, "OFFSETS", [&](size_t i, auto value, const char* pos) {
+    values.forEachRemaining([&](uint64_t i, auto value) {
       const auto v = int64_t(value);
       const uint64_t prev = i == 0 ? 0 : part.offsets.back();
-      if (i == 0 && v != 0) fail(pos, "OFFSETS must start with 0, found " + std::to_string(v));
+      if (i == 0 && v != 0) values.failAt(i, "OFFSETS must start with 0, found " + std::to_string(v));
       if (v < 0 || uint64_t(v) < prev || uint64_t(v) > nconn)
-        fail(pos, "cell " + std::to_string(i - 1) + ": offset " + std::to_string(v) +
+        values.failAt(i, "cell " + std::to_string(i - 1) + ": offset " + std::to_string(v) +
                       " is not between the previous offset " + std::to_string(prev) +
                       " and the connectivity size " + std::to_string(nconn));
       part.offsets.push_back(uint64_t(v));
     });
+    endValues(values);
     if (part.offsets.empty()) part.offsets.push_back(0);  // no cells: `CELLS 0 0`
     if (part.offsets.back() != nconn)
       fail(p_, "CELLS " + std::to_string(noffsets) + " " + std::to_string(nconn) + ": the last offset is " +
@@ -446,7 +439,9 @@ void LegacyReader::readOffsetCells(uint64_t noffsets, uint64_t nconn) {
   const auto kw = requireToken("CONNECTIVITY");
   if (!equalsNoCase(kw, "CONNECTIVITY"))
     fail(kw.data(), "expected CONNECTIVITY after the OFFSETS array, found '" + printable(kw) + "'");
-  const ValueType ct = parseType(requireToken("the CONNECTIVITY data type"));
+  const char* conn_type_at = p_;
+  const ValueType ct =
+      requireNumber(parseType(requireToken("the CONNECTIVITY data type")), conn_type_at, "CONNECTIVITY");
   if (reader::isFloat(ct)) fail(p_, "CONNECTIVITY must have an integer data type");
   endHeaderLine();
   if (describe_) return skipValues(nconn, ct, "CONNECTIVITY");
@@ -454,18 +449,19 @@ void LegacyReader::readOffsetCells(uint64_t noffsets, uint64_t nconn) {
     conn_span_ = skipRecorded(nconn, ct, "CONNECTIVITY");
     return;
   }
-  ensureFits(nconn, ct, "CONNECTIVITY");
   part.connectivity.reserve(nconn);
-  readValues(nconn, ct, "CONNECTIVITY", [&](size_t i, auto value, const char* pos) {
+  reader::ArrayCursor values = valuesHere(nconn, ct, "CONNECTIVITY");
+  values.forEachRemaining([&](uint64_t i, auto value) {
     const auto v = int64_t(value);
     if (v < 0 || uint64_t(v) >= npoints_) {
       const auto cell =
           std::upper_bound(part.offsets.begin(), part.offsets.end(), i) - part.offsets.begin() - 1;
-      fail(pos, "cell " + std::to_string(cell) + ": node index " + std::to_string(v) +
+      values.failAt(i, "cell " + std::to_string(cell) + ": node index " + std::to_string(v) +
                     " out of range, the file has " + std::to_string(npoints_) + " points");
     }
     part.connectivity.push_back(uint32_t(v));
   });
+  endValues(values);
 }
 
 void LegacyReader::readCellTypes() {
@@ -482,18 +478,19 @@ void LegacyReader::readCellTypes() {
     types_span_ = skipRecorded(n, ValueType::Int32, "CELL_TYPES");
     return;
   }
-  ensureFits(n, ValueType::Int32, "CELL_TYPES");
   if (!describe_) part.types.reserve(n);
-  readValues(n, ValueType::Int32, "CELL_TYPES", [&](size_t c, auto value, const char* pos) {
+  reader::ArrayCursor values = valuesHere(n, ValueType::Int32, "CELL_TYPES");
+  values.forEachRemaining([&](uint64_t c, auto value) {
     const auto v = int64_t(value);
     const auto t = reader::cellTypeFromVtk(v);
-    if (!t) fail(pos, reader::unsupportedCellTypeMessage(c, v));
+    if (!t) values.failAt(c, reader::unsupportedCellTypeMessage(c, v));
     if (describe_) return reader::countCellType(info, *t);
     const uint64_t nodes = part.offsets[c + 1] - part.offsets[c];
-    if (nodes != uint64_t(nodeCount(*t))) fail(pos, reader::nodeCountMessage(c, v, nodes));
+    if (nodes != uint64_t(nodeCount(*t))) values.failAt(c, reader::nodeCountMessage(c, v, nodes));
     if (v == reader::kVtkVoxel) reader::voxelToHexahedron(part.connectivity.data() + part.offsets[c]);
     part.types.push_back(*t);
   });
+  endValues(values);
 }
 
 void LegacyReader::readAttributeHeader(Attributes kind, const char* where) {
@@ -510,30 +507,38 @@ void LegacyReader::readAttributeHeader(Attributes kind, const char* where) {
   attribute_count_ = n;
 }
 
-void LegacyReader::readArray(const FieldInfo& field, uint64_t tuples, ValueType t, const char* where) {
-  const uint64_t values = tuples * uint64_t(field.components);
+void LegacyReader::readArray(const FieldInfo& field, uint64_t tuples, const LegacyType& type,
+                             const char* where) {
+  const uint64_t count = tuples * uint64_t(field.components);
   const std::string what = "array '" + field.name + "'";
+  if (type.kind != LegacyType::Kind::Number) {
+    // Strings, bits and variants are never a field to render (asking for one is an error).
+    fields_.skipUnrenderable(field.name, type.name, locAt(where));
+    return skipArray(count, type, what);
+  }
+  const ValueType t = type.number;
   const bool wanted = fields_.wants(field);  // also records the field for describe and messages
-  if (describe_ || !wanted) return skipValues(values, t, what);
+  if (describe_ || !wanted) return skipValues(count, t, what);
   fields_.checkComponents(field, locAt(where));
   if (ranged_) {
     auto& slot = field.point_data ? point_field_ : cell_field_;
-    const ArraySpan span = skipRecorded(values, t, what);
+    const ArraySpan span = skipRecorded(count, t, what);
     if (!slot) slot = FieldSpan{field, span};
     return;
   }
-  ensureFits(values, t, what);
+  reader::ArrayCursor values = valuesHere(count, t, what);
   std::vector<float> v;
-  v.reserve(values);
+  v.reserve(count);
   const bool allow_nonfinite = fields_.allowNonfinite();
-  readValues(values, t, what, [&](size_t i, auto x, const char* pos) {
+  values.forEachRemaining([&](uint64_t i, auto x) {
     const float f = float(x);
     if (!allow_nonfinite && !std::isfinite(f))
-      fail(pos, (field.point_data ? "point " : "cell ") + std::to_string(i / size_t(field.components)) +
-                    ": field '" + field.name + "' has the non-finite value " + std::to_string(x) +
-                    " (NaN/Inf are rejected unless allowed)");
+      values.failAt(i, (field.point_data ? "point " : "cell ") + std::to_string(i / uint64_t(field.components)) +
+                           ": field '" + field.name + "' has the non-finite value " + std::to_string(x) +
+                           " (NaN/Inf are rejected unless allowed)");
     v.push_back(f);
   });
+  endValues(values);
   reader::reduceToScalars(v, field.components);
   fields_.store(field, std::move(v));
 }
@@ -552,12 +557,13 @@ void LegacyReader::readFieldBlock() {
     const char* where = name.data();
     const uint64_t comps = requireCount("the number of components of '" + printable(name) + "'");
     const uint64_t tuples = requireCount("the number of tuples of '" + printable(name) + "'");
-    const ValueType t = parseType(requireToken("the data type of '" + printable(name) + "'"));
+    const LegacyType t = parseType(requireToken("the data type of '" + printable(name) + "'"));
     endHeaderLine();
     if (comps == 0 || comps > 1024) fail(where, "array '" + printable(name) + "': invalid component count");
     if (attributes_ == Attributes::None) {
-      // Dataset-level field data (such as OpenFOAM's TimeValue) is not a point or cell field.
-      skipValues(comps * tuples, t, "array '" + printable(name) + "'");
+      // Dataset-level field data (OpenFOAM's TimeValue, an Exodus file's QA and information records)
+      // is not a point or cell field.
+      skipArray(comps * tuples, t, "array '" + printable(name) + "'");
       continue;
     }
     if (tuples != attribute_count_)
@@ -566,6 +572,68 @@ void LegacyReader::readFieldBlock() {
                       (attributes_ == Attributes::Point ? " (one per point)" : " (one per cell)"));
     FieldInfo field{decodeName(name), int(comps), attributes_ == Attributes::Point};
     readArray(field, tuples, t, where);
+  }
+}
+
+void LegacyReader::skipArray(uint64_t n, const LegacyType& t, const std::string& what) {
+  switch (t.kind) {
+    case LegacyType::Kind::Number:
+      return skipValues(n, t.number, what);
+    case LegacyType::Kind::Bit:
+      if (!binary_) return skipValues(n, ValueType::UInt8, what);  // 0s and 1s
+      ensureFits((n + 7) / 8, ValueType::UInt8, what);
+      p_ += (n + 7) / 8;
+      return;
+    case LegacyType::Kind::Variant: {
+      // Each value is written as text, its VTK type number and its encoded string, even in BINARY files.
+      const size_t begin = size_t(p_ - file_.data());
+      if (n > (uint64_t(end_ - p_) + 1) / 4)
+        fail(p_, what + " declares " + std::to_string(n) + " variant values, but only " +
+                     std::to_string(end_ - p_) + " bytes are left in the file (truncated file or wrong count)");
+      reader::ArrayCursor c =
+          reader::ArrayCursor::text(file_, begin, file_.size(), ValueType::UInt8, 2 * n, what);
+      c.skipTo(2 * n);
+      p_ = file_.data() + c.textEnd();
+      return;
+    }
+    case LegacyType::Kind::String:
+      return skipStrings(n, what);
+  }
+}
+
+void LegacyReader::skipStrings(uint64_t n, const std::string& what) {
+  // Every string takes at least one byte (its newline, or its length byte).
+  if (n > uint64_t(end_ - p_))
+    fail(p_, what + " declares " + std::to_string(n) + " strings, but only " + std::to_string(end_ - p_) +
+                 " bytes are left in the file (truncated file or wrong count)");
+  if (!binary_) {
+    // The rest of the header line, then one line per string (spaces and newlines %-encoded).
+    for (uint64_t i = 0; i <= n; ++i) {
+      const char* nl = static_cast<const char*>(std::memchr(p_, '\n', size_t(end_ - p_)));
+      if (!nl)
+        fail(end_, "unexpected end of file in " + what + ": expected " + std::to_string(n) +
+                       " strings, found " + std::to_string(i == 0 ? 0 : i - 1));
+      p_ = nl + 1;
+    }
+    return;
+  }
+  // BINARY: each string's length in 1, 2, 4 or 8 big-endian bytes (the top two bits of the first byte
+  // say which: 11, 10, 01, 00), then its bytes.
+  for (uint64_t i = 0; i < n; ++i) {
+    if (p_ == end_)
+      fail(p_, "unexpected end of file in " + what + ": expected " + std::to_string(n) + " strings, found " +
+                   std::to_string(i));
+    const auto first = static_cast<unsigned char>(*p_);
+    const size_t width = first >> 6 == 3 ? 1 : first >> 6 == 2 ? 2 : first >> 6 == 1 ? 4 : 8;
+    if (size_t(end_ - p_) < width)
+      fail(p_, "truncated " + what + ": the length of string " + std::to_string(i) + " runs past the end of the file");
+    uint64_t length = 0;
+    for (size_t k = 0; k < width; ++k) length = length << 8 | static_cast<unsigned char>(p_[k]);
+    if (width < 8) length &= (uint64_t(1) << (8 * width - 2)) - 1;
+    if (length > uint64_t(end_ - p_) - width)
+      fail(p_, "truncated " + what + ": string " + std::to_string(i) + " of " + std::to_string(length) +
+                   " bytes runs past the end of the file");
+    p_ += width + length;
   }
 }
 
@@ -609,7 +677,7 @@ void LegacyReader::run() {
     } else if (k == "scalars") {
       requireAttributes("SCALARS");
       const auto name = requireToken("the SCALARS name");
-      const ValueType t = parseType(requireToken("the SCALARS data type"));
+      const LegacyType t = parseType(requireToken("the SCALARS data type"));
       uint64_t comps = 1;
       if (const auto c = tokenOnSameLine()) comps = parseCount(*c, "the SCALARS component count");
       if (comps == 0 || comps > 4) fail(where, "SCALARS '" + printable(name) + "': invalid component count");
@@ -620,27 +688,29 @@ void LegacyReader::run() {
       }
       FieldInfo field{decodeName(name), int(comps), attributes_ == Attributes::Point};
       readArray(field, attribute_count_, t, where);
-    } else if (k == "vectors" || k == "normals" || k == "tensors") {
+    } else if (k == "vectors" || k == "normals" || k == "tensors" || k == "tensors6") {
       requireAttributes(kw);
       const auto name = requireToken("the " + std::string(kw) + " name");
-      const ValueType t = parseType(requireToken("the " + std::string(kw) + " data type"));
+      const LegacyType t = parseType(requireToken("the " + std::string(kw) + " data type"));
       endHeaderLine();
-      FieldInfo field{decodeName(name), k == "tensors" ? 9 : 3, attributes_ == Attributes::Point};
+      const int comps = k == "tensors" ? 9 : k == "tensors6" ? 6 : 3;
+      FieldInfo field{decodeName(name), comps, attributes_ == Attributes::Point};
       readArray(field, attribute_count_, t, where);
     } else if (k == "texture_coordinates") {
       requireAttributes(kw);
       requireToken("the TEXTURE_COORDINATES name");
       const uint64_t dim = requireCount("the TEXTURE_COORDINATES dimension");
-      const ValueType t = parseType(requireToken("the TEXTURE_COORDINATES data type"));
+      const LegacyType t = parseType(requireToken("the TEXTURE_COORDINATES data type"));
       endHeaderLine();
       if (dim == 0 || dim > 3) fail(where, "TEXTURE_COORDINATES dimension must be 1, 2 or 3");
-      skipValues(dim * attribute_count_, t, "TEXTURE_COORDINATES");
-    } else if (k == "global_ids" || k == "pedigree_ids") {
+      skipArray(dim * attribute_count_, t, "TEXTURE_COORDINATES");
+    } else if (k == "global_ids" || k == "pedigree_ids" || k == "edge_flags") {
+      // Pedigree ids may be strings or variants.
       requireAttributes(kw);
       requireToken("the " + std::string(kw) + " name");
-      const ValueType t = parseType(requireToken("the " + std::string(kw) + " data type"));
+      const LegacyType t = parseType(requireToken("the " + std::string(kw) + " data type"));
       endHeaderLine();
-      skipValues(attribute_count_, t, std::string(kw));
+      skipArray(attribute_count_, t, std::string(kw));
     } else if (k == "color_scalars") {
       requireAttributes(kw);
       requireToken("the COLOR_SCALARS name");
@@ -658,7 +728,8 @@ void LegacyReader::run() {
       fail(where,
            "unknown keyword '" + printable(kw) +
                "'; expected POINTS, CELLS, CELL_TYPES, POINT_DATA, CELL_DATA, SCALARS, VECTORS, NORMALS, "
-               "TENSORS, FIELD, TEXTURE_COORDINATES, COLOR_SCALARS, LOOKUP_TABLE or METADATA");
+               "TENSORS, TENSORS6, FIELD, TEXTURE_COORDINATES, GLOBAL_IDS, PEDIGREE_IDS, EDGE_FLAGS, "
+               "COLOR_SCALARS, LOOKUP_TABLE or METADATA");
     }
   }
   if (!have_points_) fail(end_, "no POINTS section");
