@@ -20,6 +20,7 @@ add_library(tessera_common STATIC
   io/png_strip_writer.cpp
   io/reader_support.cpp
   io/vtk_legacy_reader.cpp
+  io/vtm_reader.cpp
   io/vtu_reader.cpp
   io/vtu_writer.cpp
   io/xml_tokenizer.cpp

@@ -8,6 +8,7 @@
 #include "common/base/error.h"
 #include "common/io/reader_support.h"
 #include "common/io/vtk_legacy_reader.h"
+#include "common/io/vtm_reader.h"
 #include "common/io/vtu_reader.h"
 
 namespace tessera {
@@ -64,28 +65,50 @@ void addPvtuPieces(const std::string& pvtu, std::vector<std::string>& out) {
   }
 }
 
+void addVtmLeaves(const std::string& vtm, std::vector<std::string>& out) {
+  for (const auto& leaf : vtmLeaves(vtm)) {
+    std::error_code ec;
+    if (!fs::is_regular_file(leaf, ec))
+      throw InputError(reader::fileLoc(vtm), "the leaf '" + leaf + "' it lists does not exist");
+    out.push_back(leaf);
+  }
+}
+
+// An index file (.pvtu or .vtm) names the partitions; anything else is one partition.
+void addIndex(const std::string& path, std::vector<std::string>& out) {
+  if (extensionOf(path) == ".vtm")
+    addVtmLeaves(path, out);
+  else
+    addPvtuPieces(path, out);
+}
+
 void addDirectory(const std::string& dir, std::vector<std::string>& out) {
-  std::vector<std::string> pvtus, files;
+  std::vector<std::string> indexes, files;
+  bool have_pvtu = false, have_vtm = false;
   std::error_code ec;
   for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
     if (!it->is_regular_file(ec)) continue;
     const fs::path& p = it->path();
-    if (extensionOf(p) == ".pvtu")
-      pvtus.push_back(p.string());
-    else if (isPartitionFile(p))
+    const std::string ext = extensionOf(p);
+    if (ext == ".pvtu" || ext == ".vtm") {
+      indexes.push_back(p.string());
+      (ext == ".vtm" ? have_vtm : have_pvtu) = true;
+    } else if (isPartitionFile(p)) {
       files.push_back(p.string());
+    }
   }
   if (ec) throw InputError(reader::fileLoc(dir), "cannot list the directory: " + ec.message());
-  if (pvtus.size() == 1) return addPvtuPieces(pvtus[0], out);
-  if (pvtus.size() > 1) {
-    std::sort(pvtus.begin(), pvtus.end(), naturalLess);
+  if (indexes.size() == 1) return addIndex(indexes[0], out);
+  if (indexes.size() > 1) {
+    std::sort(indexes.begin(), indexes.end(), naturalLess);
     std::string names;
-    for (const auto& p : pvtus) names += (names.empty() ? "" : ", ") + fs::path(p).filename().string();
-    throw InputError(reader::fileLoc(dir),
-                     "the directory holds several .pvtu files (" + names + "); name the one to load");
+    for (const auto& p : indexes) names += (names.empty() ? "" : ", ") + fs::path(p).filename().string();
+    const char* kind = have_pvtu && have_vtm ? ".pvtu and .vtm" : have_vtm ? ".vtm" : ".pvtu";
+    throw InputError(reader::fileLoc(dir), std::string("the directory holds several ") + kind + " files (" +
+                                               names + "); name the one to load");
   }
   if (files.empty())
-    throw InputError(reader::fileLoc(dir), "the directory holds no .pvtu, .vtu or .vtk files");
+    throw InputError(reader::fileLoc(dir), "the directory holds no .pvtu, .vtm, .vtu or .vtk files");
   std::sort(files.begin(), files.end(), [](const std::string& a, const std::string& b) {
     return naturalLess(fs::path(a).filename().string(), fs::path(b).filename().string());
   });
@@ -106,13 +129,13 @@ std::vector<PartitionSource> resolveDataset(const std::vector<std::string>& args
       continue;
     }
     const std::string ext = extensionOf(arg);
-    if (ext == ".pvtu")
-      addPvtuPieces(arg, paths);
+    if (ext == ".pvtu" || ext == ".vtm")
+      addIndex(arg, paths);
     else if (ext == ".vtk" || ext == ".vtu")
       paths.push_back(arg);
     else
       throw InputError(reader::fileLoc(arg), "unknown extension '" + fs::path(arg).extension().string() +
-                                                 "'; expected .vtk, .vtu, .pvtu or a directory of them");
+                                                 "'; expected .vtk, .vtu, .pvtu, .vtm or a directory of them");
   }
   // The same file twice would render its cells twice with the same random numbers' keys shifted.
   std::set<std::string> seen;

@@ -1,6 +1,8 @@
-// Finding and reading the partitions of a dataset: single files, .pvtu files and their pieces,
-// directories of partition files, or several files. Formats: VTK legacy UNSTRUCTURED_GRID (ASCII and
-// BINARY), VTK XML .vtu (ascii, base64 inline, appended raw; with or without zlib), .pvtu.
+// Finding and reading the partitions of a dataset: single files, .pvtu files and their pieces, .vtm
+// multiblock files and their leaves, directories of partition files, or several files. Formats: VTK
+// legacy UNSTRUCTURED_GRID (4.2 and 5.1, ASCII and BINARY), VTK XML .vtu (ascii, inline base64,
+// appended raw or base64; no compressor, zlib, LZ4 or LZMA), .pvtu, .vtm. docs/FORMATS.md has the
+// details, and what is refused with which message.
 #pragma once
 
 #include <cstdint>
@@ -19,8 +21,10 @@ struct PartitionSource {
   uint32_t index = 0;
 };
 
-// Expands --data arguments into the ordered list of partition files. A directory contributes its
-// .vtk/.vtu files (a .pvtu in it wins) in natural order (processor2 before processor10).
+// Expands --data arguments into the ordered list of partition files. A .pvtu contributes its pieces,
+// a .vtm its leaves (in document order, nested blocks flattened). A directory contributes its
+// .vtk/.vtu files in natural order (processor2 before processor10), unless it holds one .pvtu or
+// .vtm, which then wins.
 // Throws InputError for missing paths, empty directories and unknown extensions.
 std::vector<PartitionSource> resolveDataset(const std::vector<std::string>& args);
 

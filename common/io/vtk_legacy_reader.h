@@ -1,7 +1,8 @@
 // Reader for VTK legacy UNSTRUCTURED_GRID files (.vtk): ASCII and big-endian BINARY, the classic cell
-// layout (`CELLS n size` with inline counts) and the VTK 5.1 layout (OFFSETS + CONNECTIVITY arrays),
-// POINT_DATA / CELL_DATA with SCALARS, VECTORS, NORMALS and FIELD arrays (as OpenFOAM's foamToVTK
-// writes them). Only the requested field is decoded; every other array is skipped.
+// layout (`CELLS n size` with inline counts, file version 4.2 and older) and the VTK 5.1 layout
+// (OFFSETS + CONNECTIVITY arrays), POINT_DATA / CELL_DATA with SCALARS, VECTORS, NORMALS and FIELD
+// arrays (as OpenFOAM's foamToVTK writes them), METADATA blocks. Only the requested field is decoded;
+// every other array is skipped, whatever its type (numbers, bit, string, utf8_string, variant).
 #pragma once
 
 #include <string>

@@ -1,7 +1,9 @@
 // Reader for VTK XML UnstructuredGrid files (.vtu) and the piece list of parallel .pvtu files.
 // DataArrays may be ascii, inline base64 ("binary") or in <AppendedData> (raw or base64), with
-// UInt32/UInt64 block headers, either byte order, and optionally vtkZLibDataCompressor blocks.
-// Only the requested field is decoded; other arrays are skipped without being read.
+// UInt32/UInt64 block headers, either byte order, and no compressor or vtkZLibDataCompressor,
+// vtkLZ4DataCompressor or vtkLZMADataCompressor blocks; child elements of a DataArray (VTK 9's
+// <InformationKey>) are not data. Only the requested field is decoded; other arrays (string and bit
+// arrays too) are skipped without being read.
 #pragma once
 
 #include <string>

@@ -126,7 +126,7 @@ TEST_CASE("dataset resolution errors name the path and the problem") {
   CHECK(contains(resolveError({dir.path() + "/nope.vtk"}),
                  dir.path() + "/nope.vtk: no such file or directory"));
   CHECK(contains(resolveError({dir.path() + "/empty"}),
-                 dir.path() + "/empty: the directory holds no .pvtu, .vtu or .vtk files"));
+                 dir.path() + "/empty: the directory holds no .pvtu, .vtm, .vtu or .vtk files"));
   CHECK(contains(resolveError({txt}), txt + ": unknown extension '.txt'; expected .vtk, .vtu, .pvtu"));
   CHECK(contains(resolveError({pvtu}),
                  pvtu + ": the piece '" + dir.path() + "/gone.vtu' it lists does not exist"));
