@@ -18,6 +18,9 @@ struct LegacyOptions {
   bool binary = false;
   bool vtk51 = false;  // OFFSETS/CONNECTIVITY cell layout, with METADATA blocks
   bool points_double = false;
+  // FIELD and id arrays of every non-numeric type VTK writes (string, utf8_string, bit, variant),
+  // and of vtkIdType and signed_char, which no reader must take for data.
+  bool every_array_type = false;
 };
 
 // Writes values as VTK legacy data: text, or big-endian bytes followed by a newline.
@@ -41,6 +44,60 @@ void putValues(std::string& out, const std::vector<T>& v, bool binary, size_t pe
   }
 }
 
+// n strings as vtkDataWriter writes them after an array's header line: one %-encoded string per line
+// (ASCII), or each behind its length in 1, 2, 4 or 8 big-endian bytes whose top two bits say which.
+std::string legacyStrings(const std::vector<std::string>& v, bool binary) {
+  std::string out;
+  for (const auto& x : v) {
+    if (!binary) {
+      for (char c : x) {
+        if (c == ' ' || c == '\n' || c == '%') {
+          char buf[4];
+          std::snprintf(buf, sizeof buf, "%%%02X", unsigned(static_cast<unsigned char>(c)));
+          out += buf;
+        } else {
+          out += c;
+        }
+      }
+      out += "\n";
+      continue;
+    }
+    if (x.size() < 64) {
+      out += char(0xC0 | x.size());
+    } else if (x.size() < (1u << 14)) {
+      test::appendBytes<uint16_t>(out, uint16_t(0x8000 | x.size()), true);
+    } else {
+      test::appendBytes<uint32_t>(out, uint32_t(0x40000000u | x.size()), true);
+    }
+    out += x;
+  }
+  return out + "\n";
+}
+
+// Dataset-level FIELD arrays of every type vtkDataWriter writes (an Exodus file's QA records are
+// string arrays), ahead of the grid.
+std::string everyTypeFieldData(bool binary) {
+  std::string s = "FIELD FieldData 7\n";
+  const std::vector<std::string> qa{"CONVERT 1.0", "", "line one\nline two", std::string(70, 'q'),
+                                    "100% sure"};
+  s += "QA%20Records 1 5 string\n" + legacyStrings(qa, binary);
+  s += "Info 1 2 utf8_string\n" + legacyStrings({"caf\xc3\xa9", "x"}, binary);
+  s += "Mask 1 11 bit\n";
+  if (binary)
+    s += std::string("\x55\x40", 2) + "\n";
+  else
+    s += "0 1 0 1 0 1 0 1\n0 1 0\n";
+  s += "Ids 1 3 vtkIdType\n";
+  putValues(s, std::vector<int32_t>{7, 8, 9}, binary);
+  s += "Small 2 2 signed_char\n";
+  putValues(s, std::vector<int8_t>{-1, 2, -3, 4}, binary);
+  // Variants are text, written as (VTK type, value) pairs even in BINARY files.
+  s += "Mixed 1 2 variant\n13 hello%20there\n6 42\n";
+  s += "Time 1 1 double\n";
+  putValues(s, std::vector<double>{0.25}, binary);
+  return s;
+}
+
 std::string legacyFile(const test::SampleGrid& g, LegacyOptions o) {
   std::string s = o.vtk51 ? "# vtk DataFile Version 5.1\n" : "# vtk DataFile Version 3.0\n";
   s += "sample grid\n";
@@ -48,6 +105,7 @@ std::string legacyFile(const test::SampleGrid& g, LegacyOptions o) {
   s += "DATASET UNSTRUCTURED_GRID\n";
   s += "FIELD FieldData 1\nTimeValue 1 1 double\n";
   putValues(s, std::vector<double>{0.25}, o.binary);
+  if (o.every_array_type) s += everyTypeFieldData(o.binary);
   s += std::string("POINTS 12 ") + (o.points_double ? "double\n" : "float\n");
   if (o.points_double) {
     std::vector<double> p;
@@ -89,8 +147,27 @@ std::string legacyFile(const test::SampleGrid& g, LegacyOptions o) {
   putValues(s, std::vector<int32_t>(g.types.begin(), g.types.end()), o.binary, 1);
   s += "CELL_DATA 5\nSCALARS pressure float 1\nLOOKUP_TABLE default\n";
   putValues(s, g.cell_scalar, o.binary);
+  if (o.every_array_type) {
+    s += "PEDIGREE_IDS cell_names string\n" + legacyStrings({"a", "b b", "", "d", "e"}, o.binary);
+    s += "SCALARS active bit\nLOOKUP_TABLE default\n";
+    s += o.binary ? std::string("\xA8", 1) + "\n" : "1 0 1 0 1\n";
+  }
   s += "POINT_DATA 12\nSCALARS temperature float\nLOOKUP_TABLE default\n";
   putValues(s, g.point_scalar, o.binary);
+  if (o.every_array_type) {
+    s += "FIELD FieldData 3\nnode_name 1 12 string\n";
+    std::vector<std::string> names;
+    for (int i = 0; i < 12; ++i) names.push_back(i % 4 == 1 ? "" : "node " + std::to_string(i));
+    s += legacyStrings(names, o.binary);
+    s += "node_mask 1 12 bit\n";
+    s += o.binary ? std::string("\xF0\x0F", 2) + "\n" : "1 1 1 1 0 0 0 0 0 0 0 0\n";
+    s += "node_id 1 12 vtkIdType\n";
+    std::vector<int32_t> ids;
+    for (int i = 0; i < 12; ++i) ids.push_back(100 + i);
+    putValues(s, ids, o.binary);
+    s += "TENSORS6 strain float\n";
+    putValues(s, std::vector<float>(72, 0.5f), o.binary, 6);
+  }
   if (o.vtk51) s += "METADATA\nINFORMATION 0\n\n";
   s += "VECTORS velocity float\n";
   std::vector<float> vel;
@@ -210,6 +287,61 @@ TEST_CASE("a FIELD array in POINT_DATA is found by name") {
     REQUIRE(p.scalars.size() == 12);
     for (size_t i = 0; i < 12; ++i) CHECK(p.scalars[i] == float(1.0 + 0.01 * double(i)));
   }
+}
+
+TEST_CASE("string, bit, variant and id arrays of every kind VTK writes are skipped in whole and range reads") {
+  test::ScratchDir dir;
+  const auto g = test::sampleGrid();
+  for (bool binary : {false, true}) {
+    for (bool vtk51 : {false, true}) {
+      INFO("binary " << binary << ", vtk51 " << vtk51);
+      const auto plain = dir.write("plain.vtk", legacyFile(g, {binary, vtk51, false}));
+      const auto every = dir.write("every.vtk", legacyFile(g, {binary, vtk51, false, true}));
+      for (const char* field : {"temperature", "velocity", "pressure", "density"}) {
+        INFO("field " << field);
+        requireSamePartition(readWith(every, field), readWith(plain, field));
+        ReadOptions range;
+        range.field = field;
+        range.first_cell = 2;
+        range.cell_count = 2;
+        const Partition a = readVtkLegacy(every, range), b = readVtkLegacy(plain, range);
+        requireSamePartition(a, b);
+        CHECK(a.first_local == 2);
+      }
+      // Only numeric point and cell arrays are fields (vtkIdType arrays are numbers).
+      const auto info = describeVtkLegacy(every);
+      std::vector<std::string> names;
+      for (const auto& f : info.fields) names.push_back(f.name);
+      CHECK(names == std::vector<std::string>{"pressure", "temperature", "node_id", "strain", "velocity",
+                                              "flags", "density"});
+      CHECK(info.cells == 5);
+    }
+  }
+}
+
+TEST_CASE("asking for a string or bit array, or a truncated string array, gives a located error") {
+  test::ScratchDir dir;
+  const auto g = test::sampleGrid();
+  for (bool binary : {false, true}) {
+    const std::string text = legacyFile(g, {binary, false, false, true});
+    const auto path = dir.write("every.vtk", text);
+    const std::string loc = binary ? path + ": byte " + std::to_string(text.find("node_name 1 12")) + ": "
+                                   : path + ":" + std::to_string(lineOfText(text, "node_name 1 12")) + ": ";
+    CHECK(contains(readError(path, "node_name"),
+                   loc + "field 'node_name' is an array of type 'string', which cannot be rendered; only "
+                         "numeric arrays can"));
+    CHECK(contains(readError(path, "active"), "field 'active' is an array of type 'bit'"));
+  }
+  // The last QA record (9 bytes behind its length byte) cut short.
+  const std::string text = legacyFile(g, {true, false, false, true});
+  const size_t record = text.find("100% sure") - 1;
+  const auto path = dir.write("cut.vtk", text.substr(0, record + 5));
+  CHECK(contains(readError(path), path + ": byte " + std::to_string(record) +
+                                      ": truncated array 'QA%20Records': string 4 of 9 bytes runs past the "
+                                      "end of the file"));
+  const std::string ascii = legacyFile(g, {false, false, false, true});
+  const auto apath = dir.write("cut_ascii.vtk", ascii.substr(0, ascii.find("line%20two")));
+  CHECK(contains(readError(apath), "unexpected end of file in array 'QA%20Records': expected 5 strings, found 2"));
 }
 
 TEST_CASE("describing a legacy file counts cells by type and lists fields without reading values") {
