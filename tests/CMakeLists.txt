@@ -26,6 +26,8 @@ tessera_test(vtk_legacy_reader_test common/io/vtk_legacy_reader_test.cpp LIBS te
 tessera_test(vtu_reader_test common/io/vtu_reader_test.cpp LIBS tessera_common ZLIB::ZLIB)
 tessera_test(dataset_test common/io/dataset_test.cpp LIBS tessera_common ZLIB::ZLIB)
 tessera_test(cell_range_test common/io/cell_range_test.cpp LIBS tessera_common ZLIB::ZLIB TIMEOUT 300)
+# Files written by VTK's own writers (tests/data/vtk_written/) against the project's format; renders.
+tessera_test(vtk_written_test common/io/vtk_written_test.cpp LIBS tessera_display TIMEOUT 120)
 tessera_test(transfer_function_test common/model/transfer_function_test.cpp LIBS tessera_common)
 tessera_test(image_test common/model/image_test.cpp LIBS tessera_common PNG::PNG)
 tessera_test(png_strip_writer_test common/io/png_strip_writer_test.cpp LIBS tessera_common TIMEOUT 180)
