@@ -161,6 +161,16 @@ inline int64_t lineOfText(const std::string& text, const std::string& needle) {
   return 1 + std::count(text.begin(), text.begin() + std::ptrdiff_t(at), '\n');
 }
 
+// The little-endian UInt32 at text[at] (a VTK XML block header word), and overwriting it.
+inline uint32_t le32(const std::string& text, size_t at) {
+  uint32_t v = 0;
+  for (int k = 3; k >= 0; --k) v = v << 8 | uint8_t(text.at(at + size_t(k)));
+  return v;
+}
+inline void putLe32(std::string& text, size_t at, uint32_t v) {
+  for (int k = 0; k < 4; ++k) text.at(at + size_t(k)) = char((v >> (8 * k)) & 0xFF);
+}
+
 inline bool contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
 }

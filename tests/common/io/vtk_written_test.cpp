@@ -327,3 +327,74 @@ TEST_CASE("asking for a string or bit array of a VTK-written file names the file
     }
   }
 }
+
+namespace {
+
+std::string fileText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::string readError(const std::string& path) {
+  ReadOptions o;
+  o.field = "pressure";
+  try {
+    readPartition(PartitionSource{path, 0}, o);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  FAIL("reading " << path << " did not throw an InputError");
+  return {};
+}
+
+// File offset of the block header of the appended DataArray named `name`.
+size_t appendedBlock(const std::string& text, const std::string& name) {
+  const size_t data = text.find('_', text.find("<AppendedData")) + 1;
+  const size_t attr = text.find("offset=\"", text.find("Name=\"" + name + "\"")) + 8;
+  return data + std::stoul(text.substr(attr, text.find('"', attr) - attr));
+}
+
+}  // namespace
+
+TEST_CASE("damaged copies of VTK-written compressed files give errors naming the file and the byte") {
+  test::ScratchDir dir;
+  SECTION("an LZ4 block whose compressed size is one byte short") {
+    std::string text = fileText(dataDir() + "/vtu_appended_raw_lz4.vtu");
+    const size_t header = appendedBlock(text, "Points");
+    // UInt32 header: 1 block of 19 * 3 doubles, then its compressed size.
+    REQUIRE(test::le32(text, header) == 1);
+    REQUIRE(test::le32(text, header + 8) == 19 * 3 * 8);
+    test::putLe32(text, header + 12, test::le32(text, header + 12) - 1);
+    const auto path = dir.write("lz4.vtu", text);
+    const auto msg = readError(path);
+    CHECK(test::contains(msg, path + ": byte " + std::to_string(header + 16) + ": "));
+    CHECK(test::contains(msg, "DataArray 'Points': LZ4 block 0 of 1 does not decompress to 456 bytes (corrupt LZ4 data)"));
+  }
+  SECTION("an LZMA block that is not an .xz stream") {
+    std::string text = fileText(dataDir() + "/vtu_appended_raw_lzma_header64.vtu");
+    const size_t stream = appendedBlock(text, "Points") + 4 * 8;  // UInt64 header of 4 words
+    REQUIRE(text.compare(stream, 6, "\xFD" "7zXZ\0", 6) == 0);
+    text[stream + 1] = 'X';
+    const auto path = dir.write("lzma.vtu", text);
+    const auto msg = readError(path);
+    CHECK(test::contains(msg, path + ": byte " + std::to_string(stream) + ": "));
+    CHECK(test::contains(msg, "DataArray 'Points': LZMA block 0 of 1 does not decompress to 456 bytes (not an .xz stream)"));
+  }
+  SECTION("a file cut inside a compressed block") {
+    const std::string text = fileText(dataDir() + "/vtu_appended_raw_lzma_header64.vtu");
+    const size_t header = appendedBlock(text, "Points");
+    const auto path = dir.write("cut.vtu", text.substr(0, header + 4 * 8 + 10));
+    const auto msg = readError(path);
+    CHECK(test::contains(msg, path + ": byte "));
+    CHECK(test::contains(msg, "truncated DataArray 'Points': expected "));
+  }
+  SECTION("a legacy BINARY file cut inside its QA records") {
+    const std::string text = fileText(dataDir() + "/legacy_42_binary.vtk");
+    const size_t record = text.find("CONVERT 1.0");
+    REQUIRE(record != std::string::npos);
+    const auto path = dir.write("cut.vtk", text.substr(0, record + 4));
+    const auto msg = readError(path);
+    CHECK(test::contains(msg, path + ": byte " + std::to_string(record - 1) + ": "));
+    CHECK(test::contains(msg, "truncated array 'QA%20Records': string 0 of 11 bytes runs past the end of the file"));
+  }
+}
