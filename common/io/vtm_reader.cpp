@@ -31,6 +31,7 @@ std::vector<std::string> vtmLeaves(const std::string& path) {
   reader::XmlTag tag;
   std::string_view between;
   bool seen_root = false;
+  size_t root = 0;
   std::vector<std::string> leaves;
   std::vector<std::string> block_names;  // the enclosing <Block> names, for messages
   const std::filesystem::path dir = std::filesystem::path(path).parent_path();
@@ -47,6 +48,7 @@ std::vector<std::string> vtmLeaves(const std::string& path) {
         xml.fail(tag.begin, "unsupported multiblock type '" + (type ? *type : std::string()) +
                                 "'; a .vtm must be a vtkMultiBlockDataSet");
       seen_root = true;
+      root = tag.begin;
     } else if (tag.name == "Block") {
       const auto* name = tag.attribute("name");
       if (!tag.self_closing) block_names.push_back(name ? *name : std::string());
@@ -56,20 +58,21 @@ std::vector<std::string> vtmLeaves(const std::string& path) {
       const std::filesystem::path p(*src);
       const std::string ext = reader::lowercase(p.extension().string());
       if (ext != ".vtu") {
-        std::string where;
+        // Named by its own name, or else by the block it sits in.
+        std::string block;
         const auto* name = tag.attribute("name");
         if (name && !name->empty())
-          where = " '" + *name + "'";
+          block = " (block '" + *name + "')";
         else if (!block_names.empty() && !block_names.back().empty())
-          where = " of block '" + block_names.back() + "'";
-        xml.fail(tag.begin, "the leaf" + where + " '" + *src + "' is " + leafKind(ext) +
+          block = " (in block '" + block_names.back() + "')";
+        xml.fail(tag.begin, "the leaf '" + *src + "'" + block + " is " + leafKind(ext) +
                                 "; only .vtu leaves (UnstructuredGrid) can be read");
       }
       leaves.push_back((p.is_absolute() ? p : dir / p).lexically_normal().string());
     }
   }
   if (!seen_root) xml.fail(0, "not a VTK XML file: no <VTKFile> element");
-  if (leaves.empty()) xml.fail(file.size(), "the .vtm has no leaf with a file (<DataSet file=\"...\"/>)");
+  if (leaves.empty()) xml.fail(root, "the .vtm has no leaf with a file (<DataSet file=\"...\"/>)");
   return leaves;
 }
 

@@ -99,6 +99,60 @@ TEST_CASE("a directory with one .pvtu resolves to the pieces it lists, in its or
   CHECK(sources[1].index == 1);
 }
 
+TEST_CASE("a .vtm resolves to its leaves in document order, nested blocks flattened, empty ones skipped") {
+  test::ScratchDir dir;
+  for (const char* leaf : {"a", "b", "c"}) dir.write(std::string("m/run/run_") + leaf + ".vtu", "x");
+  const std::string vtm =
+      "<?xml version=\"1.0\"?>\n<VTKFile type=\"vtkMultiBlockDataSet\" version=\"1.0\">\n"
+      "<vtkMultiBlockDataSet>\n"
+      "  <Block index=\"0\" name=\"fluid\">\n"
+      "    <Block index=\"0\" name=\"inner\">\n"
+      "      <DataSet index=\"0\" file=\"run/run_b.vtu\"/>\n"
+      "    </Block>\n"
+      "    <Piece index=\"1\"><DataSet index=\"0\" file=\"run/run_a.vtu\"/></Piece>\n"
+      "    <DataSet index=\"2\"/>\n"
+      "  </Block>\n"
+      "  <Block index=\"1\"/>\n"
+      "  <DataSet index=\"2\" name=\"last\" file=\"run/run_c.vtu\"/>\n"
+      "</vtkMultiBlockDataSet>\n</VTKFile>\n";
+  const auto path = dir.write("m/run.vtm", vtm);
+  for (const std::string& arg : {path, dir.path() + "/m"}) {
+    const auto sources = resolveDataset({arg});
+    REQUIRE(sources.size() == 3);
+    CHECK(sources[0].path == dir.path() + "/m/run/run_b.vtu");
+    CHECK(sources[1].path == dir.path() + "/m/run/run_a.vtu");
+    CHECK((sources[2].path == dir.path() + "/m/run/run_c.vtu" && sources[2].index == 2));
+  }
+}
+
+TEST_CASE(".vtm errors name the file, the line, and the leaf's type") {
+  test::ScratchDir dir;
+  dir.write("ok.vtu", "x");
+  auto vtm = [&](const std::string& name, const std::string& body) {
+    return dir.write(name, "<VTKFile type=\"vtkMultiBlockDataSet\">\n<vtkMultiBlockDataSet>\n" + body +
+                               "</vtkMultiBlockDataSet>\n</VTKFile>\n");
+  };
+  const auto surface = vtm("surface.vtm", "<DataSet index=\"0\" file=\"ok.vtu\"/>\n<Block index=\"1\" "
+                                          "name=\"walls\">\n<DataSet index=\"0\" file=\"walls.vtp\"/>\n</Block>\n");
+  CHECK(contains(resolveError({surface}),
+                 surface + ":5: the leaf 'walls.vtp' (in block 'walls') is a .vtp file (PolyData: points, lines "
+                           "and surfaces, no volume cells); only .vtu leaves (UnstructuredGrid) can be read"));
+  const auto image = vtm("image.vtm", "<DataSet index=\"0\" name=\"ct\" file=\"scan.vti\"/>\n");
+  CHECK(contains(resolveError({image}), image + ":3: the leaf 'scan.vti' (block 'ct') is a .vti file (ImageData)"));
+  const auto empty = vtm("empty.vtm", "<Block index=\"0\"/>\n<DataSet index=\"1\"/>\n");
+  CHECK(contains(resolveError({empty}), empty + ":1: the .vtm has no leaf with a file"));
+  const auto missing = vtm("missing.vtm", "<DataSet index=\"0\" file=\"gone.vtu\"/>\n");
+  CHECK(contains(resolveError({missing}),
+                 missing + ": the leaf '" + dir.path() + "/gone.vtu' it lists does not exist"));
+  const auto pvtu_as_vtm = dir.write("wrong.vtm", "<VTKFile type=\"PUnstructuredGrid\"/>\n");
+  CHECK(contains(resolveError({pvtu_as_vtm}),
+                 pvtu_as_vtm + ":1: unsupported multiblock type 'PUnstructuredGrid'; a .vtm must be a "
+                               "vtkMultiBlockDataSet"));
+  dir.write("both/a.pvtu", "<VTKFile type=\"PUnstructuredGrid\"/>");
+  dir.write("both/b.vtm", "<VTKFile type=\"vtkMultiBlockDataSet\"/>");
+  CHECK(contains(resolveError({dir.path() + "/both"}), "several .pvtu and .vtm files (a.pvtu, b.vtm)"));
+}
+
 TEST_CASE("several dataset arguments are concatenated and numbered in order") {
   test::ScratchDir dir;
   const auto single = dir.write("x.vtk", tetFile(0));
