@@ -134,8 +134,9 @@ std::vector<PartitionSource> resolveDataset(const std::vector<std::string>& args
     else if (ext == ".vtk" || ext == ".vtu")
       paths.push_back(arg);
     else
-      throw InputError(reader::fileLoc(arg), "unknown extension '" + fs::path(arg).extension().string() +
-                                                 "'; expected .vtk, .vtu, .pvtu, .vtm or a directory of them");
+      throw InputError(reader::fileLoc(arg),
+                       "unknown extension '" + fs::path(arg).extension().string() +
+                           "'; expected .vtk, .vtu, .pvtu, .vtm or a directory of them");
   }
   // The same file twice would render its cells twice with the same random numbers' keys shifted.
   std::set<std::string> seen;

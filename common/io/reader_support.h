@@ -13,8 +13,8 @@
 #include <type_traits>
 #include <vector>
 
-#include "common/io/dataset.h"
 #include "common/base/error.h"
+#include "common/io/dataset.h"
 #include "common/model/mesh.h"
 
 namespace tessera::reader {

@@ -7,9 +7,9 @@
 #include <optional>
 #include <string_view>
 
-#include "common/io/detail/array_cursor.h"
-#include "common/io/cell_range.h"
 #include "common/base/error.h"
+#include "common/io/cell_range.h"
+#include "common/io/detail/array_cursor.h"
 #include "common/io/reader_support.h"
 
 namespace tessera {
@@ -186,14 +186,18 @@ class LegacyReader {
       return number(ValueType::UInt64);
     // vtkDataWriter writes vtkIdType arrays as 32-bit int.
     if (t == "vtkidtype") return number(ValueType::Int32);
-    if (t == "bit") r.kind = LegacyType::Kind::Bit;
-    else if (t == "string" || t == "utf8_string") r.kind = LegacyType::Kind::String;
-    else if (t == "variant") r.kind = LegacyType::Kind::Variant;
+    if (t == "bit")
+      r.kind = LegacyType::Kind::Bit;
+    else if (t == "string" || t == "utf8_string")
+      r.kind = LegacyType::Kind::String;
+    else if (t == "variant")
+      r.kind = LegacyType::Kind::Variant;
     else
-      fail(tok.data(), "unsupported data type '" + printable(tok) +
-                           "'; expected float, double, char, signed_char, unsigned_char, short, unsigned_short, "
-                           "int, unsigned_int, long, unsigned_long, vtktypeint8 ... vtktypeuint64, vtkIdType, "
-                           "bit, string, utf8_string or variant");
+      fail(tok.data(),
+           "unsupported data type '" + printable(tok) +
+               "'; expected float, double, char, signed_char, unsigned_char, short, unsigned_short, "
+               "int, unsigned_int, long, unsigned_long, vtktypeint8 ... vtktypeuint64, vtkIdType, "
+               "bit, string, utf8_string or variant");
     return r;
   }
   // The type of an array that must hold numbers (points, cells, offsets).
@@ -335,8 +339,8 @@ void LegacyReader::readPoints() {
   values.forEachRemaining([&](uint64_t i, auto v) {
     if constexpr (std::is_floating_point_v<decltype(v)>) {
       if (!std::isfinite(v))
-        values.failAt(i, "point " + std::to_string(i / 3) + " has a non-finite coordinate (" +
-                             std::to_string(v) + ")");
+        values.failAt(
+            i, "point " + std::to_string(i / 3) + " has a non-finite coordinate (" + std::to_string(v) + ")");
     }
     point[int(i % 3)] = double(v);
     if (i % 3 == 2) part.points.push_back(point);
@@ -381,8 +385,8 @@ void LegacyReader::readClassicCells(uint64_t ncells, uint64_t size, const char* 
     if (remaining == 0) {
       if (cell == ncells)
         values.failAt(i, "CELLS " + std::to_string(ncells) + " " + std::to_string(size) +
-                      ": the values describe more than the declared " + std::to_string(ncells) +
-                      " cells (wrong size or counts)");
+                             ": the values describe more than the declared " + std::to_string(ncells) +
+                             " cells (wrong size or counts)");
       if (v < 0 || v > 1000)
         values.failAt(i, "cell " + std::to_string(cell) + ": invalid node count " + std::to_string(v));
       remaining = uint64_t(v);
@@ -392,7 +396,7 @@ void LegacyReader::readClassicCells(uint64_t ncells, uint64_t size, const char* 
     }
     if (v < 0 || uint64_t(v) >= npoints_)
       values.failAt(i, "cell " + std::to_string(cell - 1) + ": node index " + std::to_string(v) +
-                    " out of range, the file has " + std::to_string(npoints_) + " points");
+                           " out of range, the file has " + std::to_string(npoints_) + " points");
     part.connectivity.push_back(uint32_t(v));
     --remaining;
   });
@@ -425,8 +429,8 @@ void LegacyReader::readOffsetCells(uint64_t noffsets, uint64_t nconn) {
       if (i == 0 && v != 0) values.failAt(i, "OFFSETS must start with 0, found " + std::to_string(v));
       if (v < 0 || uint64_t(v) < prev || uint64_t(v) > nconn)
         values.failAt(i, "cell " + std::to_string(i - 1) + ": offset " + std::to_string(v) +
-                      " is not between the previous offset " + std::to_string(prev) +
-                      " and the connectivity size " + std::to_string(nconn));
+                             " is not between the previous offset " + std::to_string(prev) +
+                             " and the connectivity size " + std::to_string(nconn));
       part.offsets.push_back(uint64_t(v));
     });
     endValues(values);
@@ -457,7 +461,7 @@ void LegacyReader::readOffsetCells(uint64_t noffsets, uint64_t nconn) {
       const auto cell =
           std::upper_bound(part.offsets.begin(), part.offsets.end(), i) - part.offsets.begin() - 1;
       values.failAt(i, "cell " + std::to_string(cell) + ": node index " + std::to_string(v) +
-                    " out of range, the file has " + std::to_string(npoints_) + " points");
+                           " out of range, the file has " + std::to_string(npoints_) + " points");
     }
     part.connectivity.push_back(uint32_t(v));
   });
@@ -533,8 +537,9 @@ void LegacyReader::readArray(const FieldInfo& field, uint64_t tuples, const Lega
   values.forEachRemaining([&](uint64_t i, auto x) {
     const float f = float(x);
     if (!allow_nonfinite && !std::isfinite(f))
-      values.failAt(i, (field.point_data ? "point " : "cell ") + std::to_string(i / uint64_t(field.components)) +
-                           ": field '" + field.name + "' has the non-finite value " + std::to_string(x) +
+      values.failAt(i, (field.point_data ? "point " : "cell ") +
+                           std::to_string(i / uint64_t(field.components)) + ": field '" + field.name +
+                           "' has the non-finite value " + std::to_string(x) +
                            " (NaN/Inf are rejected unless allowed)");
     v.push_back(f);
   });
@@ -589,7 +594,8 @@ void LegacyReader::skipArray(uint64_t n, const LegacyType& t, const std::string&
       const size_t begin = size_t(p_ - file_.data());
       if (n > (uint64_t(end_ - p_) + 1) / 4)
         fail(p_, what + " declares " + std::to_string(n) + " variant values, but only " +
-                     std::to_string(end_ - p_) + " bytes are left in the file (truncated file or wrong count)");
+                     std::to_string(end_ - p_) +
+                     " bytes are left in the file (truncated file or wrong count)");
       reader::ArrayCursor c =
           reader::ArrayCursor::text(file_, begin, file_.size(), ValueType::UInt8, 2 * n, what);
       c.skipTo(2 * n);
@@ -626,7 +632,8 @@ void LegacyReader::skipStrings(uint64_t n, const std::string& what) {
     const auto first = static_cast<unsigned char>(*p_);
     const size_t width = first >> 6 == 3 ? 1 : first >> 6 == 2 ? 2 : first >> 6 == 1 ? 4 : 8;
     if (size_t(end_ - p_) < width)
-      fail(p_, "truncated " + what + ": the length of string " + std::to_string(i) + " runs past the end of the file");
+      fail(p_, "truncated " + what + ": the length of string " + std::to_string(i) +
+                   " runs past the end of the file");
     uint64_t length = 0;
     for (size_t k = 0; k < width; ++k) length = length << 8 | static_cast<unsigned char>(p_[k]);
     if (width < 8) length &= (uint64_t(1) << (8 * width - 2)) - 1;

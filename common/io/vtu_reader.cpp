@@ -218,8 +218,8 @@ void VtuReader::parseStructure() {
       if (const auto* c = tag.attribute("compressor")) {
         const auto comp = reader::compressorFromXml(*c);
         if (!comp)
-          failAtTag(tag.begin, "compressor=\"" + *c + "\" is not supported; supported: " +
-                                   reader::supportedCompressorsText());
+          failAtTag(tag.begin, "compressor=\"" + *c +
+                                   "\" is not supported; supported: " + reader::supportedCompressorsText());
         compressor_ = *comp;
       }
     } else if (stack.empty()) {
@@ -306,8 +306,9 @@ void VtuReader::readField(const ArrayDesc& a, bool point_data, uint64_t tuples) 
   values.forEachRemaining([&](uint64_t i, auto v) {
     const float f = float(v);
     if (!allow_nonfinite && !std::isfinite(f))
-      values.failAt(i, std::string(point_data ? "point " : "cell ") + std::to_string(i / uint64_t(a.components)) +
-                           ": field '" + a.name + "' has the non-finite value " + std::to_string(v) +
+      values.failAt(i, std::string(point_data ? "point " : "cell ") +
+                           std::to_string(i / uint64_t(a.components)) + ": field '" + a.name +
+                           "' has the non-finite value " + std::to_string(v) +
                            " (NaN/Inf are rejected unless allowed)");
     out.push_back(f);
   });

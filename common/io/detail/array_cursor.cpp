@@ -126,8 +126,9 @@ ArrayCursor ArrayCursor::binary(const MappedFile& file, size_t begin, size_t end
   }
   const uint64_t ratio = maxCompressionRatio(c.enc_.compressor);
   uint64_t total = 0;
-  const bool overflow = c.nblocks_ > 0 && (__builtin_mul_overflow(c.nblocks_ - 1, c.block_, &total) ||
-                                           __builtin_add_overflow(total, c.last_ ? c.last_ : c.block_, &total));
+  const bool overflow =
+      c.nblocks_ > 0 && (__builtin_mul_overflow(c.nblocks_ - 1, c.block_, &total) ||
+                         __builtin_add_overflow(total, c.last_ ? c.last_ : c.block_, &total));
   if (overflow) mismatch(UINT64_MAX);
   if (total != expected) mismatch(total);
   if (total_compressed > bytesLeft()) truncated(total_compressed);
@@ -159,8 +160,8 @@ void ArrayCursor::failAt(uint64_t i, const std::string& message) const {
 
 void ArrayCursor::failEndOfText() const {
   // The values of a legacy file run to its end; an XML element's text ends at its end tag.
-  const std::string where = end_ == file_->end() ? "unexpected end of file in " + what_
-                                                 : "unexpected end of the text of " + what_;
+  const std::string where =
+      end_ == file_->end() ? "unexpected end of file in " + what_ : "unexpected end of the text of " + what_;
   fail(where + ": expected " + std::to_string(n_) + " values, found " + std::to_string(next_));
 }
 

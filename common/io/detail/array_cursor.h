@@ -153,8 +153,7 @@ void ArrayCursor::forEachRemaining(F&& f) {
     }
     const uint64_t base = next_;
     next_ += count;
-    forEachBinaryValue(src, size_t(count), type_, enc_.big_endian,
-                       [&](size_t k, auto v) { f(base + k, v); });
+    forEachBinaryValue(src, size_t(count), type_, enc_.big_endian, [&](size_t k, auto v) { f(base + k, v); });
   }
 }
 

@@ -9,8 +9,8 @@
 #include <iterator>
 
 #include "common/base/error.h"
-#include "tests/support/vtk_test_files.h"
 #include "tests/support/test_paths.h"
+#include "tests/support/vtk_test_files.h"
 
 using namespace tessera;
 using tessera::test::contains;
@@ -132,13 +132,16 @@ TEST_CASE(".vtm errors name the file, the line, and the leaf's type") {
     return dir.write(name, "<VTKFile type=\"vtkMultiBlockDataSet\">\n<vtkMultiBlockDataSet>\n" + body +
                                "</vtkMultiBlockDataSet>\n</VTKFile>\n");
   };
-  const auto surface = vtm("surface.vtm", "<DataSet index=\"0\" file=\"ok.vtu\"/>\n<Block index=\"1\" "
-                                          "name=\"walls\">\n<DataSet index=\"0\" file=\"walls.vtp\"/>\n</Block>\n");
+  const auto surface = vtm("surface.vtm",
+                           "<DataSet index=\"0\" file=\"ok.vtu\"/>\n<Block index=\"1\" "
+                           "name=\"walls\">\n<DataSet index=\"0\" file=\"walls.vtp\"/>\n</Block>\n");
   CHECK(contains(resolveError({surface}),
-                 surface + ":5: the leaf 'walls.vtp' (in block 'walls') is a .vtp file (PolyData: points, lines "
-                           "and surfaces, no volume cells); only .vtu leaves (UnstructuredGrid) can be read"));
+                 surface +
+                     ":5: the leaf 'walls.vtp' (in block 'walls') is a .vtp file (PolyData: points, lines "
+                     "and surfaces, no volume cells); only .vtu leaves (UnstructuredGrid) can be read"));
   const auto image = vtm("image.vtm", "<DataSet index=\"0\" name=\"ct\" file=\"scan.vti\"/>\n");
-  CHECK(contains(resolveError({image}), image + ":3: the leaf 'scan.vti' (block 'ct') is a .vti file (ImageData)"));
+  CHECK(contains(resolveError({image}),
+                 image + ":3: the leaf 'scan.vti' (block 'ct') is a .vti file (ImageData)"));
   const auto empty = vtm("empty.vtm", "<Block index=\"0\"/>\n<DataSet index=\"1\"/>\n");
   CHECK(contains(resolveError({empty}), empty + ":1: the .vtm has no leaf with a file"));
   const auto missing = vtm("missing.vtm", "<DataSet index=\"0\" file=\"gone.vtu\"/>\n");

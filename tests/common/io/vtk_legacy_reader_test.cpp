@@ -289,7 +289,8 @@ TEST_CASE("a FIELD array in POINT_DATA is found by name") {
   }
 }
 
-TEST_CASE("string, bit, variant and id arrays of every kind VTK writes are skipped in whole and range reads") {
+TEST_CASE(
+    "string, bit, variant and id arrays of every kind VTK writes are skipped in whole and range reads") {
   test::ScratchDir dir;
   const auto g = test::sampleGrid();
   for (bool binary : {false, true}) {
@@ -341,7 +342,8 @@ TEST_CASE("asking for a string or bit array, or a truncated string array, gives 
                                       "end of the file"));
   const std::string ascii = legacyFile(g, {false, false, false, true});
   const auto apath = dir.write("cut_ascii.vtk", ascii.substr(0, ascii.find("line%20two")));
-  CHECK(contains(readError(apath), "unexpected end of file in array 'QA%20Records': expected 5 strings, found 2"));
+  CHECK(contains(readError(apath),
+                 "unexpected end of file in array 'QA%20Records': expected 5 strings, found 2"));
 }
 
 TEST_CASE("describing a legacy file counts cells by type and lists fields without reading values") {

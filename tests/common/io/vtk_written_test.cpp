@@ -71,9 +71,9 @@ SourceGrid sourceGrid() {
   for (int k = 0; k < kNz; ++k)
     for (int j = 0; j < kNy; ++j)
       for (int i = 0; i < kNx; ++i, ++cube) {
-        const uint32_t v[8] = {node(i, j, k),         node(i + 1, j, k),     node(i + 1, j + 1, k),
-                               node(i, j + 1, k),     node(i, j, k + 1),     node(i + 1, j, k + 1),
-                               node(i + 1, j + 1, k + 1), node(i, j + 1, k + 1)};
+        const uint32_t v[8] = {
+            node(i, j, k),     node(i + 1, j, k),     node(i + 1, j + 1, k),     node(i, j + 1, k),
+            node(i, j, k + 1), node(i + 1, j, k + 1), node(i + 1, j + 1, k + 1), node(i, j + 1, k + 1)};
         auto add = [&](CellType t, std::vector<uint32_t> nodes) {
           g.types.push_back(t);
           g.cells.push_back(std::move(nodes));
@@ -84,14 +84,16 @@ SourceGrid sourceGrid() {
             add(CellType::Hexahedron, {v, v + 8});
             break;
           case 1:
-            for (const auto& w : kWedges) add(CellType::Wedge, {v[w[0]], v[w[1]], v[w[2]], v[w[3]], v[w[4]], v[w[5]]});
+            for (const auto& w : kWedges)
+              add(CellType::Wedge, {v[w[0]], v[w[1]], v[w[2]], v[w[3]], v[w[4]], v[w[5]]});
             break;
           case 2: {
             glm::dvec3 c(0.0);
             for (uint32_t n : v) c += g.points[n] / 8.0;
             const uint32_t apex = uint32_t(g.points.size());
             addPoint(c);
-            for (const auto& b : kPyramidBases) add(CellType::Pyramid, {v[b[0]], v[b[1]], v[b[2]], v[b[3]], apex});
+            for (const auto& b : kPyramidBases)
+              add(CellType::Pyramid, {v[b[0]], v[b[1]], v[b[2]], v[b[3]], apex});
             break;
           }
           default:
@@ -261,7 +263,8 @@ TEST_CASE("every file VTK writes reads to the project file's cells and field and
   const Image ref_pieces_image = render(reference_pieces, ref_range);
   // The image shows the data (not only background), so equal images mean something.
   Image blank(ref_image.width, ref_image.height);
-  for (size_t i = 0; i < blank.rgb.size(); i += 3) blank.rgb[i] = 26, blank.rgb[i + 1] = 26, blank.rgb[i + 2] = 51;
+  for (size_t i = 0; i < blank.rgb.size(); i += 3)
+    blank.rgb[i] = 26, blank.rgb[i + 1] = 26, blank.rgb[i + 2] = 51;
   REQUIRE(test::differingPixels(ref_image, blank) > size_t(ref_image.width * ref_image.height / 20));
   const auto ref_velocity = readAll(source + "/grid.vtu", "velocity");
 
@@ -274,7 +277,8 @@ TEST_CASE("every file VTK writes reads to the project file's cells and field and
     requireSame(got, want);
     const Image image = render(got, ref_range);
     const size_t differing = test::differingPixels(image, want_image);
-    if (differing != 0) test::saveImagesForInspection("vtk_written-" + fs::path(name).stem().string(), image, want_image);
+    if (differing != 0)
+      test::saveImagesForInspection("vtk_written-" + fs::path(name).stem().string(), image, want_image);
     CHECK(differing == 0);
   };
   for (const auto& name : kSingleFiles) {
@@ -285,7 +289,8 @@ TEST_CASE("every file VTK writes reads to the project file's cells and field and
     requireSame(readAll(path, "velocity"), ref_velocity);
     // Three cell ranges, each equal to the same range of the project file.
     for (const auto& [first, count] : std::vector<std::pair<uint64_t, uint64_t>>{{0, 5}, {5, 5}, {10, 100}})
-      requireSame(readAll(path, "pressure", first, count), readAll(source + "/grid.vtu", "pressure", first, count));
+      requireSame(readAll(path, "pressure", first, count),
+                  readAll(source + "/grid.vtu", "pressure", first, count));
     // Described: the same cells by type; the numeric point fields, none of the string or bit arrays.
     const PartitionInfo info = describePartition(resolveDataset({path})[0]);
     const PartitionInfo ref_info = describePartition(resolveDataset({source + "/grid.vtu"})[0]);
@@ -368,17 +373,22 @@ TEST_CASE("damaged copies of VTK-written compressed files give errors naming the
     const auto path = dir.write("lz4.vtu", text);
     const auto msg = readError(path);
     CHECK(test::contains(msg, path + ": byte " + std::to_string(header + 16) + ": "));
-    CHECK(test::contains(msg, "DataArray 'Points': LZ4 block 0 of 1 does not decompress to 456 bytes (corrupt LZ4 data)"));
+    CHECK(test::contains(
+        msg, "DataArray 'Points': LZ4 block 0 of 1 does not decompress to 456 bytes (corrupt LZ4 data)"));
   }
   SECTION("an LZMA block that is not an .xz stream") {
     std::string text = fileText(dataDir() + "/vtu_appended_raw_lzma_header64.vtu");
     const size_t stream = appendedBlock(text, "Points") + 4 * 8;  // UInt64 header of 4 words
-    REQUIRE(text.compare(stream, 6, "\xFD" "7zXZ\0", 6) == 0);
+    REQUIRE(text.compare(stream, 6,
+                         "\xFD"
+                         "7zXZ\0",
+                         6) == 0);
     text[stream + 1] = 'X';
     const auto path = dir.write("lzma.vtu", text);
     const auto msg = readError(path);
     CHECK(test::contains(msg, path + ": byte " + std::to_string(stream) + ": "));
-    CHECK(test::contains(msg, "DataArray 'Points': LZMA block 0 of 1 does not decompress to 456 bytes (not an .xz stream)"));
+    CHECK(test::contains(
+        msg, "DataArray 'Points': LZMA block 0 of 1 does not decompress to 456 bytes (not an .xz stream)"));
   }
   SECTION("a file cut inside a compressed block") {
     const std::string text = fileText(dataDir() + "/vtu_appended_raw_lzma_header64.vtu");
@@ -395,6 +405,7 @@ TEST_CASE("damaged copies of VTK-written compressed files give errors naming the
     const auto path = dir.write("cut.vtk", text.substr(0, record + 4));
     const auto msg = readError(path);
     CHECK(test::contains(msg, path + ": byte " + std::to_string(record - 1) + ": "));
-    CHECK(test::contains(msg, "truncated array 'QA%20Records': string 0 of 11 bytes runs past the end of the file"));
+    CHECK(test::contains(
+        msg, "truncated array 'QA%20Records': string 0 of 11 bytes runs past the end of the file"));
   }
 }

@@ -428,8 +428,8 @@ TEST_CASE("malformed .vtu files give an InputError naming the file and the line 
     }
   }
   SECTION("values on both sides of a child element") {
-    const auto path = dir.write(
-        "split.vtu", replaced(vtuFile(g, {}), "<InformationKey", "0.5\n<InformationKey"));
+    const auto path =
+        dir.write("split.vtu", replaced(vtuFile(g, {}), "<InformationKey", "0.5\n<InformationKey"));
     const auto msg = readError(path);
     CHECK(contains(msg, "<DataArray> 'velocity' has data text on both sides of a child element"));
   }
