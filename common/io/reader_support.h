@@ -1,16 +1,15 @@
 // Pieces the VTK readers (legacy .vtk, XML .vtu) share: a read-only memory map of the input file,
-// number decoding, VTK cell-type conversion, and turning the requested array into the point field.
+// the number types, VTK cell-type conversion, and turning the requested array into the point field.
+// Array values are decoded by detail/array_cursor.h.
 // Internal to the readers; the rest of the code uses common/dataset.h.
 #pragma once
 
-#include <bit>
 #include <cstdint>
 #include <cstring>
 #include <optional>
 #include <span>
 #include <string>
 #include <string_view>
-#include <type_traits>
 #include <vector>
 
 #include "common/base/error.h"
@@ -62,81 +61,6 @@ enum class ValueType : uint8_t { Int8, UInt8, Int16, UInt16, Int32, UInt32, Int6
 size_t valueSize(ValueType t);
 bool isFloat(ValueType t);
 const char* valueTypeName(ValueType t);  // XML spelling, e.g. "Float32"
-
-// Loads a T stored at p with the given byte order (unaligned access is fine).
-template <typename T>
-inline T loadValue(const unsigned char* p, bool swap) {
-  if constexpr (sizeof(T) == 1) {
-    T v;
-    std::memcpy(&v, p, 1);
-    return v;
-  } else {
-    using U =
-        std::conditional_t<sizeof(T) == 2, uint16_t, std::conditional_t<sizeof(T) == 4, uint32_t, uint64_t>>;
-    U u;
-    std::memcpy(&u, p, sizeof(U));
-    if (swap) {
-      if constexpr (sizeof(U) == 2) u = __builtin_bswap16(u);
-      if constexpr (sizeof(U) == 4) u = __builtin_bswap32(u);
-      if constexpr (sizeof(U) == 8) u = __builtin_bswap64(u);
-    }
-    T v;
-    std::memcpy(&v, &u, sizeof(T));
-    return v;
-  }
-}
-
-inline constexpr bool kHostBigEndian = std::endian::native == std::endian::big;
-
-// Calls f(i, value) for the n values of type t at src, value being int64_t for integer types (uint64
-// values above 2^63 wrap negative, which every caller rejects as an index/type) and double for floats.
-// The switch sits outside the loop so each instantiation is a tight conversion loop.
-template <typename F>
-void forEachBinaryValue(const unsigned char* src, size_t n, ValueType t, bool big_endian, F&& f) {
-  const bool swap = big_endian != kHostBigEndian;
-  auto loop = [&](auto tag) {
-    using T = decltype(tag);
-    for (size_t i = 0; i < n; ++i) {
-      const T v = loadValue<T>(src + i * sizeof(T), swap);
-      if constexpr (std::is_floating_point_v<T>)
-        f(i, double(v));
-      else
-        f(i, int64_t(v));
-    }
-  };
-  switch (t) {
-    case ValueType::Int8:
-      loop(int8_t{});
-      break;
-    case ValueType::UInt8:
-      loop(uint8_t{});
-      break;
-    case ValueType::Int16:
-      loop(int16_t{});
-      break;
-    case ValueType::UInt16:
-      loop(uint16_t{});
-      break;
-    case ValueType::Int32:
-      loop(int32_t{});
-      break;
-    case ValueType::UInt32:
-      loop(uint32_t{});
-      break;
-    case ValueType::Int64:
-      loop(int64_t{});
-      break;
-    case ValueType::UInt64:
-      loop(uint64_t{});
-      break;
-    case ValueType::Float32:
-      loop(float{});
-      break;
-    case ValueType::Float64:
-      loop(double{});
-      break;
-  }
-}
 
 // VTK cell type numbers we accept. Voxels (11) become hexahedra with their nodes reordered.
 inline constexpr int64_t kVtkVoxel = 11;

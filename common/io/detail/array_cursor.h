@@ -12,6 +12,7 @@
 #include <string_view>
 #include <vector>
 
+#include "common/io/detail/binary_values.h"
 #include "common/io/detail/compressor.h"
 #include "common/io/reader_support.h"
 
