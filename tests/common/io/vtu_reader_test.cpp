@@ -23,6 +23,9 @@ struct VtuOptions {
   bool compressed = false;
   bool points_double = false;
   bool connectivity32 = false;
+  // Uncompressed bytes per zlib block: 40 keeps every value inside one block; 44 makes 8-byte values
+  // straddle two blocks.
+  size_t block_bytes = 40;
 };
 
 // One DataArray's values in memory order, plus how to print them as text.
@@ -94,7 +97,7 @@ class VtuWriter {
     std::string header, data;
     if (o_.compressed) {
       // Small blocks so there are several, with a partial last one.
-      const auto z = test::zlibBlocks(v.bytes, 40, o_.header64, o_.big_endian);
+      const auto z = test::zlibBlocks(v.bytes, o_.block_bytes, o_.header64, o_.big_endian);
       header = z.header;
       data = z.blocks;
     } else {
@@ -203,11 +206,13 @@ TEST_CASE("every .vtu encoding reads to the same points, cells and scalars") {
   for (Encoding e : {Encoding::Base64Inline, Encoding::AppendedRaw, Encoding::AppendedBase64})
     for (bool header64 : {false, true})
       for (bool big : {false, true})
-        for (bool compressed : {false, true})
+        for (int compressed : {0, 40, 44})
           for (bool conn32 : {false, true}) {
-            INFO("encoding " << int(e) << " header64 " << header64 << " big-endian " << big << " zlib "
+            INFO("encoding " << int(e) << " header64 " << header64 << " big-endian " << big << " zlib blocks "
                              << compressed << " Int32 connectivity " << conn32);
-            const auto path = dir.write("v.vtu", vtuFile(g, {e, header64, big, compressed, false, conn32}));
+            const size_t block = compressed ? size_t(compressed) : 40;
+            const auto path =
+                dir.write("v.vtu", vtuFile(g, {e, header64, big, compressed != 0, false, conn32, block}));
             const Partition p = readWith(path, "temperature");
             REQUIRE(p.points == reference.points);
             REQUIRE(p.types == reference.types);
@@ -216,7 +221,7 @@ TEST_CASE("every .vtu encoding reads to the same points, cells and scalars") {
             REQUIRE(p.scalars == reference.scalars);
             ++variants;
           }
-  CHECK(variants == 48);
+  CHECK(variants == 72);
 }
 
 TEST_CASE("Float64 points in a .vtu keep their double precision") {
