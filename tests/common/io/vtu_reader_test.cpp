@@ -23,6 +23,9 @@ struct VtuOptions {
   bool compressed = false;
   bool points_double = false;
   bool connectivity32 = false;
+  // Uncompressed bytes per zlib block: 40 keeps every value inside one block; 44 makes 8-byte values
+  // straddle two blocks.
+  size_t block_bytes = 40;
 };
 
 // One DataArray's values in memory order, plus how to print them as text.
@@ -51,18 +54,22 @@ class VtuWriter {
  public:
   explicit VtuWriter(VtuOptions o) : o_(o) {}
 
+  // `before` and `after`: child elements written before or after the values (VTK 9 writes its
+  // <InformationKey> elements after them).
   std::string dataArray(const std::string& name, int components, const Values& v,
-                        const std::string& extra = "") {
+                        const std::string& before = "", const std::string& after = "") {
     std::string tag = "<DataArray type=\"" + v.type + "\" Name=\"" + name + "\" NumberOfComponents=\"" +
                       std::to_string(components) + "\"";
     switch (o_.encoding) {
       case Encoding::Ascii:
-        return tag + " format=\"ascii\">" + extra + "\n" + v.text + "\n</DataArray>\n";
+        return tag + " format=\"ascii\">" + before + "\n" + v.text + "\n" + after + "</DataArray>\n";
       case Encoding::Base64Inline:
-        return tag + " format=\"binary\">" + extra + "\n" + encodedBlock(v, true) + "\n</DataArray>\n";
+        return tag + " format=\"binary\">" + before + "\n" + encodedBlock(v, true) + "\n" + after +
+               "</DataArray>\n";
       case Encoding::AppendedRaw:
       case Encoding::AppendedBase64: {
-        tag += " format=\"appended\" offset=\"" + std::to_string(appended_.size()) + "\"/>\n";
+        tag += " format=\"appended\" offset=\"" + std::to_string(appended_.size()) + "\"";
+        tag += before.empty() && after.empty() ? "/>\n" : ">" + before + after + "</DataArray>\n";
         appended_ += encodedBlock(v, o_.encoding == Encoding::AppendedBase64);
         return tag;
       }
@@ -90,7 +97,7 @@ class VtuWriter {
     std::string header, data;
     if (o_.compressed) {
       // Small blocks so there are several, with a partial last one.
-      const auto z = test::zlibBlocks(v.bytes, 40, o_.header64, o_.big_endian);
+      const auto z = test::zlibBlocks(v.bytes, o_.block_bytes, o_.header64, o_.big_endian);
       header = z.header;
       data = z.blocks;
     } else {
@@ -121,7 +128,12 @@ std::string vtuFile(const test::SampleGrid& g, VtuOptions o, const std::string& 
   body += w.dataArray("temperature", 1, values<float>("Float32", g.point_scalar, o.big_endian));
   std::vector<float> vel;
   for (const auto& v : g.point_vector) vel.insert(vel.end(), v.begin(), v.end());
-  body += w.dataArray("velocity", 3, values<float>("Float32", vel, o.big_endian));
+  // VTK 9 writes InformationKey elements (with text of their own) inside a DataArray: after the values
+  // of the Points, and in any position a reader must not take their text for data.
+  const std::string info =
+      "\n<InformationKey name=\"L2_NORM_RANGE\" location=\"vtkDataArray\" length=\"2\">\n"
+      "<Value index=\"0\">\n0\n</Value>\n<Value index=\"1\">\n2\n</Value>\n</InformationKey>\n";
+  body += w.dataArray("velocity", 3, values<float>("Float32", vel, o.big_endian), info);
   body += "</PointData>\n<CellData>\n";
   body +=
       w.dataArray("pressure", 1,
@@ -130,16 +142,12 @@ std::string vtuFile(const test::SampleGrid& g, VtuOptions o, const std::string& 
   body += "</CellData>\n<Points>\n";
   std::vector<double> pd;
   for (const auto& p : g.points) pd.insert(pd.end(), p.begin(), p.end());
-  // VTK 9 puts InformationKey elements before the data of an inline array.
-  const std::string info =
-      "\n<InformationKey name=\"L2_NORM_RANGE\" location=\"vtkDataArray\" length=\"2\">\n"
-      "<Value index=\"0\">0</Value>\n<Value index=\"1\">2</Value>\n</InformationKey>";
   if (o.points_double) {
-    body += w.dataArray("Points", 3, values<double>("Float64", pd, o.big_endian), info);
+    body += w.dataArray("Points", 3, values<double>("Float64", pd, o.big_endian), "", info);
   } else {
     Values v = values<float>("Float32", std::vector<float>(pd.begin(), pd.end()), o.big_endian);
     if (!points_text_override.empty()) v.text = points_text_override;
-    body += w.dataArray("Points", 3, v, info);
+    body += w.dataArray("Points", 3, v, "", info);
   }
   body += "</Points>\n<Cells>\n";
   if (o.connectivity32)
@@ -198,11 +206,13 @@ TEST_CASE("every .vtu encoding reads to the same points, cells and scalars") {
   for (Encoding e : {Encoding::Base64Inline, Encoding::AppendedRaw, Encoding::AppendedBase64})
     for (bool header64 : {false, true})
       for (bool big : {false, true})
-        for (bool compressed : {false, true})
+        for (int compressed : {0, 40, 44})
           for (bool conn32 : {false, true}) {
-            INFO("encoding " << int(e) << " header64 " << header64 << " big-endian " << big << " zlib "
+            INFO("encoding " << int(e) << " header64 " << header64 << " big-endian " << big << " zlib blocks "
                              << compressed << " Int32 connectivity " << conn32);
-            const auto path = dir.write("v.vtu", vtuFile(g, {e, header64, big, compressed, false, conn32}));
+            const size_t block = compressed ? size_t(compressed) : 40;
+            const auto path =
+                dir.write("v.vtu", vtuFile(g, {e, header64, big, compressed != 0, false, conn32, block}));
             const Partition p = readWith(path, "temperature");
             REQUIRE(p.points == reference.points);
             REQUIRE(p.types == reference.types);
@@ -211,7 +221,7 @@ TEST_CASE("every .vtu encoding reads to the same points, cells and scalars") {
             REQUIRE(p.scalars == reference.scalars);
             ++variants;
           }
-  CHECK(variants == 48);
+  CHECK(variants == 72);
 }
 
 TEST_CASE("Float64 points in a .vtu keep their double precision") {
@@ -402,8 +412,30 @@ TEST_CASE("malformed .vtu files give an InputError naming the file and the line 
   }
   SECTION("an unsupported compressor") {
     const auto text = replaced(vtuFile(g, {Encoding::AppendedRaw, false, false, true}),
-                               "vtkZLibDataCompressor", "vtkLZ4DataCompressor");
-    CHECK(contains(readError(dir.write("lz4.vtu", text)),
-                   "compressor=\"vtkLZ4DataCompressor\" is not supported"));
+                               "vtkZLibDataCompressor", "vtkZstdDataCompressor");
+    const auto path = dir.write("zstd.vtu", text);
+    CHECK(contains(readError(path),
+                   path + ":3: compressor=\"vtkZstdDataCompressor\" is not supported; supported: "
+                          "vtkZLibDataCompressor, vtkLZ4DataCompressor, vtkLZMADataCompressor (or no "
+                          "compressor)"));
+  }
+  SECTION("zlib blocks declared as LZ4 or LZMA") {
+    for (const std::string name : {"LZ4", "LZMA"}) {
+      const std::string text =
+          replaced(vtuFile(g, {Encoding::AppendedRaw, false, false, true}), "vtkZLib", "vtk" + name);
+      const size_t d = text.find('_', text.find("<AppendedData")) + 1;
+      const size_t attr = text.find("offset=\"", text.find("Name=\"Points\"")) + 8;
+      const size_t first_stream = d + std::stoul(text.substr(attr, text.find('"', attr) - attr)) + 7 * 4;
+      const auto path = dir.write("mislabelled.vtu", text);
+      const auto msg = readError(path);
+      CHECK(contains(msg, byteAt(path, first_stream)));
+      CHECK(contains(msg, "DataArray 'Points': " + name + " block 0 of 4 does not decompress to 40 bytes ("));
+    }
+  }
+  SECTION("values on both sides of a child element") {
+    const auto path =
+        dir.write("split.vtu", replaced(vtuFile(g, {}), "<InformationKey", "0.5\n<InformationKey"));
+    const auto msg = readError(path);
+    CHECK(contains(msg, "<DataArray> 'velocity' has data text on both sides of a child element"));
   }
 }
