@@ -327,3 +327,87 @@ TEST_CASE(
     CHECK(test::differingPixels(readPng(dir + "/p" + std::to_string(k) + ".png"), oracle(one)) == 0);
   }
 }
+
+namespace {
+
+// A source of prepared frame requests (what the live service sends when it refines a view).
+class ListFrames final : public FrameSource {
+ public:
+  explicit ListFrames(std::vector<FrameRequest> frames) : frames_(std::move(frames)) {}
+  std::optional<FrameRequest> next(uint64_t id) override {
+    if (id >= frames_.size()) return std::nullopt;
+    return frames_[id];
+  }
+  void finished(const FrameReport& r) override { reports.push_back(r); }
+  std::vector<FrameReport> reports;
+
+ private:
+  std::vector<FrameRequest> frames_;
+};
+
+}  // namespace
+
+TEST_CASE("progressive refinement: repetitions added frame by frame equal one frame of them all") {
+  WallJobSpec spec = makeSpec(grid(2, 1, 70, 50, 0, 1), 2, 7);
+  const Image expected = oracle(spec);  // L = 2, R = 7 in one go
+  const std::string dir = tempDir("wall-refine");
+  auto step = [](int first, int count, bool accumulate, const std::string& poster) {
+    FrameRequest r;
+    r.first_repetition = first;
+    r.repetitions = count;
+    r.accumulate = accumulate;
+    r.poster_path = poster;
+    return r;
+  };
+  // Repetitions 0 | 1 | 2-3 | 4-6, then a frame of no repetitions that only writes the poster again.
+  auto frames = std::make_shared<ListFrames>(std::vector<FrameRequest>{
+      step(0, 1, false, dir + "/r1.png"), step(1, 1, true, ""), step(2, 2, true, ""),
+      step(4, 3, true, dir + "/r7.png"), step(7, 0, true, dir + "/again.png")});
+  spec.frames = frames;
+  runInProcess(spec, 1 + 1 + 3);
+  CHECK(test::differingPixels(readPng(dir + "/r7.png"), expected) == 0);
+  CHECK(test::differingPixels(readPng(dir + "/again.png"), expected) == 0);
+  CHECK(test::differingPixels(readPng(dir + "/r1.png"), expected) > 0);  // one repetition is noisier
+  REQUIRE(frames->reports.size() == 5);
+  CHECK(frames->reports[3].first_repetition == 4);
+  CHECK(frames->reports[3].repetitions == 3);
+  CHECK(frames->reports[4].particles == 0);
+}
+
+TEST_CASE("a frame may switch the field: compute ranks reload and the TF follows the new range") {
+  WallJobSpec spec = makeSpec(grid(2, 1, 70, 50, 0, 1));
+  AirflowParams ap;
+  ap.cells = 6000;
+  ap.parts = 5;
+  ap.cell_type = AirflowCellType::Mixed;
+  spec.load_partition = [ap](uint32_t i, uint64_t first, uint64_t count, const std::string& field) {
+    return extractCells(makeAirflowPartition(ap, int(i), field), first, count);
+  };
+  const std::string dir = tempDir("wall-field");
+  FrameRequest pressure, velocity;
+  pressure.poster_path = dir + "/pressure.png";
+  velocity.field = "velocity";
+  velocity.poster_path = dir + "/velocity.png";
+  spec.frames = std::make_shared<ListFrames>(std::vector<FrameRequest>{pressure, velocity});
+  const WallJobReport report = runInProcess(spec, 4);
+  REQUIRE(report.frames.size() == 2);
+  CHECK(report.frames[1].field == "velocity");
+  // The oracle of the velocity frame: the same scene with the velocity field's data and range.
+  std::vector<Partition> parts;
+  double lo = INFINITY, hi = -INFINITY;
+  for (int p = 0; p < ap.parts; ++p) {
+    parts.push_back(makeAirflowPartition(ap, p, "velocity"));
+    for (float v : parts.back().scalars) lo = std::min(lo, double(v)), hi = std::max(hi, double(v));
+  }
+  TransferFunction tf = spec.scene.tf;
+  tf.resolveRange(lo, hi);
+  const View view(*spec.scene.camera, spec.wall.canvas_width, spec.wall.canvas_height, airflow().bounds);
+  PbvrOptions o;
+  o.level = spec.scene.level;
+  o.repetitions = spec.scene.repetitions;
+  o.seed = spec.scene.seed;
+  o.dt = *spec.scene.dt;
+  const Image expected = renderPbvr(parts, tf, view, *spec.scene.background, o).image;
+  CHECK(test::differingPixels(readPng(dir + "/velocity.png"), expected) == 0);
+  CHECK(test::differingPixels(readPng(dir + "/pressure.png"), oracle(spec)) == 0);
+}
