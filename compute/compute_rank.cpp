@@ -14,7 +14,8 @@ namespace {
 
 // Loads the share and summarises it for the master: bounds frame the camera, the field's range
 // resolves a relative transfer function.
-std::vector<Partition> loadShare(const ComputeRankSpec& spec, const std::string& field, DataSummary& summary) {
+std::vector<Partition> loadShare(const ComputeRankSpec& spec, const std::string& field,
+                                 DataSummary& summary) {
   std::vector<Partition> parts;
   Bounds bounds;
   summary.smin = INFINITY;

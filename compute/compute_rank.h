@@ -36,7 +36,7 @@ struct ComputeRankSpec {
   std::vector<WorkUnit> work;                // this rank's share of the dataset
   // Loads one unit with one field (the master may ask for another field between frames).
   std::function<Partition(const WorkUnit&, const std::string& field)> load;
-  std::string field;  // the field loaded first
+  std::string field;                              // the field loaded first
   int threads = 0;                                // worker threads (0: one per core)
   size_t buffer_budget_bytes = size_t(64) << 20;  // tile buffers held before they are sent
   double timeout_s = 1800;                        // longest wait for the next frame spec

@@ -10,6 +10,7 @@ add_library(tessera_display STATIC
   local_renderer.cpp
   master.cpp
   presenters/poster.cpp
+  presenters/preview.cpp
   stats_csv.cpp
   wall_job.cpp
 )

@@ -13,6 +13,7 @@
 #include "display/compositing/direct_send.h"
 #include "display/compositing/pixel_accumulator.h"
 #include "display/presenters/poster.h"
+#include "display/presenters/preview.h"
 #include "wallconfig/tile_layout.h"
 
 namespace tessera {
@@ -52,7 +53,8 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
 
     // A frame that accumulates adds to the previous frame's sums (the same view and level, refined).
     if (frame.accumulate && (accumulators.empty() || frame.level != level))
-      throw RuntimeError("display rank " + std::to_string(comm.rank()) + ": frame " + std::to_string(frame.frame_id) +
+      throw RuntimeError("display rank " + std::to_string(comm.rank()) + ": frame " +
+                         std::to_string(frame.frame_id) +
                          " accumulates at L = " + std::to_string(frame.level) + " onto " +
                          (accumulators.empty() ? "nothing" : "L = " + std::to_string(level)));
     if (!frame.accumulate) {
@@ -73,6 +75,11 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
     stats.seconds.resolve += secondsSince(t0);
     if (presenter)
       for (size_t i = 0; i < tiles.size(); ++i) presenter->upload(tiles[i].value, images[i]);
+    // The control window's preview goes before the tile-done (same tag: it arrives first).
+    if (frame.preview_scale > 0)
+      for (size_t i = 0; i < tiles.size(); ++i)
+        if (auto rows = tilePreview(layout, tiles[i].value, images[i], frame.preview_scale, frame.frame_id))
+          comm.send(0, kTagToMaster, rows->encode());
 
     TileDone done;
     done.frame_id = frame.frame_id;
@@ -90,7 +97,8 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
     }
     t0 = Clock::now();
     if (presenter) presenter->present();
-    stats.presented_at = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+    stats.presented_at =
+        std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
     if (!frame.tiles_dir.empty()) writeTilePngs(frame.tiles_dir, tiles, images);
     stats.seconds.present = secondsSince(t0);
     comm.flushSends();

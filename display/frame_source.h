@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "common/model/camera.h"
+#include "common/model/image.h"
 #include "common/model/transfer_function.h"
 #include "common/protocol/control_messages.h"
 #include "common/scene/scene.h"
@@ -16,9 +17,9 @@ namespace tessera {
 
 // One frame as its source wants it. What is not set comes from the scene request.
 struct FrameRequest {
-  Framing framing;               // the framing camera (unless `camera` or the scene's camera file)
-  std::optional<Camera> camera;  // an explicit camera (a trackball, a camera path)
-  std::optional<std::string> field;   // a field other than the loaded one: compute ranks reload first
+  Framing framing;                     // the framing camera (unless `camera` or the scene's camera file)
+  std::optional<Camera> camera;        // an explicit camera (a trackball, a camera path)
+  std::optional<std::string> field;    // a field other than the loaded one: compute ranks reload first
   std::optional<TransferFunction> tf;  // as loaded (the master resolves it over the field's range)
   std::optional<int> level;
   std::optional<int> repetitions;  // this frame's repetitions (0 only when accumulating)
@@ -41,6 +42,7 @@ struct FrameReport {
   double seconds = 0;             // from sending the frame spec to the last statistics
   double poster_seconds = 0;      // writing the poster
   std::vector<FrameStats> stats;  // every rank's, in rank order
+  std::optional<Image> preview;   // the whole canvas scaled, when the request asked for it
 };
 
 class FrameSource {

@@ -5,9 +5,11 @@
 
 #include "common/base/error.h"
 #include "common/base/timing.h"
+#include "common/model/subpixel_buffer.h"
 #include "common/protocol/frame_spec.h"
 #include "common/protocol/message_kind.h"
 #include "display/presenters/poster.h"
+#include "display/presenters/preview.h"
 #include "display/stats_csv.h"
 #include "wallconfig/tile_layout.h"
 
@@ -45,12 +47,20 @@ void sendDataRequest(Communicator& comm, const wall::RankLayout& ranks, const st
 // statistics (which may arrive before, between or after). Returns them in rank order, the master's own
 // included.
 std::vector<FrameStats> finishFrame(Communicator& comm, const wall::WallConfig& wall,
-                                    const wall::RankLayout& ranks, uint64_t frame_id, double timeout_s) {
+                                    const wall::RankLayout& ranks, uint64_t frame_id, double timeout_s,
+                                    Image* preview) {
   std::vector<FrameStats> stats;
   int done = 0;
   auto take = [&](const Message& m) {
     const MessageKind kind = peekMessageKind(m.payload);
-    if (kind == MessageKind::FrameStats) {
+    if (kind == MessageKind::PreviewRows && preview) {
+      const PosterRows rows = PosterRows::decode(m.payload, MessageKind::PreviewRows);
+      if (rows.frame_id != frame_id)
+        throw RuntimeError("the master received a preview of frame " + std::to_string(rows.frame_id) +
+                           " from rank " + std::to_string(m.source) + " during frame " +
+                           std::to_string(frame_id));
+      placePreview(*preview, rows);
+    } else if (kind == MessageKind::FrameStats) {
       stats.push_back(FrameStats::decode(m.payload));
       if (stats.back().frame_id != frame_id)
         throw RuntimeError("the master received the statistics of frame " +
@@ -137,7 +147,15 @@ WallJobReport runMaster(Communicator& comm, const MasterSpec& spec) {
     fr.repetitions = frame.repetitions;
     fr.dt = scene.dt;
     fr.background = scene.background;
-    fr.stats = finishFrame(comm, wall, ranks, id, spec.timeout_s);
+    if (frame.preview_scale > 0) {
+      fr.preview = Image(previewSide(wall.canvas_width, frame.preview_scale),
+                         previewSide(wall.canvas_height, frame.preview_scale));
+      const uint32_t bg = packRgb(scene.background);
+      for (size_t i = 0; i < fr.preview->rgb.size(); i += 3)
+        fr.preview->rgb[i] = uint8_t(bg >> 16), fr.preview->rgb[i + 1] = uint8_t(bg >> 8),
+        fr.preview->rgb[i + 2] = uint8_t(bg);
+    }
+    fr.stats = finishFrame(comm, wall, ranks, id, spec.timeout_s, fr.preview ? &*fr.preview : nullptr);
     fr.seconds = secondsSince(t0);
     const auto t_poster = Clock::now();
     assemblePoster(comm, wall, ranks, request->poster_path, scene.background, id, spec.poster_strip_rows,

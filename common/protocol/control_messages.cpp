@@ -142,7 +142,8 @@ FrameStats FrameStats::decode(std::span<const uint8_t> message) {
   m.presented_at = r.f64();
   r.expectEnd();
   if (m.rank < 0) invalid(MessageKind::FrameStats, "rank " + std::to_string(m.rank));
-  if (!(m.presented_at >= 0)) invalid(MessageKind::FrameStats, "presentation time " + std::to_string(m.presented_at));
+  if (!(m.presented_at >= 0))
+    invalid(MessageKind::FrameStats, "presentation time " + std::to_string(m.presented_at));
   return m;
 }
 
@@ -171,7 +172,8 @@ PosterRequest PosterRequest::decode(std::span<const uint8_t> message) {
 std::vector<uint8_t> PosterRows::encode() const {
   TESSERA_CHECK(x >= 0 && y0 >= 0 && width >= 1 && rows >= 1);
   TESSERA_CHECK_EQ(rgb.size(), size_t(width) * size_t(rows) * 3);
-  WireWriter w = start(MessageKind::PosterRows, kHeaderBytes + rgb.size());
+  WireWriter w =
+      start(preview ? MessageKind::PreviewRows : MessageKind::PosterRows, kHeaderBytes + rgb.size());
   w.u64(frame_id);
   w.u32(tile);
   w.i32(x);
@@ -182,9 +184,11 @@ std::vector<uint8_t> PosterRows::encode() const {
   return w.take();
 }
 
-PosterRows PosterRows::decode(std::span<const uint8_t> message) {
-  WireReader r = open(message, MessageKind::PosterRows);
+PosterRows PosterRows::decode(std::span<const uint8_t> message, MessageKind kind) {
+  TESSERA_CHECK(kind == MessageKind::PosterRows || kind == MessageKind::PreviewRows);
+  WireReader r = open(message, kind);
   PosterRows m;
+  m.preview = kind == MessageKind::PreviewRows;
   m.frame_id = r.u64();
   m.tile = r.u32();
   m.x = r.i32();
@@ -192,15 +196,14 @@ PosterRows PosterRows::decode(std::span<const uint8_t> message) {
   m.width = r.i32();
   m.rows = r.i32();
   if (m.x < 0 || m.y0 < 0 || m.width < 1 || m.rows < 1)
-    invalid(MessageKind::PosterRows, "rectangle at (" + std::to_string(m.x) + ", " + std::to_string(m.y0) +
-                                         ") of " + std::to_string(m.width) + " x " + std::to_string(m.rows) +
-                                         " pixels, expected x, y0 >= 0 and width, rows >= 1");
+    invalid(kind, "rectangle at (" + std::to_string(m.x) + ", " + std::to_string(m.y0) + ") of " +
+                      std::to_string(m.width) + " x " + std::to_string(m.rows) +
+                      " pixels, expected x, y0 >= 0 and width, rows >= 1");
   // Both factors are < 2^31, so the product fits in 64 bits.
   const uint64_t n = uint64_t(m.width) * uint64_t(m.rows) * 3;
   if (n != r.remaining())
-    invalid(MessageKind::PosterRows, std::to_string(m.width) + " x " + std::to_string(m.rows) +
-                                         " pixels need " + std::to_string(n) +
-                                         " bytes of RGB, the message has " + std::to_string(r.remaining()));
+    invalid(kind, std::to_string(m.width) + " x " + std::to_string(m.rows) + " pixels need " +
+                      std::to_string(n) + " bytes of RGB, the message has " + std::to_string(r.remaining()));
   const uint8_t* p = r.raw(size_t(n));
   m.rgb.assign(p, p + n);
   r.expectEnd();

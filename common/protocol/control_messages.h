@@ -114,8 +114,11 @@ struct PosterRequest {
 };
 
 // A display rank's answer to a PosterRequest for one tile: `rows` rows of `width` pixels starting at
-// canvas pixel (x, y0), as 8-bit RGB, row by row, top to bottom.
+// canvas pixel (x, y0), as 8-bit RGB, row by row, top to bottom. With `preview` set (kind
+// PreviewRows) the same layout carries a scaled copy of a tile, in preview pixels, sent before the
+// tile-done when the frame spec asks for a preview.
 struct PosterRows {
+  bool preview = false;
   uint64_t frame_id = 0;
   uint32_t tile = 0;
   int32_t x = 0;
@@ -126,7 +129,8 @@ struct PosterRows {
 
   static constexpr size_t kHeaderBytes = 1 + 8 + 4 + 4 * 4;
   std::vector<uint8_t> encode() const;
-  static PosterRows decode(std::span<const uint8_t> message);
+  // `kind` is what the receiver expects: PosterRows, or PreviewRows for a preview.
+  static PosterRows decode(std::span<const uint8_t> message, MessageKind kind = MessageKind::PosterRows);
   bool operator==(const PosterRows&) const = default;
 };
 
@@ -140,8 +144,8 @@ struct DataRequest {
   bool operator==(const DataRequest&) const = default;
 };
 
-// What a compute rank loaded (sent once, before the first frame, and after every DataRequest): the master needs the bounds to
-// frame the camera and the field's range to resolve a relative transfer function.
+// What a compute rank loaded (sent once, before the first frame, and after every DataRequest): the master
+// needs the bounds to frame the camera and the field's range to resolve a relative transfer function.
 struct DataSummary {
   int32_t rank = 0;
   uint64_t cells = 0;

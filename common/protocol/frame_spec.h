@@ -20,8 +20,8 @@ struct FrameSpec {
   uint64_t frame_id = 0;
   bool quit = false;  // the last message of a run: ranks leave their frame loop
   Camera camera;
-  TransferFunction tf;  // resolved (data units)
-  std::string field;    // the field the compute ranks must have loaded
+  TransferFunction tf;       // resolved (data units)
+  std::string field;         // the field the compute ranks must have loaded
   int level = 1;             // L
   int repetitions = 1;       // repetitions rendered in this frame: [first_repetition, + repetitions)
   int first_repetition = 0;  // the repetitions' indices (their random numbers) start here

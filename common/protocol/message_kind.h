@@ -25,6 +25,7 @@ enum class MessageKind : uint8_t {
   DataSummary = 8,      // compute -> master, kTagToMaster, once after loading
   FrameSpec = 9,        // master -> every other rank, kTagFrame, once per frame (and the quit)
   DataRequest = 10,     // master -> compute, kTagFrame: load the share again with another field
+  PreviewRows = 11,     // display -> master, kTagToMaster: a scaled copy of a tile (the control window)
 };
 
 inline constexpr int kTagTileData = 1, kTagToMaster = 2, kTagToDisplay = 3, kTagFrame = 4;
@@ -52,12 +53,14 @@ constexpr const char* messageKindName(MessageKind kind) {
       return "frame spec";
     case MessageKind::DataRequest:
       return "data-request";
+    case MessageKind::PreviewRows:
+      return "preview-rows";
   }
   return "unknown";
 }
 
 constexpr bool isMessageKind(uint8_t byte) {
-  return byte >= uint8_t(MessageKind::TileRuns) && byte <= uint8_t(MessageKind::DataRequest);
+  return byte >= uint8_t(MessageKind::TileRuns) && byte <= uint8_t(MessageKind::PreviewRows);
 }
 
 // The kind of a received message, for dispatching on a tag that carries several kinds. Throws
@@ -66,7 +69,7 @@ inline MessageKind peekMessageKind(std::span<const uint8_t> message) {
   if (message.empty()) throw RuntimeError("malformed message: empty, expected at least the kind byte");
   if (!isMessageKind(message[0]))
     throw RuntimeError("malformed message: unknown kind byte " + std::to_string(message[0]) +
-                       ", expected 1 to 10");
+                       ", expected 1 to 11");
   return MessageKind(message[0]);
 }
 

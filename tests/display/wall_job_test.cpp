@@ -411,3 +411,28 @@ TEST_CASE("a frame may switch the field: compute ranks reload and the TF follows
   CHECK(test::differingPixels(readPng(dir + "/velocity.png"), expected) == 0);
   CHECK(test::differingPixels(readPng(dir + "/pressure.png"), oracle(spec)) == 0);
 }
+
+TEST_CASE("the master's preview is the whole canvas box-filtered, every tile in place") {
+  WallJobSpec spec = makeSpec(grid(2, 2, 60, 40, 0, 2));
+  const Image full = oracle(spec);
+  FrameRequest r;
+  r.preview_scale = 0.5;
+  auto frames = std::make_shared<ListFrames>(std::vector<FrameRequest>{r});
+  spec.frames = frames;
+  runInProcess(spec, 5);
+  REQUIRE(frames->reports.size() == 1);
+  REQUIRE(frames->reports[0].preview);
+  const Image& preview = *frames->reports[0].preview;
+  REQUIRE(preview.width == 60);
+  REQUIRE(preview.height == 40);
+  // Tiles of even size at scale 1/2: every preview pixel is the rounded mean of a 2 x 2 block.
+  Image expected(60, 40);
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 60; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const int sum = full.pixel(2 * x, 2 * y)[c] + full.pixel(2 * x + 1, 2 * y)[c] +
+                        full.pixel(2 * x, 2 * y + 1)[c] + full.pixel(2 * x + 1, 2 * y + 1)[c];
+        expected.pixel(x, y)[c] = uint8_t((sum + 2) / 4);
+      }
+  CHECK(test::differingPixels(preview, expected) == 0);
+}

@@ -99,9 +99,25 @@ TEST_CASE("Every control message round-trips and rejects truncated, padded and r
   SECTION("poster rows") {
     checkWireContract(sampleRows(), MessageKind::PosterRows);
   }
+  SECTION("preview rows") {
+    PosterRows p = sampleRows();
+    p.preview = true;
+    const auto bytes = p.encode();
+    CHECK(peekMessageKind(bytes) == MessageKind::PreviewRows);
+    CHECK(PosterRows::decode(bytes, MessageKind::PreviewRows) == p);
+    for (size_t n = 0; n < bytes.size(); ++n)
+      CHECK_THROWS_WITH(
+          PosterRows::decode(std::span<const uint8_t>(bytes.data(), n), MessageKind::PreviewRows),
+          Catch::Contains("malformed preview-rows message"));
+    // A preview is not a poster strip, and the other way round.
+    CHECK_THROWS_WITH(PosterRows::decode(bytes), Catch::Contains("kind byte is 11 (preview-rows)"));
+    CHECK_THROWS_WITH(PosterRows::decode(sampleRows().encode(), MessageKind::PreviewRows),
+                      Catch::Contains("kind byte is 6 (poster-rows)"));
+  }
   SECTION("data request") {
     checkWireContract(DataRequest{"velocity"}, MessageKind::DataRequest);
-    CHECK_THROWS_WITH(DataRequest::decode(std::vector<uint8_t>{10, 0, 0, 0, 0}), Catch::Contains("empty field"));
+    CHECK_THROWS_WITH(DataRequest::decode(std::vector<uint8_t>{10, 0, 0, 0, 0}),
+                      Catch::Contains("empty field"));
   }
 }
 
@@ -169,10 +185,10 @@ TEST_CASE("The poster end marker is an empty strip and round-trips") {
 TEST_CASE("The kind of a message is read from its first byte") {
   CHECK(peekMessageKind(sampleRows().encode()) == MessageKind::PosterRows);
   CHECK(peekMessageKind(encodeFrameSpec(FrameSpec{})) == MessageKind::FrameSpec);
-  const std::vector<uint8_t> empty, zero{0}, ten{11};
+  const std::vector<uint8_t> empty, zero{0}, ten{12};
   CHECK_THROWS_WITH(peekMessageKind(empty), Catch::Contains("empty"));
   CHECK_THROWS_WITH(peekMessageKind(zero), Catch::Contains("unknown kind byte 0"));
-  CHECK_THROWS_WITH(peekMessageKind(ten), Catch::Contains("unknown kind byte 11"));
+  CHECK_THROWS_WITH(peekMessageKind(ten), Catch::Contains("unknown kind byte 12"));
 }
 
 TEST_CASE("A data summary round-trips and rejects a wrong size") {

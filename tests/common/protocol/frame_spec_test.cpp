@@ -169,7 +169,8 @@ TEST_CASE("A frame spec with impossible values is rejected") {
     const size_t at = bytes.size() - (1 + 8 + 8 + 24 + 4 + 8);  // the accumulate flag
     REQUIRE(bytes[at] == 1);
     bytes[at] = 0;
-    CHECK_THROWS_WITH(decodeFrameSpec(bytes), Catch::Contains("repetition count") && Catch::Contains("at least 1"));
+    CHECK_THROWS_WITH(decodeFrameSpec(bytes),
+                      Catch::Contains("repetition count") && Catch::Contains("at least 1"));
   }
   SECTION("a preview scale outside [0, 1]") {
     auto bytes = encodeFrameSpec(FrameSpec{});
