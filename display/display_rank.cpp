@@ -30,6 +30,23 @@ void writeTilePngs(const std::string& dir, std::span<const wall::TileId> tiles,
   }
 }
 
+// The next frame spec. With windows, their events are handled meanwhile (so they stay responsive
+// between frames) and the keys pressed go to the master.
+FrameSpec nextFrame(Communicator& comm, TilePresenter* presenter, double wait_s) {
+  if (!presenter) return receiveFrameSpec(comm, wait_s);
+  const auto t0 = Clock::now();
+  Message m;
+  while (!comm.receive(kTagFrame, m, 0.02)) {
+    for (const UiKey key : presenter->pollKeys()) comm.send(0, kTagKeys, KeyPress{key}.encode());
+    if (secondsSince(t0) > wait_s)
+      throw RuntimeError(
+          "rank " + std::to_string(comm.rank()) + " waited " + std::to_string(int(wait_s)) +
+          " s for the next frame spec from the master; a rank has stopped or is far too slow (see "
+          "--timeout)");
+  }
+  return decodeFrameSpec(m.payload);
+}
+
 }  // namespace
 
 void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
@@ -43,7 +60,7 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
   std::vector<PixelAccumulator> accumulators;  // kept from frame to frame for progressive refinement
   int level = 0;
   for (;;) {
-    const FrameSpec frame = receiveFrameSpec(comm, spec.timeout_s);
+    const FrameSpec frame = nextFrame(comm, presenter.get(), spec.frame_wait_s);
     if (frame.quit) break;
     FrameStats stats;
     stats.frame_id = frame.frame_id;

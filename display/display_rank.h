@@ -20,8 +20,9 @@ struct DisplayRankSpec {
   int display_index = 0;
   // How to show the tiles (null: no windows). Called once, on this rank's thread.
   std::function<std::unique_ptr<TilePresenter>(int display_index)> make_presenter;
-  double hold_s = 0;  // keep the windows up this long after the last frame
-  double timeout_s = 1800;
+  double hold_s = 0;           // keep the windows up this long after the last frame
+  double timeout_s = 1800;     // longest wait for any message within a frame
+  double frame_wait_s = 1800;  // longest wait for the next frame (infinite for the live service)
 };
 
 void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec);

@@ -72,6 +72,7 @@ OrbitFrames::OrbitFrames(const Framing& base, int frames, double degrees, std::s
 
 std::optional<FrameRequest> OrbitFrames::next(uint64_t frame_id) {
   if (frame_id >= uint64_t(frames_)) return std::nullopt;
+  next_ = frame_id + 1;
   FrameRequest r;
   r.framing = base_;
   r.framing.azimuth_deg = orbitAzimuth(base_.azimuth_deg, int(frame_id), frames_, degrees_);

@@ -48,11 +48,15 @@ struct FrameReport {
 class FrameSource {
  public:
   virtual ~FrameSource() = default;
-  // The request for frame `frame_id` (0, 1, ...), or nullopt when the run is over. A live source may
-  // block here until there is something to render.
+  // True once the run is over (the master then sends the quit).
+  virtual bool done() const = 0;
+  // The request for frame `frame_id` (0, 1, ...), or nullopt when there is nothing to render yet: a
+  // live source waits a little for commands here and returns, and the master asks again.
   virtual std::optional<FrameRequest> next(uint64_t frame_id) = 0;
   // Called after every frame (its poster written).
   virtual void finished(const FrameReport&) {}
+  // Keys pressed in tile windows (the master collects them between frames).
+  virtual void keys(const std::vector<UiKey>&) {}
 };
 
 // N frames; frame k's azimuth is the base framing's plus k * degrees / N (elevation and zoom
@@ -61,9 +65,11 @@ class OrbitFrames final : public FrameSource {
  public:
   OrbitFrames(const Framing& base, int frames, double degrees, std::string poster_pattern,
               std::string tiles_pattern);
+  bool done() const override { return next_ >= uint64_t(frames_); }
   std::optional<FrameRequest> next(uint64_t frame_id) override;
 
  private:
+  uint64_t next_ = 0;
   Framing base_;
   int frames_;
   double degrees_;

@@ -104,10 +104,13 @@ WallJobReport runMaster(Communicator& comm, const MasterSpec& spec) {
   const glm::dvec3 wall_background(wall.background[0], wall.background[1], wall.background[2]);
 
   SceneRequest scene_request = *spec.scene;  // what frames change of it (field, TF, L, R) sticks
-  uint64_t id = 0;
-  for (;; ++id) {
+  uint64_t id = 0;                           // the next frame's number
+  while (!spec.frames->done()) {
+    std::vector<UiKey> keys;
+    for (Message m; comm.receive(kTagKeys, m, 0.0);) keys.push_back(KeyPress::decode(m.payload).key);
+    if (!keys.empty()) spec.frames->keys(keys);
     const std::optional<FrameRequest> request = spec.frames->next(id);
-    if (!request) break;
+    if (!request) continue;  // nothing to render yet
     const auto t0 = Clock::now();
     const uint64_t sent_before = comm.bytesSent(), received_before = comm.bytesReceived();
     if (request->field && *request->field != scene_request.read.field) {
@@ -178,7 +181,8 @@ WallJobReport runMaster(Communicator& comm, const MasterSpec& spec) {
       if (s.role == RankRole::Compute) fr.particles += s.particles;
     if (csv) csv->write(fr.stats);
     spec.frames->finished(fr);
-    report.frames.push_back(std::move(fr));
+    if (spec.keep_reports) report.frames.push_back(std::move(fr));
+    ++id;
   }
   FrameSpec quit;
   quit.frame_id = id;

@@ -27,6 +27,7 @@ struct MasterSpec {
   std::string stats_path;     // empty: no CSV
   int poster_strip_rows = 0;  // 0: as many rows as fit in 64 MB
   double timeout_s = 1800;
+  bool keep_reports = true;  // false for a service that runs for hours: reports go only to the source
 };
 
 // What the master knows at the end (for the command line and tests).

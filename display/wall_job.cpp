@@ -1,5 +1,7 @@
 #include "display/wall_job.h"
 
+#include <cmath>
+
 #include "common/base/error.h"
 #include "compute/compute_rank.h"
 #include "compute/work/work_assignment.h"
@@ -34,6 +36,7 @@ WallJobReport runWallRank(Communicator& comm, const WallJobSpec& spec) {
     m.stats_path = spec.stats_path;
     m.poster_strip_rows = spec.poster_strip_rows;
     m.timeout_s = spec.timeout_s;
+    m.keep_reports = !spec.live;
     return runMaster(comm, m);
   }
   if (roles.display()) {
@@ -44,6 +47,7 @@ WallJobReport runWallRank(Communicator& comm, const WallJobSpec& spec) {
     d.make_presenter = spec.make_presenter;
     d.hold_s = spec.hold_s;
     d.timeout_s = spec.timeout_s;
+    d.frame_wait_s = spec.live ? INFINITY : spec.timeout_s;
     runDisplayRank(comm, d);
     return {};
   }
@@ -57,7 +61,7 @@ WallJobReport runWallRank(Communicator& comm, const WallJobSpec& spec) {
   c.field = spec.scene.read.field;
   c.threads = spec.threads;
   c.buffer_budget_bytes = spec.compute_buffer_bytes;
-  c.timeout_s = spec.timeout_s;
+  c.timeout_s = spec.live ? INFINITY : spec.timeout_s;
   DirectSendOutput output(comm, spec.wall, ranks);
   runComputeRank(comm, c, output);
   return {};

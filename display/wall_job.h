@@ -30,7 +30,8 @@ struct WallJobSpec {
   // rank loads cells [first_cell, first_cell + cell_count) of one with a field (readPartition with a
   // cell range in production, extractCells of an in-memory mesh in tests).
   std::vector<uint64_t> partition_cells;
-  std::function<Partition(uint32_t partition, uint64_t first_cell, uint64_t cell_count, const std::string& field)>
+  std::function<Partition(uint32_t partition, uint64_t first_cell, uint64_t cell_count,
+                          const std::string& field)>
       load_partition;
   // Explicit mapping table (per compute rank, its whole partitions); empty: balanced by cell count,
   // splitting partitions into cell ranges when there are fewer than compute ranks.
@@ -46,6 +47,7 @@ struct WallJobSpec {
   std::function<std::unique_ptr<TilePresenter>(int display_index)> make_presenter;
   double hold_s = 0;  // display ranks keep their windows up this long after the last frame
 
+  bool live = false;                        // a service: ranks wait for the next frame without a time limit
   int threads = 0;                          // worker threads per compute rank (0: one per core)
   double timeout_s = 300;                   // longest wait for any message before the job gives up
   size_t compute_buffer_bytes = 64u << 20;  // a compute rank sends its tile buffers beyond this

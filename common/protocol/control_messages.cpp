@@ -261,4 +261,21 @@ DataRequest DataRequest::decode(std::span<const uint8_t> message) {
   return m;
 }
 
+std::vector<uint8_t> KeyPress::encode() const {
+  TESSERA_CHECK(uint8_t(key) < kUiKeyCount);
+  WireWriter w = start(MessageKind::KeyPress, kBytes);
+  w.u8(uint8_t(key));
+  return w.take();
+}
+
+KeyPress KeyPress::decode(std::span<const uint8_t> message) {
+  WireReader r = open(message, MessageKind::KeyPress);
+  const uint8_t key = r.u8();
+  r.expectEnd();
+  if (key >= kUiKeyCount)
+    invalid(MessageKind::KeyPress,
+            "key " + std::to_string(key) + ", expected 0 to " + std::to_string(kUiKeyCount - 1));
+  return KeyPress{UiKey(key)};
+}
+
 }  // namespace tessera

@@ -134,6 +134,30 @@ struct PosterRows {
   bool operator==(const PosterRows&) const = default;
 };
 
+// The keys of the live service (docs/CONTROL.md), the same in the control window and in tile windows.
+enum class UiKey : uint8_t {
+  Quit = 0,         // Escape, q, or closing a window
+  NextField = 1,    // f
+  NextTf = 2,       // t
+  LevelUp = 3,      // up arrow
+  LevelDown = 4,    // down arrow
+  RepeatUp = 5,     // right arrow (R doubles)
+  RepeatDown = 6,   // left arrow (R halves)
+  ResetCamera = 7,  // r
+  SavePoster = 8,   // p
+};
+inline constexpr uint8_t kUiKeyCount = 9;
+
+// Sent by a display rank to the master when a key is pressed in one of its tile windows.
+struct KeyPress {
+  UiKey key = UiKey::Quit;
+
+  static constexpr size_t kBytes = 1 + 1;
+  std::vector<uint8_t> encode() const;
+  static KeyPress decode(std::span<const uint8_t> message);
+  bool operator==(const KeyPress&) const = default;
+};
+
 // Sent by the master to every compute rank between frames: load your share again with this field
 // (the live service switches fields); each answers with a new DataSummary.
 struct DataRequest {

@@ -26,9 +26,11 @@ enum class MessageKind : uint8_t {
   FrameSpec = 9,        // master -> every other rank, kTagFrame, once per frame (and the quit)
   DataRequest = 10,     // master -> compute, kTagFrame: load the share again with another field
   PreviewRows = 11,     // display -> master, kTagToMaster: a scaled copy of a tile (the control window)
+  KeyPress = 12,        // display -> master, kTagKeys: a key pressed in a tile window
 };
 
-inline constexpr int kTagTileData = 1, kTagToMaster = 2, kTagToDisplay = 3, kTagFrame = 4;
+// kTagKeys has its own tag because key presses come at any time, also between frames.
+inline constexpr int kTagTileData = 1, kTagToMaster = 2, kTagToDisplay = 3, kTagFrame = 4, kTagKeys = 5;
 
 // Human-readable name used in error messages ("tile runs", "end-of-repetition", ...).
 constexpr const char* messageKindName(MessageKind kind) {
@@ -55,12 +57,14 @@ constexpr const char* messageKindName(MessageKind kind) {
       return "data-request";
     case MessageKind::PreviewRows:
       return "preview-rows";
+    case MessageKind::KeyPress:
+      return "key-press";
   }
   return "unknown";
 }
 
 constexpr bool isMessageKind(uint8_t byte) {
-  return byte >= uint8_t(MessageKind::TileRuns) && byte <= uint8_t(MessageKind::PreviewRows);
+  return byte >= uint8_t(MessageKind::TileRuns) && byte <= uint8_t(MessageKind::KeyPress);
 }
 
 // The kind of a received message, for dispatching on a tag that carries several kinds. Throws
@@ -69,7 +73,7 @@ inline MessageKind peekMessageKind(std::span<const uint8_t> message) {
   if (message.empty()) throw RuntimeError("malformed message: empty, expected at least the kind byte");
   if (!isMessageKind(message[0]))
     throw RuntimeError("malformed message: unknown kind byte " + std::to_string(message[0]) +
-                       ", expected 1 to 11");
+                       ", expected 1 to 12");
   return MessageKind(message[0]);
 }
 

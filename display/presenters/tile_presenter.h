@@ -2,7 +2,10 @@
 // are separate so that every tile of the wall swaps at the same instant, after the master's barrier.
 #pragma once
 
+#include <vector>
+
 #include "common/model/image.h"
+#include "common/protocol/control_messages.h"
 
 namespace tessera {
 
@@ -15,6 +18,9 @@ class TilePresenter {
   virtual void present() = 0;
   // After the last frame: keeps showing it for `seconds` (or until the user closes it).
   virtual void hold(double seconds) = 0;
+  // Handles the windows' pending events (so they stay responsive between frames); returns the keys
+  // pressed since the last call (closing a window is UiKey::Quit).
+  virtual std::vector<UiKey> pollKeys() { return {}; }
 };
 
 }  // namespace tessera

@@ -334,15 +334,17 @@ namespace {
 class ListFrames final : public FrameSource {
  public:
   explicit ListFrames(std::vector<FrameRequest> frames) : frames_(std::move(frames)) {}
+  bool done() const override { return next_ >= frames_.size(); }
   std::optional<FrameRequest> next(uint64_t id) override {
-    if (id >= frames_.size()) return std::nullopt;
-    return frames_[id];
+    CHECK(id == next_);  // frames are numbered in order
+    return frames_[next_++];
   }
   void finished(const FrameReport& r) override { reports.push_back(r); }
   std::vector<FrameReport> reports;
 
  private:
   std::vector<FrameRequest> frames_;
+  size_t next_ = 0;
 };
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include "display/presenters/window/tile_window.h"
 
 #include <cstdlib>
+#include <optional>
 
 #include <SDL.h>
 
@@ -170,25 +171,44 @@ void TileWindow::present() {
   drawn_since_present_ = false;
 }
 
-bool pumpWindowEvents() {
-  bool keep_running = true;
+std::optional<UiKey> uiKeyOf(int sdl_keycode) {
+  switch (sdl_keycode) {
+    case SDLK_ESCAPE:
+    case SDLK_q:
+      return UiKey::Quit;
+    case SDLK_f:
+      return UiKey::NextField;
+    case SDLK_t:
+      return UiKey::NextTf;
+    case SDLK_UP:
+      return UiKey::LevelUp;
+    case SDLK_DOWN:
+      return UiKey::LevelDown;
+    case SDLK_RIGHT:
+      return UiKey::RepeatUp;
+    case SDLK_LEFT:
+      return UiKey::RepeatDown;
+    case SDLK_r:
+      return UiKey::ResetCamera;
+    case SDLK_p:
+      return UiKey::SavePoster;
+    default:
+      return std::nullopt;
+  }
+}
+
+std::vector<UiKey> pollWindowKeys() {
+  std::vector<UiKey> keys;
   SDL_Event event;
   while (SDL_PollEvent(&event)) {
-    switch (event.type) {
-      case SDL_QUIT:
-        keep_running = false;
-        break;
-      case SDL_WINDOWEVENT:
-        if (event.window.event == SDL_WINDOWEVENT_CLOSE) keep_running = false;
-        break;
-      case SDL_KEYDOWN:
-        if (event.key.keysym.sym == SDLK_ESCAPE || event.key.keysym.sym == SDLK_q) keep_running = false;
-        break;
-      default:
-        break;
+    if (event.type == SDL_QUIT ||
+        (event.type == SDL_WINDOWEVENT && event.window.event == SDL_WINDOWEVENT_CLOSE)) {
+      keys.push_back(UiKey::Quit);
+    } else if (event.type == SDL_KEYDOWN && !event.key.repeat) {
+      if (const auto key = uiKeyOf(event.key.keysym.sym)) keys.push_back(*key);
     }
   }
-  return keep_running;
+  return keys;
 }
 
 }  // namespace tessera

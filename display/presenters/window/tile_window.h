@@ -7,7 +7,10 @@
 #include <memory>
 #include <string>
 
+#include <vector>
+
 #include "common/model/image.h"
+#include "common/protocol/control_messages.h"
 #include "wallconfig/window_layout.h"
 
 struct SDL_Window;
@@ -69,8 +72,8 @@ class TileWindow {
   bool drawn_since_present_ = false;
 };
 
-// Polls and handles all pending SDL events. Returns false when the user asked to stop: a window was
-// closed, or Escape or q was pressed in one.
-bool pumpWindowEvents();
+// Polls and handles all pending SDL events; returns the live service's keys pressed in any window
+// (closing a window, Escape and q are UiKey::Quit; docs/CONTROL.md lists the keys).
+std::vector<UiKey> pollWindowKeys();
 
 }  // namespace tessera

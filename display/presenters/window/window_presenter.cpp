@@ -31,13 +31,22 @@ void WindowPresenter::upload(int tile, const Image& image) {
 
 void WindowPresenter::present() {
   for (TileWindow& w : windows_) w.present();
-  pumpWindowEvents();
+  // Keys pressed during a frame are kept for the next pollKeys().
+  for (UiKey k : pollWindowKeys()) keys_.push_back(k);
+}
+
+std::vector<UiKey> WindowPresenter::pollKeys() {
+  std::vector<UiKey> keys = std::move(keys_);
+  keys_.clear();
+  for (UiKey k : pollWindowKeys()) keys.push_back(k);
+  return keys;
 }
 
 void WindowPresenter::hold(double seconds) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
   while (std::chrono::steady_clock::now() < end) {
-    if (!pumpWindowEvents()) return;
+    for (UiKey k : pollKeys())
+      if (k == UiKey::Quit) return;
     for (TileWindow& w : windows_) w.present();
     std::this_thread::sleep_for(std::chrono::milliseconds(30));
   }

@@ -18,10 +18,12 @@ class WindowPresenter : public TilePresenter {
   void present() override;
   // Keeps the windows on screen for `seconds` (handling events), or until one is closed / Escape.
   void hold(double seconds) override;
+  std::vector<UiKey> pollKeys() override;
 
  private:
   VideoSession video_;
   std::vector<TileWindow> windows_;
+  std::vector<UiKey> keys_;
 };
 
 // Whether windows can be opened here: an X display or an SDL video driver is configured.

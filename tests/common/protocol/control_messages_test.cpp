@@ -114,6 +114,10 @@ TEST_CASE("Every control message round-trips and rejects truncated, padded and r
     CHECK_THROWS_WITH(PosterRows::decode(sampleRows().encode(), MessageKind::PreviewRows),
                       Catch::Contains("kind byte is 6 (poster-rows)"));
   }
+  SECTION("key press") {
+    for (uint8_t k = 0; k < kUiKeyCount; ++k) checkWireContract(KeyPress{UiKey(k)}, MessageKind::KeyPress);
+    CHECK_THROWS_WITH(KeyPress::decode(std::vector<uint8_t>{12, kUiKeyCount}), Catch::Contains("key 9"));
+  }
   SECTION("data request") {
     checkWireContract(DataRequest{"velocity"}, MessageKind::DataRequest);
     CHECK_THROWS_WITH(DataRequest::decode(std::vector<uint8_t>{10, 0, 0, 0, 0}),
@@ -185,10 +189,10 @@ TEST_CASE("The poster end marker is an empty strip and round-trips") {
 TEST_CASE("The kind of a message is read from its first byte") {
   CHECK(peekMessageKind(sampleRows().encode()) == MessageKind::PosterRows);
   CHECK(peekMessageKind(encodeFrameSpec(FrameSpec{})) == MessageKind::FrameSpec);
-  const std::vector<uint8_t> empty, zero{0}, ten{12};
+  const std::vector<uint8_t> empty, zero{0}, ten{13};
   CHECK_THROWS_WITH(peekMessageKind(empty), Catch::Contains("empty"));
   CHECK_THROWS_WITH(peekMessageKind(zero), Catch::Contains("unknown kind byte 0"));
-  CHECK_THROWS_WITH(peekMessageKind(ten), Catch::Contains("unknown kind byte 12"));
+  CHECK_THROWS_WITH(peekMessageKind(ten), Catch::Contains("unknown kind byte 13"));
 }
 
 TEST_CASE("A data summary round-trips and rejects a wrong size") {

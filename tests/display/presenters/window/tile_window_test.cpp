@@ -23,6 +23,7 @@
 using Catch::Matchers::Contains;
 using tessera::Image;
 using tessera::TileWindow;
+using tessera::UiKey;
 using tessera::VideoSession;
 using tessera::test::XScreen;
 using tessera::wall::WindowMode;
@@ -118,7 +119,7 @@ std::optional<size_t> presentAndCompare(XScreen& screen, const std::vector<Expec
   std::vector<bool> matched(windows.size(), false);
   for (int attempt = 0; attempt < 100; ++attempt) {
     for (const auto& w : windows) w.window->present();
-    tessera::pumpWindowEvents();
+    tessera::pollWindowKeys();
     bool all_match = true;
     for (size_t i = 0; i < windows.size(); ++i) {
       const Expectation& w = windows[i];
@@ -263,30 +264,36 @@ TEST_CASE("A placement with window mode none or without a video session opens no
   }
 }
 
-TEST_CASE("A closed window, Escape or q ends the event loop; other events do not", "[window][events]") {
+TEST_CASE("Keys pressed in a window become the live service's keys; closing a window is quit",
+          "[window][events]") {
   VideoSession video;
   TileWindow window(windowed(0, 0, 0, 16, 16), "events");
-  tessera::pumpWindowEvents();  // drop whatever the window's creation queued (focus, exposure)
-  CHECK(tessera::pumpWindowEvents());
+  tessera::pollWindowKeys();  // drop whatever the window's creation queued (focus, exposure)
+  CHECK(tessera::pollWindowKeys().empty());
 
   SDL_Event event{};
   event.type = SDL_KEYDOWN;
   event.key.windowID = window.sdlWindowId();
-  event.key.keysym.sym = SDLK_a;
-  REQUIRE(SDL_PushEvent(&event) == 1);
-  CHECK(tessera::pumpWindowEvents());
-  for (SDL_Keycode key : {SDLK_ESCAPE, SDLK_q}) {
-    event.key.keysym.sym = key;
+  const std::vector<std::pair<SDL_Keycode, UiKey>> keys = {
+      {SDLK_ESCAPE, UiKey::Quit},    {SDLK_q, UiKey::Quit},          {SDLK_f, UiKey::NextField},
+      {SDLK_t, UiKey::NextTf},       {SDLK_UP, UiKey::LevelUp},      {SDLK_DOWN, UiKey::LevelDown},
+      {SDLK_RIGHT, UiKey::RepeatUp}, {SDLK_LEFT, UiKey::RepeatDown}, {SDLK_r, UiKey::ResetCamera},
+      {SDLK_p, UiKey::SavePoster}};
+  for (const auto& [sym, key] : keys) {
+    event.key.keysym.sym = sym;
     REQUIRE(SDL_PushEvent(&event) == 1);
-    CHECK_FALSE(tessera::pumpWindowEvents());
+    CHECK(tessera::pollWindowKeys() == std::vector<UiKey>{key});
   }
+  event.key.keysym.sym = SDLK_a;  // not a key of the service
+  REQUIRE(SDL_PushEvent(&event) == 1);
+  CHECK(tessera::pollWindowKeys().empty());
   SDL_Event close{};
   close.type = SDL_WINDOWEVENT;
   close.window.event = SDL_WINDOWEVENT_CLOSE;
   close.window.windowID = window.sdlWindowId();
   REQUIRE(SDL_PushEvent(&close) == 1);
-  CHECK_FALSE(tessera::pumpWindowEvents());
-  CHECK(tessera::pumpWindowEvents());
+  CHECK(tessera::pollWindowKeys() == std::vector<UiKey>{UiKey::Quit});
+  CHECK(tessera::pollWindowKeys().empty());
 }
 
 TEST_CASE("Without a usable video driver the session fails with SDL's reason", "[window]") {
