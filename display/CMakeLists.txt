@@ -1,6 +1,7 @@
 # display: compositing, resolving and presenting, the master's frame loop, and the command line.
 #   compositing/        sub-pixels from compute ranks to pixels (the direct-send strategy, the accumulator)
 #   presenters/         where tiles are shown; presenters/window/ is tessera_window, the only SDL target
+#   control/            the command channel (tessera_control: the line protocol over TCP; no SDL, no MPI)
 #   app/                the tessera executable (its own CMakeLists)
 add_library(tessera_display STATIC
   compositing/direct_send.cpp
@@ -15,6 +16,12 @@ add_library(tessera_display STATIC
 )
 target_link_libraries(tessera_display PUBLIC tessera_compute tessera_wallconfig tessera_common
                       PRIVATE tessera_warnings)
+
+add_library(tessera_control STATIC
+  control/command.cpp
+  control/command_server.cpp
+)
+target_link_libraries(tessera_control PUBLIC tessera_common Threads::Threads PRIVATE tessera_warnings)
 
 # Debian's SDL2 CMake config provides the SDL2::SDL2 target.
 add_library(tessera_window STATIC
