@@ -131,3 +131,5 @@ add_test(NAME scene_parity COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/scene_pa
                                    ${CMAKE_BINARY_DIR}/test-output/scene_parity)
 set_tests_properties(scene_parity PROPERTIES TIMEOUT 300 LABELS mpi RUN_SERIAL TRUE)
 tessera_test(work_assignment_test compute/work/work_assignment_test.cpp LIBS tessera_display)
+tessera_test(command_test display/control/command_test.cpp LIBS tessera_control)
+tessera_test(command_server_test display/control/command_server_test.cpp LIBS tessera_control TIMEOUT 60)

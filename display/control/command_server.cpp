@@ -14,6 +14,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <set>
 
@@ -40,6 +41,12 @@ constexpr size_t kReadChunk = 16384;
 
 std::string errnoText(int err) {
   return std::strerror(err);
+}
+
+std::string seconds(double s) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", s);
+  return text;
 }
 
 void setNonBlockingCloexec(int fd) {
@@ -520,8 +527,8 @@ void CommandServer::serve() {
       Client& c = it->second;
       if (token_ && !c.authenticated && !c.closing &&
           secondsUntil(after(c.connected, limits_.auth_timeout_s), now) <= 0)
-        closeAfterReply(c, "error no token within " + std::to_string(int(limits_.auth_timeout_s)) +
-                               " s; closing the connection");
+        closeAfterReply(
+            c, "error no token within " + seconds(limits_.auth_timeout_s) + " s; closing the connection");
       parseInbox(c);
       flush(c);
       if (c.unsent() > limits_.max_output_bytes) c.dead = true;  // it does not read its replies
