@@ -17,6 +17,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 find_package(MPI REQUIRED COMPONENTS CXX)
 find_package(SDL2 REQUIRED)
+find_package(SDL2_ttf REQUIRED)
 find_package(glm REQUIRED)
 find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <vector>
@@ -71,6 +72,9 @@ class TileWindow {
   int texture_width_ = 0, texture_height_ = 0;
   bool drawn_since_present_ = false;
 };
+
+// The live service's key for an SDL keycode, if it is one (docs/CONTROL.md lists them).
+std::optional<UiKey> uiKeyOf(int sdl_keycode);
 
 // Polls and handles all pending SDL events; returns the live service's keys pressed in any window
 // (closing a window, Escape and q are UiKey::Quit; docs/CONTROL.md lists the keys).
