@@ -24,6 +24,7 @@ add_library(tessera_common STATIC
   io/vtu_writer.cpp
   io/xml_tokenizer.cpp
   model/camera.cpp
+  model/camera_path.cpp
   model/color_space.cpp
   model/image.cpp
   model/mesh.cpp

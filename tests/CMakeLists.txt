@@ -29,6 +29,7 @@ tessera_test(cell_range_test common/io/cell_range_test.cpp LIBS tessera_common Z
 tessera_test(transfer_function_test common/model/transfer_function_test.cpp LIBS tessera_common)
 tessera_test(image_test common/model/image_test.cpp LIBS tessera_common PNG::PNG)
 tessera_test(camera_test common/model/camera_test.cpp LIBS tessera_common)
+tessera_test(camera_path_test common/model/camera_path_test.cpp LIBS tessera_common)
 tessera_test(subpixel_buffer_test common/model/subpixel_buffer_test.cpp LIBS tessera_common)
 tessera_test(scene_test common/scene/scene_test.cpp LIBS tessera_common)
 tessera_test(png_strip_writer_test common/io/png_strip_writer_test.cpp LIBS tessera_common TIMEOUT 180)
