@@ -80,6 +80,13 @@ glm::dquat rotationBetween(const glm::dvec3& a, const glm::dvec3& b, const glm::
   return glm::normalize(glm::dquat(1 + d, glm::cross(a, b)));
 }
 
+// Unit vector a turned towards unit vector b by the fraction s of the shorter arc between them;
+// opposite vectors turn about `axis`.
+glm::dvec3 turnTowards(const glm::dvec3& a, const glm::dvec3& b, double s, const glm::dvec3& axis) {
+  if (glm::dot(a, b) < -1 + 1e-12) return glm::angleAxis(s * kPi, axis) * a;
+  return glm::slerp(glm::dquat(1, 0, 0, 0), rotationBetween(a, b, axis), s) * a;
+}
+
 // --- the spline -------------------------------------------------------------------------------------
 
 // Cubic Hermite on [0, 1] with end values p0, p1 and end derivatives m0, m1 (per unit of s).
@@ -459,6 +466,7 @@ CameraPath::CameraPath(std::vector<CameraKeyframe> keyframes, const CameraPathOp
     // take the shorter arc (glm::slerp checks too; this makes the choice visible here).
     if (i > 0 && glm::dot(nodes_[i - 1].orientation, node.orientation) < 0)
       node.orientation = -node.orientation;
+    node.up = glm::normalize(c.up);
     node.distance = glm::length(c.center - c.eye);
     node.zoom = zoomOf(c);
     // The step functions: each value as the last keyframe at or before this one set it.
@@ -642,10 +650,24 @@ Camera CameraPath::cameraAt(double t) const {
   const double distance = glm::length(view);
   const bool aimable = distance > 1e-9 * fallback;
   if (options_.orientation == PathOrientation::LookAt && aimable) {
-    // Turn the slerped frame by the smallest rotation that points it at the centre: the view
-    // direction follows the splines (C1), the roll about it comes from the slerp.
+    // Look at the centre (the view direction follows the splines, C1) with an up hint that turns from
+    // one keyframe's up to the next's by slerp along the shortest arc. A lookAt with a hint adds no
+    // roll the keyframes do not have: with the same up everywhere the horizon stays level, which a
+    // slerp of whole frames that also turn and pitch does not keep (it rolls by a degree or so). Where
+    // the view comes close to the hint, the hint says little, so blend towards the slerped frame
+    // turned by the smallest rotation onto the view.
+    const glm::dvec3 w = view / distance;
+    const glm::dvec3 hint_up = turnTowards(a.up, b.up, s, w);
+    const glm::dvec3 hinted = hint_up - glm::dot(hint_up, w) * w;
+    const double hint = glm::length(hinted);  // sine of the angle between view and hint
+    glm::dvec3 u = hint > 0 ? hinted / hint : glm::dvec3(0);
+    if (hint < 0.1) {
+      const glm::dvec3 turned = rotationBetween(forward, w, up) * up;
+      const glm::dvec3 blend = glm::mix(turned, u, glm::smoothstep(0.0, 0.1, hint));
+      u = glm::length(blend) > 1e-6 ? glm::normalize(blend - glm::dot(blend, w) * w) : turned;
+    }
     c.center = center;
-    c.up = rotationBetween(forward, view / distance, up) * up;
+    c.up = u;
   } else {
     c.center = c.eye + (aimable ? distance : fallback) * forward;
     c.up = up;

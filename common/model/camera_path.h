@@ -36,8 +36,9 @@ struct CameraKeyframe {
 
 // How the view direction between keyframes is found.
 enum class PathOrientation {
-  // Towards the interpolated centre; the roll about the view axis from the slerped orientation. Keeps
-  // a fixed target exactly in the middle of the canvas along an orbit, and the view direction is C1.
+  // Towards the interpolated centre, with the keyframes' ups slerped as the up hint. Keeps a fixed
+  // target exactly in the middle of the canvas along an orbit, the view direction C1, and the horizon
+  // level when the keyframes' ups agree.
   LookAt,
   // The whole orientation slerped; the centre at the interpolated eye-centre distance along it. Turns
   // at constant angular speed, also where the centre's spline passes close to the eye (turning on
@@ -100,6 +101,7 @@ class CameraPath {
   // What the interpolation needs at a keyframe, computed once. Tangents are per second of path time.
   struct Node {
     glm::dquat orientation;  // basis (right, up, -forward); the same hemisphere as the previous node's
+    glm::dvec3 up{0, 1, 0};  // the keyframe's up, normalised (LookAt's up hint)
     glm::dvec3 eye_tangent{0}, center_tangent{0};
     double distance = 1;  // |center - eye|
     double zoom = 0;      // log tan(fovy / 2), or log(ortho_height): zooming reads as a ratio

@@ -278,6 +278,24 @@ TEST_CASE("look_at keeps a fixed centre in the middle of the canvas along an orb
   CHECK(slerp_miss_deg > 1);
 }
 
+TEST_CASE("look_at keeps the horizon level when every keyframe has the same up; slerping frames rolls") {
+  // The camera turns and pitches between keyframes; none of them is rolled.
+  const std::string keys = R"("keyframes": [
+    {"t": 0, "eye": [2, 2.4, 6], "center": [2, 0.5, 0.5]},
+    {"t": 4, "eye": [-2.2, 1.5, 3.2], "center": [1, 0.5, 0.5]},
+    {"t": 8, "eye": [-0.6, 0.55, 0.6], "center": [1.5, 0.5, 0.5]},
+    {"t": 11, "eye": [4, 3, -2], "center": [1.6, -1, 0.5]}]})";
+  const CameraPath look = fromText("{" + keys), slerp = fromText(R"({"orientation": "slerp", )" + keys);
+  double slerp_roll_deg = 0;
+  for (double t = 0; t <= 11; t += 0.01) {
+    INFO("t = " << t);
+    CHECK(std::abs(frameOf(look.cameraAt(t)).right.y) < 1e-12);
+    slerp_roll_deg =
+        std::max(slerp_roll_deg, std::asin(std::abs(frameOf(slerp.cameraAt(t)).right.y)) * 180 / kPi);
+  }
+  CHECK(slerp_roll_deg > 0.5);
+}
+
 TEST_CASE("a loop closes smoothly: the velocity at the end is the velocity at the start") {
   const CameraPath path = fromText(R"({"loop": true, "keyframes": [
     {"t": 0, "eye": [6, 0, 0], "center": [0, 0, 0]},
