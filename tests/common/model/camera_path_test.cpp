@@ -181,6 +181,26 @@ TEST_CASE("the spline's velocity is continuous across a keyframe") {
   }
 }
 
+TEST_CASE("a uniformly accelerating move is followed exactly between interior keyframes, however spaced") {
+  // eye(t) = (t^2, 2t, 1 - t^2 / 2) sampled at uneven times: the tangents at the knots' times are the
+  // exact derivatives of a quadratic, so the cubic pieces are the quadratic itself (the end pieces,
+  // with their natural ends, are not).
+  const std::vector<double> times = {0, 0.5, 2, 2.3, 4, 6.5};
+  auto exact = [](double t) { return glm::dvec3(t * t, 2 * t, 1 - t * t / 2); };
+  std::string text = R"({"keyframes": [)";
+  for (size_t k = 0; k < times.size(); ++k) {
+    const glm::dvec3 e = exact(times[k]);
+    text += (k ? "," : "") + std::string("{\"t\": ") + std::to_string(times[k]) + ", \"eye\": [" +
+            std::to_string(e.x) + ", " + std::to_string(e.y) + ", " + std::to_string(e.z) +
+            "], \"center\": [0, 10, 0]}";
+  }
+  const CameraPath path = fromText(text + "]}");
+  for (double t = 0.5; t <= 4; t += 0.05) {
+    INFO("t = " << t);
+    CHECK(glm::length(path.cameraAt(t).eye - exact(t)) < 1e-9);
+  }
+}
+
 TEST_CASE("two keyframes move the eye along a straight line at constant speed") {
   const CameraPath path = fromText(R"({"keyframes": [
     {"t": 1, "eye": [0, 0, 4], "center": [0, 0, 0]}, {"t": 3, "eye": [8, 0, 4], "center": [0, 0, 0]}]})");
@@ -401,15 +421,16 @@ TEST_CASE("frame times: every 1/fps from the first keyframe, ending on the last"
     CHECK(t[11] == 1.55);
   }
   SECTION("a frame on a keyframe is at the keyframe's time exactly") {
-    // 0.1 + 3 * 0.1 is not 0.4 in binary floating point.
+    // 0.1 + 2 / 10.0 is 0.30000000000000004 in binary floating point, one step after 0.3.
     const CameraPath path = fromText(R"({"keyframes": [
       {"t": 0.1, "eye": [0, 0, 5], "center": [0, 0, 0]},
-      {"t": 0.4, "eye": [1, 0, 5], "center": [0, 0, 0], "tf": "spike"},
+      {"t": 0.3, "eye": [1, 0, 5], "center": [0, 0, 0], "tf": "spike"},
       {"t": 0.7, "eye": [2, 0, 5], "center": [0, 0, 0]}]})");
+    REQUIRE(0.1 + 2 / 10.0 != 0.3);
     const std::vector<double> t = path.frameTimes(10);
     REQUIRE(t.size() == 7);
-    CHECK(t[3] == 0.4);
-    CHECK(path.sceneAt(t[3]).tf == "spike");
+    CHECK(t[2] == 0.3);
+    CHECK(path.cameraAt(t[2]).eye == glm::dvec3(1, 0, 5));
     CHECK(t[6] == 0.7);
   }
   SECTION("a loop leaves out the end, which is the next lap's first frame") {
