@@ -187,18 +187,26 @@ size_t editDistance(std::string_view a, std::string_view b) {
   return row[b.size()];
 }
 
-// A hint for an unknown key: the key of the other level it belongs to, a synonym, or a close spelling.
+// The valid name closest to a misspelled one, if it is close enough to be a plausible typo.
+template <typename Names>
+std::string closest(std::string_view name, const Names& valid) {
+  std::string best;
+  size_t best_d = std::max<size_t>(2, name.size() / 3) + 1;
+  for (std::string_view v : valid)
+    if (const size_t d = editDistance(name, v); d < best_d) best_d = d, best = std::string(v);
+  return best;
+}
+
+// A hint for an unknown key, ending in its separator: the level it belongs to, a synonym, or a close
+// spelling.
 std::string hintFor(std::string_view key, const KeyList& valid, bool in_keyframe) {
   const KeyList& other = in_keyframe ? kTopKeys : kKeyframeKeys;
   if (key != "comment" && std::find(other.begin(), other.end(), key) != other.end())
-    return in_keyframe ? "it belongs at the top level of the path" : "it belongs in each keyframe";
+    return in_keyframe ? "it belongs at the top level of the path; " : "it belongs in each keyframe; ";
   for (const auto& [alias, meant] : kSynonyms)
-    if (key == alias) return "did you mean \"" + std::string(meant) + "\"?";
-  std::string best;
-  size_t best_d = std::max<size_t>(2, key.size() / 3) + 1;
-  for (std::string_view v : valid)
-    if (const size_t d = editDistance(key, v); d < best_d) best_d = d, best = std::string(v);
-  return best.empty() ? "" : "did you mean \"" + best + "\"?";
+    if (key == alias) return "did you mean \"" + std::string(meant) + "\"? ";
+  const std::string best = closest(key, valid);
+  return best.empty() ? "" : "did you mean \"" + best + "\"? ";
 }
 
 // How a JSON value reads in a message.
@@ -342,8 +350,8 @@ class Reader {
         unknown.size() == 1 ? "unknown key " : std::to_string(unknown.size()) + " unknown keys: ";
     for (size_t i = 0; i < unknown.size(); ++i) {
       const Unknown& u = unknown[i];
-      message += (i ? "; \"" : "\"") + u.path + "\" (" + (u.hint.empty() ? "" : u.hint + "; ") +
-                 "valid keys " + u.object + ": " + joinKeys(*u.valid) + ")";
+      message += (i ? "; \"" : "\"") + u.path + "\" (" + u.hint + "valid keys " + u.object + ": " +
+                 joinKeys(*u.valid) + ")";
     }
     fail(unknown.front().path, message);
   }
@@ -372,9 +380,11 @@ std::string resolveTf(const std::string& name, const std::string& base_dir, cons
   if (std::find(presets.begin(), presets.end(), name) != presets.end()) return name;
   std::string list;
   for (const std::string& p : presets) list += (list.empty() ? "" : ", ") + p;
+  const std::string best = closest(name, presets);
   r.fail(key, "no transfer-function file " + candidate.string() +
                   (base_dir.empty() ? "" : " (relative paths are taken from the path file's folder)") +
-                  ", and not a preset name; presets: " + list);
+                  ", and not a preset name" + (best.empty() ? "" : " (did you mean \"" + best + "\"?)") +
+                  "; presets: " + list);
 }
 
 }  // namespace

@@ -484,10 +484,9 @@ TEST_CASE("every error names the file and the key") {
     requireError(path("", k0 + ", " + kf(R"("eye": [2, 0, 5])")), "keyframes[1].eye", {"duplicate key"});
   }
   SECTION("unknown keys, with what was meant and the valid keys") {
-    requireError(
-        path(R"("fsp": 30)", k0), "fsp",
-        {"unknown key \"fsp\"", "did you mean \"fps\"?",
-         "valid keys at the top level: fps, loop, orientation, orthographic, near, keyframes, comment"});
+    requireError(path(R"("fsp": 30)", k0), "fsp",
+                 {"unknown key \"fsp\" (did you mean \"fps\"? valid keys at the top level: fps, loop,",
+                  "orientation, orthographic, near, keyframes, comment)"});
     requireError(path("", k0 + ", " + kf(R"("fov": 40)")), "keyframes[1].fov",
                  {"did you mean \"fovy\"?",
                   "valid keys in keyframes[1]: t, eye, center, up, fovy, height, field, "
@@ -561,7 +560,9 @@ TEST_CASE("every error names the file and the key") {
     requireError(path("", k0 + ", " + kf(R"("field": "")")), "keyframes[1].field", {"non-empty string"});
     requireError(path("", k0 + ", " + kf(R"("field": 3)")), "keyframes[1].field", {"expected a string"});
     requireError(path("", k0 + ", " + kf(R"("tf": "nosuch")")), "keyframes[1].tf",
-                 {"not a preset name", "presets: default, grayscale, pressure"});
+                 {"not a preset name; presets: default, grayscale, pressure"});
+    requireError(path("", k0 + ", " + kf(R"("tf": "pressur")")), "keyframes[1].tf",
+                 {"did you mean \"pressure\"?"});
   }
   SECTION("loops end where they start and change the scene only at the start") {
     const std::string back = R"({"t": 2, "eye": [0, 0, 5], "center": [0, 0, 0]})";
