@@ -11,7 +11,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <limits>
 #include <utility>
 
 #include <glm/glm.hpp>
@@ -693,7 +692,6 @@ Camera CameraPath::cameraAt(double t) const {
 SceneChanges CameraPath::sceneAt(double t) const {
   TESSERA_CHECK(std::isfinite(t));
   const double tau = lapTime(t);
-  if (tau < startTime()) return {};
   const auto next = std::upper_bound(keyframes_.begin(), keyframes_.end(), tau,
                                      [](double v, const CameraKeyframe& k) { return v < k.t; });
   return nodes_[size_t(next - keyframes_.begin()) - 1].scene;
