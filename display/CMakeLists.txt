@@ -11,6 +11,7 @@ add_library(tessera_display STATIC
   frame_source.cpp
   live/camera_control.cpp
   live/live_frames.cpp
+  live/path_frames.cpp
   local_renderer.cpp
   master.cpp
   presenters/poster.cpp

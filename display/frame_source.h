@@ -41,6 +41,7 @@ struct FrameReport {
   uint64_t particles = 0;
   double seconds = 0;             // from sending the frame spec to the last statistics
   double poster_seconds = 0;      // writing the poster
+  std::string poster_path, tiles_dir;  // what the frame wrote (empty: nothing)
   std::vector<FrameStats> stats;  // every rank's, in rank order
   std::optional<Image> preview;   // the whole canvas scaled, when the request asked for it
 };

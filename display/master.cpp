@@ -150,6 +150,8 @@ WallJobReport runMaster(Communicator& comm, const MasterSpec& spec) {
     fr.repetitions = frame.repetitions;
     fr.dt = scene.dt;
     fr.background = scene.background;
+    fr.poster_path = request->poster_path;
+    fr.tiles_dir = request->tiles_dir;
     if (frame.preview_scale > 0) {
       fr.preview = Image(previewSide(wall.canvas_width, frame.preview_scale),
                          previewSide(wall.canvas_height, frame.preview_scale));

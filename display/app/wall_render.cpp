@@ -91,6 +91,15 @@ void addWallOptions(Args& args) {
 }
 
 int runWallRender(const Args& args, int argc, char** argv) {
+  return runWallJob(args, argc, argv, false, [&](WallJobContext& job) -> std::shared_ptr<FrameSource> {
+    const FrameOptions frames = frameOptions(args, job.spec.scene);
+    return std::make_shared<OrbitFrames>(job.spec.scene.framing, frames.frames, frames.orbit_deg,
+                                         outputPattern(args, "poster", frames.frames, false),
+                                         outputPattern(args, "tiles-dir", frames.frames, true));
+  });
+}
+
+int runWallJob(const Args& args, int argc, char** argv, bool live, const FramesFactory& make_frames) {
   std::unique_ptr<MpiSession> session;
   if (underMpiLauncher()) session = std::make_unique<MpiSession>(argc, argv);
   const int rank = session ? session->worldRank() : 0;
@@ -105,10 +114,7 @@ int runWallRender(const Args& args, int argc, char** argv) {
     spec.wall = wall::loadWallConfig(args.get("wall"));
     if (world > 1) wall::checkRankCount(spec.wall, world);
     spec.scene = validateScene(sceneOptions(args));
-    const FrameOptions frames = frameOptions(args, spec.scene);
-    spec.frames = std::make_shared<OrbitFrames>(spec.scene.framing, frames.frames, frames.orbit_deg,
-                                                outputPattern(args, "poster", frames.frames, false),
-                                                outputPattern(args, "tiles-dir", frames.frames, true));
+    spec.live = live;
     spec.stats_path = args.get("stats");
     spec.timeout_s = args.getDouble("timeout");
     if (!(spec.timeout_s > 0)) throw InputError("option '--timeout' expects a positive number of seconds");
@@ -138,6 +144,10 @@ int runWallRender(const Args& args, int argc, char** argv) {
     computes = session ? world - 1 - spec.wall.displayCount() : ranks > 0 ? int(ranks) : cores;
     // In one process the compute ranks share the cores: by default each gets its part of them.
     spec.threads = threads > 0 ? int(threads) : session ? 0 : std::max(1, cores / computes);
+    // Every rank checks the frames' options alike; only the master keeps its source.
+    WallJobContext job{spec, rank == 0, !session, open_windows};
+    std::shared_ptr<FrameSource> frames = make_frames(job);
+    if (rank == 0) spec.frames = std::move(frames);
   } catch (const InputError& e) {
     if (rank == 0) std::fprintf(stderr, "tessera: error: %s\n", e.what());
     return kExitInputError;
@@ -167,10 +177,8 @@ int runWallRender(const Args& args, int argc, char** argv) {
     for (const FrameReport& f : r.frames) {
       std::printf("frame %llu: %llu particles, %zu ranks, %.3f s", (unsigned long long)f.frame_id,
                   (unsigned long long)f.particles, f.stats.size(), f.seconds);
-      if (const auto req = spec.frames->next(f.frame_id)) {
-        if (!req->poster_path.empty()) std::printf(", poster %s", req->poster_path.c_str());
-        if (!req->tiles_dir.empty()) std::printf(", tiles in %s", req->tiles_dir.c_str());
-      }
+      if (!f.poster_path.empty()) std::printf(", poster %s", f.poster_path.c_str());
+      if (!f.tiles_dir.empty()) std::printf(", tiles in %s", f.tiles_dir.c_str());
       std::printf("\n");
     }
     std::printf("total %.3f s (load %.3f s)", r.seconds, r.load_seconds);

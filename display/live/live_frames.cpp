@@ -159,6 +159,11 @@ bool LiveFrames::handle(const control::Incoming& in) {
       [&](const auto& c) -> bool {
         using T = std::decay_t<decltype(c)>;
         std::string error;
+        // A camera command takes the camera back from a path being played.
+        if constexpr (std::is_same_v<T, CameraAzimuth> || std::is_same_v<T, CameraElevation> ||
+                      std::is_same_v<T, CameraZoom> || std::is_same_v<T, CameraOrbit> ||
+                      std::is_same_v<T, CameraTilt> || std::is_same_v<T, CameraReset> || std::is_same_v<T, CameraSet>)
+          player_.reset();
         if constexpr (std::is_same_v<T, CameraAzimuth>) {
           camera_.setAzimuth(c.deg);
         } else if constexpr (std::is_same_v<T, CameraElevation>) {
@@ -189,8 +194,17 @@ bool LiveFrames::handle(const control::Incoming& in) {
         } else if constexpr (std::is_same_v<T, Stats>) {
           reply(to, statsLine());
           return true;
-        } else if constexpr (std::is_same_v<T, Play> || std::is_same_v<T, Stop>) {
-          error = "camera paths are not available in this build of the service";
+        } else if constexpr (std::is_same_v<T, Play>) {
+          try {
+            CameraPath path = CameraPath::load(c.path);
+            checkPathAgainstScene(path, scene_, c.path);
+            const double fps = path.options().fps;
+            player_.emplace(std::move(path), fps, 1);
+          } catch (const InputError& e) {
+            error = e.what();
+          }
+        } else if constexpr (std::is_same_v<T, Stop>) {
+          player_.reset();
         } else if constexpr (std::is_same_v<T, Quit>) {
           quit_ = true;
           quit_reply_ = to;
@@ -226,7 +240,7 @@ void LiveFrames::pollInput(double wait_s) {
 
 std::optional<FrameRequest> LiveFrames::next(uint64_t) {
   const bool idle = shown_.view == viewVersion() && shown_.level == scene_.level &&
-                    shown_.repetitions >= scene_.repetitions && snapshots_.empty();
+                    shown_.repetitions >= scene_.repetitions && snapshots_.empty() && !player_;
   pollInput(idle ? 0.03 : 0.0);
   if (quit_) {
     // Unanswered commands get an answer before the service ends.
@@ -239,6 +253,25 @@ std::optional<FrameRequest> LiveFrames::next(uint64_t) {
     return std::nullopt;
   }
 
+  if (player_ && !player_->done()) {
+    // A camera path: each frame is final (its whole R); the path's scene changes stay afterwards, and
+    // when it ends the view rests at its last camera and refines from there.
+    FrameRequest p = player_->next();
+    camera_.set(*p.camera);
+    if (p.field) setField(*p.field);
+    if (p.tf) scene_.tf = *p.tf, ++scene_version_;
+    if (p.level || p.repetitions) setQuality(p.level.value_or(scene_.level), p.repetitions.value_or(scene_.repetitions));
+    if (player_->done()) player_.reset();
+    p.field = scene_.read.field;
+    p.tf = scene_.tf;
+    p.level = scene_.level;
+    p.repetitions = scene_.repetitions;
+    p.preview_scale = options_.preview_scale;
+    frame_view_ = viewVersion();
+    frame_snapshot_.reset();
+    waiting_frame_ = true;
+    return p;
+  }
   FrameRequest r;
   if (camera_.isFree())
     r.camera = camera_.camera();

@@ -25,6 +25,7 @@
 #include "display/frame_source.h"
 #include "display/live/camera_control.h"
 #include "display/live/control_surface.h"
+#include "display/live/path_frames.h"
 
 namespace tessera {
 
@@ -41,7 +42,7 @@ class LiveFrames final : public FrameSource {
   LiveFrames(const SceneRequest& scene, const LiveOptions& options, control::CommandServer* server,
              ControlSurface* surface);
 
-  bool done() const override { return quit_ && !waiting_frame_; }
+  bool done() const override { return quit_; }
   std::optional<FrameRequest> next(uint64_t frame_id) override;
   void finished(const FrameReport& report) override;
   void keys(const std::vector<UiKey>& keys) override;
@@ -85,6 +86,7 @@ class LiveFrames final : public FrameSource {
   std::vector<std::string> fields_, tf_names_;
   size_t tf_index_ = 0;
 
+  std::optional<PathPlayer> player_;  // a camera path being played (`play PATH`)
   std::deque<control::Incoming> pending_;
   std::deque<Snapshot> snapshots_;
   bool quit_ = false;
