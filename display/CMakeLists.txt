@@ -20,6 +20,7 @@ target_link_libraries(tessera_display PUBLIC tessera_compute tessera_wallconfig 
 add_library(tessera_control STATIC
   control/command.cpp
   control/command_server.cpp
+  control/control_options.cpp
 )
 target_link_libraries(tessera_control PUBLIC tessera_common Threads::Threads PRIVATE tessera_warnings)
 

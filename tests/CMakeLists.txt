@@ -133,3 +133,4 @@ set_tests_properties(scene_parity PROPERTIES TIMEOUT 300 LABELS mpi RUN_SERIAL T
 tessera_test(work_assignment_test compute/work/work_assignment_test.cpp LIBS tessera_display)
 tessera_test(command_test display/control/command_test.cpp LIBS tessera_control)
 tessera_test(command_server_test display/control/command_server_test.cpp LIBS tessera_control TIMEOUT 60)
+tessera_test(control_options_test display/control/control_options_test.cpp LIBS tessera_control)
