@@ -215,17 +215,24 @@ CommandServer::CommandServer(const std::string& host, int port, std::optional<st
     for (const int fd : listeners_) ::close(fd);
     listeners_.clear();
   };
-  // Every address the host names, on one port: the first decides it when the port is 0. A later address
-  // of a family the host cannot use (IPv6 disabled) is skipped; one in use is an error, since a client
-  // connecting there would reach someone else's server.
-  for (size_t i = 0; i < addresses.size(); ++i) {
-    auto& [s, len] = addresses[i];
+  // Every address the host names, on one port: the first bound decides it when the port is 0. IPv4
+  // first, so the address shown for "localhost" is the one every client can reach. An address of a
+  // family this host cannot use (IPv6 disabled) is skipped if another one binds; one in use is an
+  // error, since a client connecting there would reach someone else's server.
+  std::stable_sort(addresses.begin(), addresses.end(), [](const auto& a, const auto& b) {
+    return a.first.ss_family == AF_INET && b.first.ss_family != AF_INET;
+  });
+  std::string unusable;  // why the last skipped address could not be used
+  for (auto& [s, len] : addresses) {
     auto* sa = reinterpret_cast<sockaddr*>(&s);
     if (port_ != 0) setPort(sa, port_);
     const std::string where = hostPort(numericHost(sa, len), port_ != 0 ? port_ : port);
     const int fd = ::socket(sa->sa_family, SOCK_STREAM, 0);
     if (fd < 0) {
-      if (i > 0 && (errno == EAFNOSUPPORT || errno == EPROTONOSUPPORT)) continue;
+      if (errno == EAFNOSUPPORT || errno == EPROTONOSUPPORT) {
+        unusable = "cannot listen for control commands on " + where + ": " + errnoText(errno);
+        continue;
+      }
       closeAll();
       throw RuntimeError("control channel: cannot create a socket for " + where + ": " + errnoText(errno));
     }
@@ -236,13 +243,18 @@ CommandServer::CommandServer(const std::string& host, int port, std::optional<st
     if (::bind(fd, sa, len) != 0 || ::listen(fd, SOMAXCONN) != 0) {
       const int err = errno;
       ::close(fd);
-      if (i > 0 && (err == EADDRNOTAVAIL || err == EAFNOSUPPORT)) continue;
-      closeAll();
       std::string hint;
       if (err == EADDRINUSE) hint = " (another tessera serve? choose another port with --control HOST:PORT)";
       if (err == EADDRNOTAVAIL) hint = " (the address is not one of this host's)";
       if (err == EACCES) hint = " (ports below 1024 need privileges)";
-      throw RuntimeError("cannot listen for control commands on " + where + ": " + errnoText(err) + hint);
+      const std::string message =
+          "cannot listen for control commands on " + where + ": " + errnoText(err) + hint;
+      if (err == EADDRNOTAVAIL || err == EAFNOSUPPORT) {
+        unusable = message;
+        continue;
+      }
+      closeAll();
+      throw RuntimeError(message);
     }
     try {
       setNonBlockingCloexec(fd);
@@ -260,6 +272,7 @@ CommandServer::CommandServer(const std::string& host, int port, std::optional<st
     }
     listeners_.push_back(fd);
   }
+  if (listeners_.empty()) throw RuntimeError(unusable);
 
   int pipe_fds[2];
   if (::pipe(pipe_fds) != 0) {

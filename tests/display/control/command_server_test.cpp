@@ -502,6 +502,14 @@ TEST_CASE("a port in use is an error that says so") {
                     Contains("cannot listen for control commands on " + where) && Contains("in use"));
 }
 
+TEST_CASE("an address that is not this host's is an error that says so") {
+  // 192.0.2.1 is TEST-NET-1 (RFC 5737): never a local address.
+  CHECK_THROWS_AS(CommandServer("192.0.2.1", 0, std::string("tok")), RuntimeError);
+  CHECK_THROWS_WITH(
+      CommandServer("192.0.2.1", 0, std::string("tok")),
+      Contains("cannot listen for control commands on 192.0.2.1:0") && Contains("not one of this host's"));
+}
+
 TEST_CASE("too many clients: the one over the limit is told and closed") {
   CommandServerLimits limits;
   limits.max_clients = 2;
@@ -564,11 +572,13 @@ TEST_CASE("wait returns when a command arrives, and after its timeout otherwise"
   CHECK(!server.wait(-1));
   CHECK(server.take().empty());
   TestClient client(server.port());
-  std::thread sender([&] { client.send("stats\n"); });
+  bool sent = false;  // Catch's assertions are for the main thread only
+  std::thread sender([&] { sent = client.trySend("stats\n"); });
   start = Clock::now();
   CHECK(server.wait(kTimeout));
   CHECK(since(start) < kTimeout);
   sender.join();
+  CHECK(sent);
   CHECK(server.take().size() == 1);
 }
 
