@@ -12,8 +12,10 @@ add_executable(tessera
   cmd_compare.cpp
   cmd_generate.cpp
   cmd_info.cpp
+  cmd_play.cpp
   cmd_reference.cpp
   cmd_render.cpp
+  cmd_serve.cpp
   main.cpp
 )
 target_link_libraries(tessera PRIVATE tessera_cli tessera_warnings)

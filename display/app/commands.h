@@ -9,5 +9,7 @@ int runInfo(int argc, char** argv);       // cmd_info.cpp
 int runRender(int argc, char** argv);     // cmd_render.cpp
 int runReference(int argc, char** argv);  // cmd_reference.cpp
 int runCompare(int argc, char** argv);    // cmd_compare.cpp
+int runServe(int argc, char** argv);      // cmd_serve.cpp
+int runPlay(int argc, char** argv);       // cmd_play.cpp
 
 }  // namespace tessera::cli

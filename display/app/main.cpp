@@ -30,6 +30,9 @@ const Command kCommands[] = {
     {"render", tessera::cli::runRender, "particle-based volume rendering to a PNG"},
     {"reference", tessera::cli::runReference, "reference emission-absorption ray casting to a PNG"},
     {"compare", tessera::cli::runCompare, "compare two PNGs: RMSE, PSNR, max abs difference"},
+    {"serve", tessera::cli::runServe,
+     "the live wall: command channel, control window, progressive refinement"},
+    {"play", tessera::cli::runPlay, "play a camera path on the wall, frame-locked; record it for a movie"},
 };
 
 void printUsage(FILE* out) {

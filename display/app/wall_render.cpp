@@ -154,7 +154,8 @@ int runWallJob(const Args& args, int argc, char** argv, bool live, const FramesF
   }
   const std::vector<PartitionSource>& sources = spec.scene.sources;
   const ReadOptions read = spec.scene.read;
-  spec.load_partition = [&sources, read](uint32_t i, uint64_t first, uint64_t count, const std::string& field) {
+  spec.load_partition = [&sources, read](uint32_t i, uint64_t first, uint64_t count,
+                                         const std::string& field) {
     ReadOptions range = read;
     range.field = field;
     range.first_cell = first;

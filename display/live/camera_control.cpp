@@ -87,10 +87,11 @@ void CameraControl::rotate(double dx, double dy, const Camera& current) {
 void CameraControl::pan(double dx, double dy, const Camera& current, double aspect) {
   Camera c = free_ ? *free_ : current;
   const glm::dvec3 forward = c.center - c.eye;
-  const glm::dvec3 right = glm::normalize(glm::cross(forward, c.up)), up = glm::normalize(glm::cross(right, forward));
+  const glm::dvec3 right = glm::normalize(glm::cross(forward, c.up)),
+                   up = glm::normalize(glm::cross(right, forward));
   // The view's height at the centre's distance, so a drag moves the centre with the pointer.
-  const double height = c.orthographic ? c.ortho_height
-                                       : 2.0 * glm::length(forward) * std::tan(0.5 * c.fovy_deg * kPi / 180.0);
+  const double height =
+      c.orthographic ? c.ortho_height : 2.0 * glm::length(forward) * std::tan(0.5 * c.fovy_deg * kPi / 180.0);
   const glm::dvec3 shift = right * (-dx * height * aspect) + up * (dy * height);
   c.eye += shift;
   c.center += shift;

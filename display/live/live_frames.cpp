@@ -32,12 +32,12 @@ bool writable(const std::string& path) {
 
 }  // namespace
 
-LiveFrames::LiveFrames(const SceneRequest& scene, const LiveOptions& options, control::CommandServer* server,
-                       ControlSurface* surface)
+LiveFrames::LiveFrames(const SceneRequest& scene, const LiveOptions& options,
+                       std::unique_ptr<control::CommandServer> server, SurfaceFactory make_surface)
     : scene_(scene),
       options_(options),
-      server_(server),
-      surface_(surface),
+      server_(std::move(server)),
+      make_surface_(std::move(make_surface)),
       camera_(scene.framing, scene.camera),
       moving_level_(scene.level) {
   for (const FieldInfo& f : describePartition(scene.sources.front()).fields) fields_.push_back(f.name);
@@ -45,6 +45,8 @@ LiveFrames::LiveFrames(const SceneRequest& scene, const LiveOptions& options, co
   const auto it = std::find(tf_names_.begin(), tf_names_.end(), scene.tf.name);
   tf_index_ = it == tf_names_.end() ? tf_names_.size() - 1 : size_t(it - tf_names_.begin());
 }
+
+LiveFrames::~LiveFrames() = default;
 
 void LiveFrames::reply(const std::optional<control::ReplyTo>& to, const std::string& line) {
   if (to && server_) server_->reply(*to, line);
@@ -91,11 +93,12 @@ std::string LiveFrames::setQuality(int level, int repetitions) {
 
 std::string LiveFrames::statsLine() const {
   const Camera& c = shown_.camera;
-  return "ok frame=" + std::to_string(shown_.frame_id) + " camera=eye:" + vec(c.eye) + ";center:" + vec(c.center) +
-         ";up:" + vec(c.up) + ";fovy:" + fixed(c.fovy_deg, 6) + " field=" + scene_.read.field +
-         " tf=" + scene_.tf.name + " L=" + std::to_string(shown_.level) + " R=" + std::to_string(shown_.repetitions) +
-         " R_requested=" + std::to_string(scene_.repetitions) + " particles=" + std::to_string(shown_.particles) +
-         " frame_s=" + fixed(shown_.seconds, 4) + " error_estimate=nan";
+  return "ok frame=" + std::to_string(shown_.frame_id) + " camera=eye:" + vec(c.eye) +
+         ";center:" + vec(c.center) + ";up:" + vec(c.up) + ";fovy:" + fixed(c.fovy_deg, 6) +
+         " field=" + scene_.read.field + " tf=" + scene_.tf.name + " L=" + std::to_string(shown_.level) +
+         " R=" + std::to_string(shown_.repetitions) + " R_requested=" + std::to_string(scene_.repetitions) +
+         " particles=" + std::to_string(shown_.particles) + " frame_s=" + fixed(shown_.seconds, 4) +
+         " error_estimate=nan";
 }
 
 std::vector<std::string> LiveFrames::hud() const {
@@ -162,7 +165,8 @@ bool LiveFrames::handle(const control::Incoming& in) {
         // A camera command takes the camera back from a path being played.
         if constexpr (std::is_same_v<T, CameraAzimuth> || std::is_same_v<T, CameraElevation> ||
                       std::is_same_v<T, CameraZoom> || std::is_same_v<T, CameraOrbit> ||
-                      std::is_same_v<T, CameraTilt> || std::is_same_v<T, CameraReset> || std::is_same_v<T, CameraSet>)
+                      std::is_same_v<T, CameraTilt> || std::is_same_v<T, CameraReset> ||
+                      std::is_same_v<T, CameraSet>)
           player_.reset();
         if constexpr (std::is_same_v<T, CameraAzimuth>) {
           camera_.setAzimuth(c.deg);
@@ -222,7 +226,8 @@ void LiveFrames::pollInput(double wait_s) {
     PointerInput pointer;
     surface_->poll(keys, pointer);
     for (UiKey k : keys) apply(k);
-    if (pointer.rotate_dx || pointer.rotate_dy) camera_.rotate(pointer.rotate_dx, pointer.rotate_dy, shown_.camera);
+    if (pointer.rotate_dx || pointer.rotate_dy)
+      camera_.rotate(pointer.rotate_dx, pointer.rotate_dy, shown_.camera);
     if (pointer.pan_dx || pointer.pan_dy)
       camera_.pan(pointer.pan_dx, pointer.pan_dy, shown_.camera,
                   double(options_.canvas_width) / double(options_.canvas_height));
@@ -239,6 +244,10 @@ void LiveFrames::pollInput(double wait_s) {
 }
 
 std::optional<FrameRequest> LiveFrames::next(uint64_t) {
+  if (make_surface_) {
+    surface_ = make_surface_();
+    make_surface_ = nullptr;
+  }
   const bool idle = shown_.view == viewVersion() && shown_.level == scene_.level &&
                     shown_.repetitions >= scene_.repetitions && snapshots_.empty() && !player_;
   pollInput(idle ? 0.03 : 0.0);
@@ -260,7 +269,8 @@ std::optional<FrameRequest> LiveFrames::next(uint64_t) {
     camera_.set(*p.camera);
     if (p.field) setField(*p.field);
     if (p.tf) scene_.tf = *p.tf, ++scene_version_;
-    if (p.level || p.repetitions) setQuality(p.level.value_or(scene_.level), p.repetitions.value_or(scene_.repetitions));
+    if (p.level || p.repetitions)
+      setQuality(p.level.value_or(scene_.level), p.repetitions.value_or(scene_.repetitions));
     if (player_->done()) player_.reset();
     p.field = scene_.read.field;
     p.tf = scene_.tf;

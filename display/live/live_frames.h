@@ -16,6 +16,8 @@
 
 #include <cstdint>
 #include <deque>
+#include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -38,9 +40,12 @@ struct LiveOptions {
 
 class LiveFrames final : public FrameSource {
  public:
-  // `server` and `surface` may be null (no command channel, no control window).
-  LiveFrames(const SceneRequest& scene, const LiveOptions& options, control::CommandServer* server,
-             ControlSurface* surface);
+  using SurfaceFactory = std::function<std::unique_ptr<ControlSurface>()>;
+  // `server` may be null (no command channel); `make_surface` (may be null: no control window) is
+  // called on the master's thread at the first frame, since a window belongs to the thread that opens it.
+  LiveFrames(const SceneRequest& scene, const LiveOptions& options,
+             std::unique_ptr<control::CommandServer> server, SurfaceFactory make_surface);
+  ~LiveFrames() override;
 
   bool done() const override { return quit_; }
   std::optional<FrameRequest> next(uint64_t frame_id) override;
@@ -79,8 +84,9 @@ class LiveFrames final : public FrameSource {
 
   SceneRequest scene_;  // field, TF, L and R as the user set them last
   LiveOptions options_;
-  control::CommandServer* server_;
-  ControlSurface* surface_;
+  std::unique_ptr<control::CommandServer> server_;
+  SurfaceFactory make_surface_;
+  std::unique_ptr<ControlSurface> surface_;
   CameraControl camera_;
   uint64_t scene_version_ = 0;  // field, TF or L changed
   std::vector<std::string> fields_, tf_names_;
@@ -98,7 +104,7 @@ class LiveFrames final : public FrameSource {
   std::optional<Snapshot> frame_snapshot_;
 
   Shown shown_;
-  int moving_level_;          // L of new views while frames are slow
+  int moving_level_;            // L of new views while frames are slow
   double seconds_per_rep_ = 0;  // of the last frame at the requested L
   Image preview_;
 };

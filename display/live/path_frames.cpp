@@ -27,7 +27,8 @@ FrameRequest PathPlayer::next() {
   const double t = times_[index_];
   if (fps_ > 0) {
     if (frames_ == 0) start_ = Clock::now();
-    const auto due = start_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(frames_ / fps_));
+    const auto due =
+        start_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(frames_ / fps_));
     std::this_thread::sleep_until(due);
   }
   FrameRequest r;
@@ -55,12 +56,14 @@ void checkPathAgainstScene(const CameraPath& path, const SceneRequest& scene, co
     bool found = false;
     for (const FieldInfo& f : info.fields) found = found || f.name == field;
     if (!found)
-      throw InputError(FileLoc{path_file, -1, -1, "keyframes"},
-                       "the path asks for field '" + field + "', which " + scene.sources.front().path + " does not have");
+      throw InputError(
+          FileLoc{path_file, -1, -1, "keyframes"},
+          "the path asks for field '" + field + "', which " + scene.sources.front().path + " does not have");
   }
   for (size_t k = 0; k < path.keyframes().size(); ++k) {
     const SceneChanges s = path.sceneAt(path.keyframes()[k].t);
-    const uint64_t level = uint64_t(s.level.value_or(scene.level)), reps = uint64_t(s.repetitions.value_or(scene.repetitions));
+    const uint64_t level = uint64_t(s.level.value_or(scene.level)),
+                   reps = uint64_t(s.repetitions.value_or(scene.repetitions));
     if (level * level * reps > kMaxSamplesPerPixel)
       throw InputError(FileLoc{path_file, -1, -1, "keyframes[" + std::to_string(k) + "]"},
                        "L = " + std::to_string(level) + " with R = " + std::to_string(reps) + " averages " +
@@ -69,7 +72,8 @@ void checkPathAgainstScene(const CameraPath& path, const SceneRequest& scene, co
   }
 }
 
-PathFrames::PathFrames(CameraPath path, double fps, int laps, std::string poster_pattern, std::string tiles_pattern)
+PathFrames::PathFrames(CameraPath path, double fps, int laps, std::string poster_pattern,
+                       std::string tiles_pattern)
     : player_(std::move(path), fps, laps),
       poster_pattern_(std::move(poster_pattern)),
       tiles_pattern_(std::move(tiles_pattern)) {}

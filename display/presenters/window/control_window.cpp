@@ -35,7 +35,8 @@ struct ControlWindow::Sdl {
 ControlWindow::ControlWindow(int width, int height, const std::string& title)
     : sdl_(std::make_unique<Sdl>()), width_(std::max(width, 64)), height_(std::max(height, 64)) {
   Sdl& s = *sdl_;
-  s.window = SDL_CreateWindow(title.c_str(), SDL_WINDOWPOS_UNDEFINED, SDL_WINDOWPOS_UNDEFINED, width_, height_, 0);
+  s.window =
+      SDL_CreateWindow(title.c_str(), SDL_WINDOWPOS_UNDEFINED, SDL_WINDOWPOS_UNDEFINED, width_, height_, 0);
   if (!s.window) throw RuntimeError(std::string("cannot open the control window: ") + SDL_GetError());
   s.renderer = SDL_CreateRenderer(s.window, -1, 0);
   if (!s.renderer) s.renderer = SDL_CreateRenderer(s.window, -1, SDL_RENDERER_SOFTWARE);
@@ -59,8 +60,8 @@ void ControlWindow::show(const Image& preview, const std::vector<std::string>& h
   if (preview.width > 0 && preview.height > 0) {
     if (!s.preview || s.preview_w != preview.width || s.preview_h != preview.height) {
       if (s.preview) SDL_DestroyTexture(s.preview);
-      s.preview = SDL_CreateTexture(s.renderer, SDL_PIXELFORMAT_RGB24, SDL_TEXTUREACCESS_STREAMING, preview.width,
-                                    preview.height);
+      s.preview = SDL_CreateTexture(s.renderer, SDL_PIXELFORMAT_RGB24, SDL_TEXTUREACCESS_STREAMING,
+                                    preview.width, preview.height);
       s.preview_w = preview.width;
       s.preview_h = preview.height;
     }
