@@ -133,6 +133,12 @@ set_tests_properties(cli_exit_codes PROPERTIES TIMEOUT 120)
 add_test(NAME scene_parity COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/scene_parity.sh $<TARGET_FILE:tessera>
                                    ${CMAKE_BINARY_DIR}/test-output/scene_parity)
 set_tests_properties(scene_parity PROPERTIES TIMEOUT 300 LABELS mpi RUN_SERIAL TRUE)
+# The live service: every command against `tessera serve`, in one process and under mpirun.
+find_program(TESSERA_PYTHON3 python3 REQUIRED)
+add_test(NAME serve_commands COMMAND ${TESSERA_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/app/serve_commands.py
+                                     $<TARGET_FILE:tessera> ${CMAKE_BINARY_DIR}/test-output/serve_commands
+                                     ${PROJECT_SOURCE_DIR})
+set_tests_properties(serve_commands PROPERTIES TIMEOUT 300 LABELS mpi RUN_SERIAL TRUE)
 tessera_test(work_assignment_test compute/work/work_assignment_test.cpp LIBS tessera_display)
 tessera_test(command_test display/control/command_test.cpp LIBS tessera_control)
 tessera_test(command_server_test display/control/command_server_test.cpp LIBS tessera_control TIMEOUT 60)
