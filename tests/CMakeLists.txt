@@ -104,6 +104,14 @@ add_test(NAME tile_window_test
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(tile_window_test PROPERTIES TIMEOUT 60 LABELS window ENVIRONMENT "SDL_VIDEODRIVER=x11")
 
+add_executable(control_window_test display/presenters/window/control_window_test.cpp $<TARGET_OBJECTS:tessera_catch_main>)
+target_link_libraries(control_window_test PRIVATE Catch2::Catch2 tessera_warnings tessera_window SDL2::SDL2 X11::X11)
+target_include_directories(control_window_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_test(NAME control_window_test
+         COMMAND xvfb-run -a -s "-screen 0 1280x1024x24 -noreset" $<TARGET_FILE:control_window_test>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(control_window_test PROPERTIES TIMEOUT 60 LABELS window ENVIRONMENT "SDL_VIDEODRIVER=x11")
+
 add_executable(wall_windows_test display/wall_windows_test.cpp $<TARGET_OBJECTS:tessera_catch_main>)
 target_link_libraries(wall_windows_test PRIVATE Catch2::Catch2 tessera_warnings tessera_window X11::X11)
 target_include_directories(wall_windows_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
@@ -123,6 +131,11 @@ endforeach()
 tessera_test(tile_router_test compute/projection/tile_router_test.cpp LIBS tessera_compute)
 tessera_test(particle_pipeline_test compute/work/particle_pipeline_test.cpp LIBS tessera_compute)
 tessera_test(frame_source_test display/frame_source_test.cpp LIBS tessera_display)
+
+# Frame lock, measured: a camera path played on the 2x2 wall with windows under Xvfb and mpirun.
+add_test(NAME wall_play_windows COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/wall_play_windows.sh $<TARGET_FILE:tessera>
+                                        ${CMAKE_BINARY_DIR}/test-output/wall_play_windows ${PROJECT_SOURCE_DIR})
+set_tests_properties(wall_play_windows PROPERTIES TIMEOUT 300 LABELS "mpi;window" RUN_SERIAL TRUE)
 
 # The command line's exit codes and messages.
 add_test(NAME cli_exit_codes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/exit_codes.sh $<TARGET_FILE:tessera>

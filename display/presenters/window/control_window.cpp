@@ -32,11 +32,13 @@ struct ControlWindow::Sdl {
   }
 };
 
-ControlWindow::ControlWindow(int width, int height, const std::string& title)
+ControlWindow::ControlWindow(int width, int height, const std::string& title,
+                             std::optional<std::pair<int, int>> position)
     : sdl_(std::make_unique<Sdl>()), width_(std::max(width, 64)), height_(std::max(height, 64)) {
   Sdl& s = *sdl_;
-  s.window =
-      SDL_CreateWindow(title.c_str(), SDL_WINDOWPOS_UNDEFINED, SDL_WINDOWPOS_UNDEFINED, width_, height_, 0);
+  const int x = position ? position->first : int(SDL_WINDOWPOS_CENTERED),
+            y = position ? position->second : int(SDL_WINDOWPOS_CENTERED);
+  s.window = SDL_CreateWindow(title.c_str(), x, y, width_, height_, 0);
   if (!s.window) throw RuntimeError(std::string("cannot open the control window: ") + SDL_GetError());
   s.renderer = SDL_CreateRenderer(s.window, -1, 0);
   if (!s.renderer) s.renderer = SDL_CreateRenderer(s.window, -1, SDL_RENDERER_SOFTWARE);
@@ -52,6 +54,10 @@ ControlWindow::ControlWindow(int width, int height, const std::string& title)
 }
 
 ControlWindow::~ControlWindow() = default;
+
+uint32_t ControlWindow::sdlWindowId() const {
+  return SDL_GetWindowID(sdl_->window);
+}
 
 void ControlWindow::show(const Image& preview, const std::vector<std::string>& hud) {
   Sdl& s = *sdl_;

@@ -4,8 +4,11 @@
 // UiKey). The HUD's text is drawn with SDL_ttf and the DejaVu Sans font (fonts-dejavu-core).
 #pragma once
 
+#include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "display/live/control_surface.h"
@@ -20,9 +23,12 @@ namespace tessera {
 
 class ControlWindow final : public ControlSurface {
  public:
-  // A window of width x height pixels (the preview's size; the HUD is drawn over its top-left corner).
-  // Throws RuntimeError when no window can be opened (no display) or the font cannot be loaded.
-  ControlWindow(int width, int height, const std::string& title);
+  // A window of width x height pixels (the preview's size; the HUD is drawn over its top-left corner),
+  // at desktop position (x, y) if given. Throws RuntimeError when no window can be opened (no display)
+  // or the font cannot be loaded.
+  ControlWindow(int width, int height, const std::string& title,
+                std::optional<std::pair<int, int>> position = {});
+  uint32_t sdlWindowId() const;
   ~ControlWindow() override;
   ControlWindow(const ControlWindow&) = delete;
   ControlWindow& operator=(const ControlWindow&) = delete;
