@@ -58,6 +58,10 @@ class FrameSource {
   virtual void finished(const FrameReport&) {}
   // Keys pressed in tile windows (the master collects them between frames).
   virtual void keys(const std::vector<UiKey>&) {}
+  // Long work of the master in progress: "loading" (compute ranks done), "poster" (rows written).
+  virtual void progress(const std::string& /*what*/, uint64_t /*done*/, uint64_t /*total*/) {}
+  // How many frames the source will give, if it knows (a progress bar for recordings and orbits).
+  virtual std::optional<uint64_t> frameCount() const { return std::nullopt; }
 };
 
 // N frames; frame k's azimuth is the base framing's plus k * degrees / N (elevation and zoom
@@ -67,6 +71,7 @@ class OrbitFrames final : public FrameSource {
   OrbitFrames(const Framing& base, int frames, double degrees, std::string poster_pattern,
               std::string tiles_pattern);
   bool done() const override { return next_ >= uint64_t(frames_); }
+  std::optional<uint64_t> frameCount() const override { return uint64_t(frames_); }
   std::optional<FrameRequest> next(uint64_t frame_id) override;
 
  private:

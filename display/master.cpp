@@ -1,9 +1,11 @@
 #include "display/master.h"
 
 #include <algorithm>
+#include <functional>
 #include <memory>
 
 #include "common/base/error.h"
+#include "common/base/progress.h"
 #include "common/base/timing.h"
 #include "common/model/subpixel_buffer.h"
 #include "common/protocol/frame_spec.h"
@@ -18,8 +20,10 @@ namespace tessera {
 namespace {
 
 // The union of what the compute ranks loaded.
-DataExtent gatherDataSummaries(Communicator& comm, int compute_ranks, double timeout_s) {
+DataExtent gatherDataSummaries(Communicator& comm, int compute_ranks, double timeout_s,
+                               const std::function<void(uint64_t, uint64_t)>& progress) {
   DataExtent extent;
+  progress(0, uint64_t(compute_ranks));
   for (int received = 0; received < compute_ranks; ++received) {
     const Message m =
         receiveOrThrow(comm, kTagToMaster, timeout_s, "the compute ranks to load their partitions");
@@ -33,6 +37,7 @@ DataExtent gatherDataSummaries(Communicator& comm, int compute_ranks, double tim
     e.smin = s.smin;
     e.smax = s.smax;
     extent.extend(e);
+    progress(uint64_t(received + 1), uint64_t(compute_ranks));
   }
   return extent;
 }
@@ -97,7 +102,13 @@ WallJobReport runMaster(Communicator& comm, const MasterSpec& spec) {
   const wall::RankLayout& ranks = *spec.ranks;
   const auto t_start = Clock::now();
   WallJobReport report;
-  DataExtent extent = gatherDataSummaries(comm, ranks.computeCount(), spec.timeout_s);
+  ProgressBar bar(spec.progress_bar);
+  auto loading = [&](uint64_t done, uint64_t total) {
+    bar.update("loading (compute ranks)", done, total);
+    spec.frames->progress("loading", done, total);
+  };
+  DataExtent extent = gatherDataSummaries(comm, ranks.computeCount(), spec.timeout_s, loading);
+  bar.finish();
   report.load_seconds = secondsSince(t_start);
   std::unique_ptr<StatsCsv> csv;
   if (!spec.stats_path.empty()) csv = std::make_unique<StatsCsv>(spec.stats_path);
@@ -117,7 +128,8 @@ WallJobReport runMaster(Communicator& comm, const MasterSpec& spec) {
       // Another field: every compute rank reloads its share, and its range resolves the TF anew.
       scene_request.read.field = *request->field;
       sendDataRequest(comm, ranks, *request->field);
-      extent = gatherDataSummaries(comm, ranks.computeCount(), spec.timeout_s);
+      extent = gatherDataSummaries(comm, ranks.computeCount(), spec.timeout_s, loading);
+      bar.finish();
     }
     if (request->tf) scene_request.tf = *request->tf;
     if (request->level) scene_request.level = *request->level;
@@ -163,8 +175,14 @@ WallJobReport runMaster(Communicator& comm, const MasterSpec& spec) {
     fr.stats = finishFrame(comm, wall, ranks, id, spec.timeout_s, fr.preview ? &*fr.preview : nullptr);
     fr.seconds = secondsSince(t0);
     const auto t_poster = Clock::now();
+    // A poster of many strips gets its own bar; a sequence of frames one bar for all of them.
+    const std::optional<uint64_t> frames = spec.frames->frameCount();
     assemblePoster(comm, wall, ranks, request->poster_path, scene.background, id, spec.poster_strip_rows,
-                   spec.timeout_s);
+                   spec.timeout_s, [&](uint64_t done, uint64_t total) {
+                     if (!frames || *frames == 1) bar.update("poster (rows)", done, total);
+                     spec.frames->progress("poster", done, total);
+                   });
+    if (frames && *frames > 1) bar.update("frames", id + 1, *frames);
     fr.poster_seconds = secondsSince(t_poster);
 
     FrameStats own;
@@ -186,6 +204,7 @@ WallJobReport runMaster(Communicator& comm, const MasterSpec& spec) {
     if (spec.keep_reports) report.frames.push_back(std::move(fr));
     ++id;
   }
+  bar.finish();
   FrameSpec quit;
   quit.frame_id = id;
   quit.quit = true;

@@ -28,6 +28,7 @@ struct MasterSpec {
   int poster_strip_rows = 0;  // 0: as many rows as fit in 64 MB
   double timeout_s = 1800;
   bool keep_reports = true;  // false for a service that runs for hours: reports go only to the source
+  bool progress_bar = true;  // on the terminal (standard error, when it is one)
 };
 
 // What the master knows at the end (for the command line and tests).

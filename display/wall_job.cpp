@@ -37,6 +37,7 @@ WallJobReport runWallRank(Communicator& comm, const WallJobSpec& spec) {
     m.poster_strip_rows = spec.poster_strip_rows;
     m.timeout_s = spec.timeout_s;
     m.keep_reports = !spec.live;
+    m.progress_bar = spec.progress_bar;
     return runMaster(comm, m);
   }
   if (roles.display()) {

@@ -48,6 +48,7 @@ struct WallJobSpec {
   double hold_s = 0;  // display ranks keep their windows up this long after the last frame
 
   bool live = false;                        // a service: ranks wait for the next frame without a time limit
+  bool progress_bar = true;  // the master's progress bar on the terminal
   int threads = 0;                          // worker threads per compute rank (0: one per core)
   double timeout_s = 300;                   // longest wait for any message before the job gives up
   size_t compute_buffer_bytes = 64u << 20;  // a compute rank sends its tile buffers beyond this

@@ -115,6 +115,7 @@ int runWallJob(const Args& args, int argc, char** argv, bool live, const FramesF
     if (world > 1) wall::checkRankCount(spec.wall, world);
     spec.scene = validateScene(sceneOptions(args));
     spec.live = live;
+    spec.progress_bar = !args.has("quiet");
     spec.stats_path = args.get("stats");
     spec.timeout_s = args.getDouble("timeout");
     if (!(spec.timeout_s > 0)) throw InputError("option '--timeout' expects a positive number of seconds");

@@ -243,6 +243,17 @@ void LiveFrames::pollInput(double wait_s) {
   }
 }
 
+void LiveFrames::progress(const std::string& what, uint64_t done, uint64_t total) {
+  if (make_surface_) {  // the window opens at the first sign of life, on the master's thread
+    surface_ = make_surface_();
+    make_surface_ = nullptr;
+  }
+  if (!surface_) return;
+  std::vector<std::string> lines = hud();
+  lines.insert(lines.begin(), what + ": " + std::to_string(done) + " of " + std::to_string(total));
+  surface_->show(preview_, lines);
+}
+
 std::optional<FrameRequest> LiveFrames::next(uint64_t) {
   if (make_surface_) {
     surface_ = make_surface_();

@@ -51,6 +51,7 @@ class LiveFrames final : public FrameSource {
   std::optional<FrameRequest> next(uint64_t frame_id) override;
   void finished(const FrameReport& report) override;
   void keys(const std::vector<UiKey>& keys) override;
+  void progress(const std::string& what, uint64_t done, uint64_t total) override;
 
   // For tests and the HUD: what the wall shows now.
   struct Shown {

@@ -18,6 +18,12 @@ bool PathPlayer::done() const {
   return laps_ > 0 && lap_ >= laps_;
 }
 
+std::optional<uint64_t> PathPlayer::frameCount() const {
+  if (!path_.options().loop) return times_.size();
+  if (laps_ == 0) return std::nullopt;
+  return times_.size() * uint64_t(laps_);
+}
+
 double PathPlayer::time() const {
   return last_t_;
 }

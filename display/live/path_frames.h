@@ -27,6 +27,7 @@ class PathPlayer {
   // Waits until the frame is due when playing at a frame rate.
   FrameRequest next();
   double time() const;  // path time of the last frame handed out
+  std::optional<uint64_t> frameCount() const;  // none for endless laps
 
  private:
   CameraPath path_;
@@ -51,6 +52,7 @@ class PathFrames final : public FrameSource {
  public:
   PathFrames(CameraPath path, double fps, int laps, std::string poster_pattern, std::string tiles_pattern);
   bool done() const override { return player_.done() || quit_; }
+  std::optional<uint64_t> frameCount() const override { return player_.frameCount(); }
   std::optional<FrameRequest> next(uint64_t frame_id) override;
   void keys(const std::vector<UiKey>& keys) override;
 

@@ -13,7 +13,7 @@ namespace tessera {
 
 void assemblePoster(Communicator& comm, const wall::WallConfig& wall, const wall::RankLayout& ranks,
                     const std::string& path, const glm::dvec3& background, uint64_t frame_id, int strip_rows,
-                    double timeout_s) {
+                    double timeout_s, const std::function<void(uint64_t, uint64_t)>& progress) {
   if (!path.empty()) {
     const wall::TileLayout layout(wall);
     const wall::PosterLayout poster = wall::posterLayout(layout, wall.poster_bezels);
@@ -51,6 +51,7 @@ void assemblePoster(Communicator& comm, const wall::WallConfig& wall, const wall
                       rows.data() + (size_t(r.y0 - y0 + y) * size_t(poster.width) + size_t(r.x)) * 3);
       }
       writer.writeRows(rows.data(), y1 - y0);
+      if (progress) progress(uint64_t(y1), uint64_t(poster.height));
     }
     writer.finish();
   }

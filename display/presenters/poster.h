@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -21,9 +22,10 @@ namespace tessera {
 // Master: writes frame `frame_id`'s poster to `path`, `strip_rows` rows at a time (0: as many as fit
 // in 64 MB), background where no tile shows. Then sends every display rank the end marker (also
 // when `path` is empty: then nothing is written).
+// `progress(rows_written, rows)` is called after every strip.
 void assemblePoster(Communicator& comm, const wall::WallConfig& wall, const wall::RankLayout& ranks,
                     const std::string& path, const glm::dvec3& background, uint64_t frame_id, int strip_rows,
-                    double timeout_s);
+                    double timeout_s, const std::function<void(uint64_t, uint64_t)>& progress = {});
 
 // Display rank: answers the master's requests for frame `frame_id` from `images` (one per tile of
 // `tiles`, in order) until the end marker.
