@@ -20,6 +20,13 @@ std::string fixed(double v, int digits) {
   return text;
 }
 
+// A value of the stats line is one word: spaces in names become '_'.
+std::string word(std::string s) {
+  for (char& c : s)
+    if (c == ' ' || c == '\t') c = '_';
+  return s.empty() ? "-" : s;
+}
+
 std::string vec(const glm::dvec3& v) {
   return fixed(v.x, 6) + "," + fixed(v.y, 6) + "," + fixed(v.z, 6);
 }
@@ -95,7 +102,7 @@ std::string LiveFrames::statsLine() const {
   const Camera& c = shown_.camera;
   return "ok frame=" + std::to_string(shown_.frame_id) + " camera=eye:" + vec(c.eye) +
          ";center:" + vec(c.center) + ";up:" + vec(c.up) + ";fovy:" + fixed(c.fovy_deg, 6) +
-         " field=" + scene_.read.field + " tf=" + scene_.tf.name + " L=" + std::to_string(shown_.level) +
+         " field=" + word(scene_.read.field) + " tf=" + word(scene_.tf.name) + " L=" + std::to_string(shown_.level) +
          " R=" + std::to_string(shown_.repetitions) + " R_requested=" + std::to_string(scene_.repetitions) +
          " particles=" + std::to_string(shown_.particles) + " frame_s=" + fixed(shown_.seconds, 4) +
          " error_estimate=nan";
