@@ -76,9 +76,11 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
                          (accumulators.empty() ? "nothing" : "L = " + std::to_string(level)));
     if (!frame.accumulate) {
       accumulators.clear();
+      const std::optional<uint32_t> noise =
+          frame.track_noise ? std::optional(packRgb(frame.background)) : std::nullopt;
       for (const wall::TileId tile : tiles) {
         const wall::PixelRect& r = layout.tileRect(tile);
-        accumulators.emplace_back(r.x, r.y, r.width, r.height, frame.level);
+        accumulators.emplace_back(r.x, r.y, r.width, r.height, frame.level, noise);
       }
       level = frame.level;
     }
@@ -88,7 +90,13 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
     auto t0 = Clock::now();
     const uint32_t background = packRgb(frame.background);
     std::vector<Image> images;
-    for (const PixelAccumulator& a : accumulators) images.push_back(a.resolve(background));
+    for (const PixelAccumulator& a : accumulators) {
+      images.push_back(a.resolve(background));
+      if (const auto noise = a.noise()) {
+        stats.noise_sum_squared += noise->sum_squared_error;
+        stats.noise_samples += noise->samples;
+      }
+    }
     stats.seconds.resolve += secondsSince(t0);
     if (presenter)
       for (size_t i = 0; i < tiles.size(); ++i) presenter->upload(tiles[i].value, images[i]);

@@ -28,6 +28,8 @@ struct FrameRequest {
   std::string poster_path;         // empty: no poster
   std::string tiles_dir;           // empty: no tile PNGs
   double preview_scale = 0;        // display ranks send the master scaled copies of their tiles
+  // Track the noise for the error estimate (a fresh frame; nullopt: when the frame has R >= 2).
+  std::optional<bool> track_noise;
 };
 
 // What the master knows about a frame once it is done.
@@ -39,11 +41,14 @@ struct FrameReport {
   double dt = 0;
   glm::dvec3 background{0, 0, 0};
   uint64_t particles = 0;
-  double seconds = 0;             // from sending the frame spec to the last statistics
-  double poster_seconds = 0;      // writing the poster
+  // The reference-free RMSE estimate of the image, 8-bit units (NaN: fewer than two repetitions or no
+  // noise tracking): sqrt of the display ranks' summed squared standard errors over their samples.
+  double error_estimate = 0;
+  double seconds = 0;                  // from sending the frame spec to the last statistics
+  double poster_seconds = 0;           // writing the poster
   std::string poster_path, tiles_dir;  // what the frame wrote (empty: nothing)
-  std::vector<FrameStats> stats;  // every rank's, in rank order
-  std::optional<Image> preview;   // the whole canvas scaled, when the request asked for it
+  std::vector<FrameStats> stats;       // every rank's, in rank order
+  std::optional<Image> preview;        // the whole canvas scaled, when the request asked for it
 };
 
 class FrameSource {

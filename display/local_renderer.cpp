@@ -1,5 +1,7 @@
 #include "display/local_renderer.h"
 
+#include <cmath>
+
 #include "common/base/error.h"
 #include "common/base/timing.h"
 #include "compute/model/optical_depth_table.h"
@@ -37,7 +39,9 @@ PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& 
   const wall::TileLayout canvas(view.width(), view.height(),
                                 {wall::PixelRect{0, 0, view.width(), view.height()}});
   ParticlePipeline pipeline(view, options.level, tf, canvas, options.threads, 0);
-  PixelAccumulator acc(0, 0, view.width(), view.height(), options.level);
+  const std::optional<uint32_t> noise =
+      options.repetitions >= 2 ? std::optional(packRgb(background)) : std::nullopt;
+  PixelAccumulator acc(0, 0, view.width(), view.height(), options.level, noise);
   AccumulateSink sink(acc);
 
   PbvrResult result;
@@ -59,6 +63,8 @@ PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& 
   result.active_subpixels = sink.active;
   const auto t1 = Clock::now();
   result.image = acc.resolve(packRgb(background));
+  const auto n = acc.noise();
+  result.error_estimate = n ? std::sqrt(n->sum_squared_error / double(n->samples)) : NAN;
   result.seconds_resolve += secondsSince(t1);
   return result;
 }

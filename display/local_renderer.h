@@ -32,6 +32,9 @@ struct PbvrResult {
   uint64_t active_subpixels = 0;  // summed over repetitions
   double seconds_generate_project = 0;
   double seconds_resolve = 0;
+  // The reference-free RMSE estimate of the image in 8-bit units, from the spread of the repetitions
+  // (NaN for R = 1): what noise remains; it cannot see bias.
+  double error_estimate = 0;
 };
 
 PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& tf, const View& view,

@@ -1,6 +1,7 @@
 #include "display/master.h"
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <memory>
 
@@ -151,6 +152,7 @@ WallJobReport runMaster(Communicator& comm, const MasterSpec& spec) {
     frame.background = scene.background;
     frame.tiles_dir = request->tiles_dir;
     frame.preview_scale = request->preview_scale;
+    frame.track_noise = request->track_noise.value_or(frame.first_repetition + frame.repetitions >= 2);
     sendFrameSpec(comm, frame);
 
     FrameReport fr;
@@ -197,8 +199,16 @@ WallJobReport runMaster(Communicator& comm, const MasterSpec& spec) {
     fr.stats.push_back(own);
     std::sort(fr.stats.begin(), fr.stats.end(),
               [](const FrameStats& a, const FrameStats& b) { return a.rank < b.rank; });
-    for (const FrameStats& s : fr.stats)
+    double noise = 0;
+    uint64_t samples = 0;
+    for (const FrameStats& s : fr.stats) {
       if (s.role == RankRole::Compute) fr.particles += s.particles;
+      if (s.role == RankRole::Display) noise += s.noise_sum_squared, samples += s.noise_samples;
+    }
+    fr.error_estimate = samples ? std::sqrt(noise / double(samples)) : NAN;
+    // The master's row of the CSV carries the whole frame's estimate.
+    for (FrameStats& s : fr.stats)
+      if (s.role == RankRole::Master) s.noise_sum_squared = noise, s.noise_samples = samples;
     if (csv) csv->write(fr.stats);
     spec.frames->finished(fr);
     if (spec.keep_reports) report.frames.push_back(std::move(fr));

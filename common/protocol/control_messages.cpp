@@ -120,6 +120,8 @@ std::vector<uint8_t> FrameStats::encode() const {
   w.u64(bytes_received);
   w.u64(peak_rss_bytes);
   w.f64(presented_at);
+  w.f64(noise_sum_squared);
+  w.u64(noise_samples);
   return w.take();
 }
 
@@ -140,7 +142,11 @@ FrameStats FrameStats::decode(std::span<const uint8_t> message) {
   m.bytes_received = r.u64();
   m.peak_rss_bytes = r.u64();
   m.presented_at = r.f64();
+  m.noise_sum_squared = r.f64();
+  m.noise_samples = r.u64();
   r.expectEnd();
+  if (!(m.noise_sum_squared >= 0))
+    invalid(MessageKind::FrameStats, "noise sum " + std::to_string(m.noise_sum_squared) + ", expected >= 0");
   if (m.rank < 0) invalid(MessageKind::FrameStats, "rank " + std::to_string(m.rank));
   if (!(m.presented_at >= 0))
     invalid(MessageKind::FrameStats, "presentation time " + std::to_string(m.presented_at));

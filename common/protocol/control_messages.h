@@ -88,8 +88,12 @@ struct FrameStats {
   // Display ranks: when the frame was presented, in seconds of the host's real-time clock (the
   // frame-lock measurement compares display ranks of one host); 0 for other roles.
   double presented_at = 0;
+  // Display ranks tracking noise: the squared standard errors of their pixels' means, summed over
+  // pixels and channels, and how many pixel channels that is (0: no estimate).
+  double noise_sum_squared = 0;
+  uint64_t noise_samples = 0;
 
-  static constexpr size_t kBytes = 1 + 8 + 4 + 1 + 8 * 8 + 5 * 8 + 8;
+  static constexpr size_t kBytes = 1 + 8 + 4 + 1 + 8 * 8 + 5 * 8 + 8 + 8 + 8;
   std::vector<uint8_t> encode() const;
   static FrameStats decode(std::span<const uint8_t> message);
   bool operator==(const FrameStats&) const = default;

@@ -106,6 +106,7 @@ std::vector<uint8_t> encodeFrameSpec(const FrameSpec& spec) {
   putVec(w, spec.background);
   w.str(spec.tiles_dir);
   w.f64(spec.preview_scale);
+  w.u8(spec.track_noise ? 1 : 0);
   return w.take();
 }
 
@@ -164,6 +165,7 @@ FrameSpec decodeFrameSpec(std::span<const uint8_t> bytes) {
     throw RuntimeError(std::string("malformed ") + kWhat + " message: preview scale at offset " +
                        std::to_string(scale_at) + " is " + std::to_string(spec.preview_scale) +
                        ", expected a number in [0, 1]");
+  spec.track_noise = getBool(r, "noise flag");
   r.expectEnd();
   return spec;
 }

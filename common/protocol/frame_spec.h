@@ -36,6 +36,9 @@ struct FrameSpec {
   // Display ranks send the master a copy of their tiles scaled by this factor (0 < s <= 1) for the
   // control window's preview; 0: none.
   double preview_scale = 0;
+  // Display ranks track the noise of their pixels across repetitions (the reference-free error
+  // estimate; 12 bytes per pixel more); set by a fresh frame, kept by the frames accumulating onto it.
+  bool track_noise = false;
 };
 
 std::vector<uint8_t> encodeFrameSpec(const FrameSpec& spec);

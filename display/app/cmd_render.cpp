@@ -1,5 +1,6 @@
 // `tessera render`: particle-based volume rendering of a dataset to PNGs, in one process, or through the
 // distributed wall pipeline with --wall (wall_render.cpp).
+#include <cmath>
 #include <cstdio>
 
 #include "common/base/error.h"
@@ -32,6 +33,11 @@ void printSummary(const std::string& path, int w, int h, const Scene& scene, con
   std::printf("time: load %.3f s, generate+project %.3f s (%.1f M particles/s), resolve %.3f s\n", load_s,
               r.seconds_generate_project,
               double(s.particles) / std::max(1e-9, r.seconds_generate_project) * 1e-6, r.seconds_resolve);
+  if (std::isnan(r.error_estimate))
+    std::printf("error estimate: needs R >= 2\n");
+  else
+    std::printf("error estimate: RMSE %.3f (8-bit units, from the repetitions' spread; bias not included)\n",
+                r.error_estimate);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "display/app/wall_render.h"
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <thread>
@@ -179,6 +180,7 @@ int runWallJob(const Args& args, int argc, char** argv, bool live, const FramesF
     for (const FrameReport& f : r.frames) {
       std::printf("frame %llu: %llu particles, %zu ranks, %.3f s", (unsigned long long)f.frame_id,
                   (unsigned long long)f.particles, f.stats.size(), f.seconds);
+      if (!std::isnan(f.error_estimate)) std::printf(", error estimate %.3f", f.error_estimate);
       if (!f.poster_path.empty()) std::printf(", poster %s", f.poster_path.c_str());
       if (!f.tiles_dir.empty()) std::printf(", tiles in %s", f.tiles_dir.c_str());
       std::printf("\n");

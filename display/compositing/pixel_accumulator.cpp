@@ -1,18 +1,49 @@
 #include "display/compositing/pixel_accumulator.h"
 
+#include <algorithm>
+
 #include "common/base/error.h"
 
 namespace tessera {
 
-PixelAccumulator::PixelAccumulator(int x0, int y0, int width, int height, int level)
+PixelAccumulator::PixelAccumulator(int x0, int y0, int width, int height, int level,
+                                   std::optional<uint32_t> noise_background)
     : x0_(x0),
       y0_(y0),
       width_(width),
       height_(height),
       level_(level),
       sum_(size_t(width) * size_t(height) * 3, 0),
-      active_(size_t(width) * size_t(height), 0) {
+      active_(size_t(width) * size_t(height), 0),
+      noise_background_(noise_background) {
   TESSERA_CHECK(width > 0 && height > 0 && level > 0);
+  // L^2 sub-pixels of a pixel counted in 16 bits, 255 L^2 squared three times in 64 bits over R.
+  TESSERA_CHECK_LE(level, 255);
+  if (noise_background_) {
+    square_sum_.assign(size_t(width) * size_t(height), 0);
+    touched_.assign(size_t(width) * size_t(height), 0);
+    row_sum_.assign(size_t(width) * 3, 0);
+    row_active_.assign(size_t(width), 0);
+  }
+}
+
+void PixelAccumulator::foldRow(int row) {
+  const uint32_t bg = *noise_background_;
+  const uint64_t bgc[3] = {(bg >> 16) & 0xff, (bg >> 8) & 0xff, bg & 0xff};
+  const uint64_t ll = uint64_t(level_) * uint64_t(level_);
+  for (int x = 0; x < width_; ++x) {
+    if (!row_active_[size_t(x)]) continue;
+    const size_t p = size_t(row) * size_t(width_) + size_t(x);
+    uint64_t sq = 0;
+    for (int c = 0; c < 3; ++c) {
+      const uint64_t s = row_sum_[size_t(x) * 3 + size_t(c)] + (ll - row_active_[size_t(x)]) * bgc[c];
+      sq += s * s;
+      row_sum_[size_t(x) * 3 + size_t(c)] = 0;
+    }
+    square_sum_[p] += sq;
+    ++touched_[p];
+    row_active_[size_t(x)] = 0;
+  }
 }
 
 void PixelAccumulator::addEmpty() {
@@ -27,16 +58,61 @@ uint64_t PixelAccumulator::add(const SubpixelBuffer& buffer) {
   TESSERA_CHECK_EQ(buffer.height(), int64_t(height_) * level_);
   TESSERA_CHECK_LE(uint64_t(repetitions_ + 1) * uint64_t(level_) * uint64_t(level_), kMaxSamplesPerPixel);
   uint64_t active = 0;
-  buffer.forEachActive([&](int64_t x, int64_t y, const Subpixel& s) {
-    const size_t pixel = size_t(y / level_) * size_t(width_) + size_t(x / level_);
-    sum_[pixel * 3 + 0] += (s.rgb >> 16) & 0xff;
-    sum_[pixel * 3 + 1] += (s.rgb >> 8) & 0xff;
-    sum_[pixel * 3 + 2] += s.rgb & 0xff;
-    ++active_[pixel];
-    ++active;
-  });
+  if (!noise_background_) {
+    buffer.forEachActive([&](int64_t x, int64_t y, const Subpixel& s) {
+      const size_t pixel = size_t(y / level_) * size_t(width_) + size_t(x / level_);
+      sum_[pixel * 3 + 0] += (s.rgb >> 16) & 0xff;
+      sum_[pixel * 3 + 1] += (s.rgb >> 8) & 0xff;
+      sum_[pixel * 3 + 2] += s.rgb & 0xff;
+      ++active_[pixel];
+      ++active;
+    });
+  } else {
+    // Row-major, so a pixel row's sub-pixels all come before the next row's: its repetition sums are
+    // complete (and folded into the squares) when the scan moves on.
+    int row = -1;
+    buffer.forEachActiveRowMajor([&](int64_t x, int64_t y, const Subpixel& s) {
+      const int py = int(y / level_), px = int(x / level_);
+      if (py != row) {
+        if (row >= 0) foldRow(row);
+        row = py;
+      }
+      const size_t pixel = size_t(py) * size_t(width_) + size_t(px);
+      const uint32_t c[3] = {(s.rgb >> 16) & 0xff, (s.rgb >> 8) & 0xff, s.rgb & 0xff};
+      for (int k = 0; k < 3; ++k)
+        sum_[pixel * 3 + size_t(k)] += c[k], row_sum_[size_t(px) * 3 + size_t(k)] += c[k];
+      ++active_[pixel];
+      ++row_active_[size_t(px)];
+      ++active;
+    });
+    if (row >= 0) foldRow(row);
+  }
   ++repetitions_;
   return active;
+}
+
+std::optional<PixelAccumulator::Noise> PixelAccumulator::noise() const {
+  if (!noise_background_ || repetitions_ < 2) return std::nullopt;
+  const uint32_t bg = *noise_background_;
+  const double bgc[3] = {double((bg >> 16) & 0xff), double((bg >> 8) & 0xff), double(bg & 0xff)};
+  const double ll = double(level_) * double(level_), r = double(repetitions_);
+  Noise n;
+  for (size_t p = 0; p < active_.size(); ++p) {
+    if (!touched_[p]) continue;  // background in every repetition: no noise
+    // Repetitions that did not touch the pixel had S_c = L^2 bg_c.
+    double squares = double(square_sum_[p]) + double(uint32_t(repetitions_) - touched_[p]) * ll * ll *
+                                                  (bgc[0] * bgc[0] + bgc[1] * bgc[1] + bgc[2] * bgc[2]);
+    double sum_of_totals_squared = 0;
+    for (int c = 0; c < 3; ++c) {
+      const double total = double(sum_[p * 3 + size_t(c)]) + (r * ll - double(active_[p])) * bgc[c];
+      sum_of_totals_squared += total * total;
+    }
+    // Pixel values are S / L^2: the sample variance of the mean over R repetitions, all channels.
+    const double variance = (squares - sum_of_totals_squared / r) / (r - 1) / (ll * ll);
+    n.sum_squared_error += std::max(0.0, variance) / r;
+  }
+  n.samples = uint64_t(active_.size()) * 3;
+  return n;
 }
 
 Image PixelAccumulator::resolve(uint32_t background_rgb) const {

@@ -4,9 +4,15 @@
 // Sums are kept as exact integers of 8-bit colour values, so the average keeps converging for any R
 // (no 8-bit ensemble buffer) and the result does not depend on the order of additions. 32-bit sums
 // (16 bytes per pixel) hold up to kMaxSamplesPerPixel = L^2 R samples per pixel.
+//
+// With noise tracking on, the accumulator also keeps per pixel the sum over repetitions of the squared
+// per-repetition pixel sums (exact 64-bit integers, 12 more bytes per pixel), from which the variance
+// of each pixel across repetitions, and so the standard error of the averaged image, follows without a
+// reference image: the frame's reference-free error estimate (noise only; it cannot see bias).
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "common/model/image.h"
@@ -20,8 +26,10 @@ class PixelAccumulator {
   // Largest L^2 R whose sums of 8-bit values fit in 32 bits (the scene rules refuse more).
   static constexpr uint64_t kMaxSamplesPerPixel = tessera::kMaxSamplesPerPixel;
 
-  // Pixels [x0, x0 + width) x [y0, y0 + height) of the canvas at sub-pixel level `level`.
-  PixelAccumulator(int x0, int y0, int width, int height, int level);
+  // Pixels [x0, x0 + width) x [y0, y0 + height) of the canvas at sub-pixel level `level`. With
+  // `noise_background` (the background the image will be resolved with) the per-pixel noise is tracked.
+  PixelAccumulator(int x0, int y0, int width, int height, int level,
+                   std::optional<uint32_t> noise_background = std::nullopt);
 
   // Adds one repetition's sub-pixel buffer (covering exactly this rectangle at this level); returns
   // the number of active sub-pixels it held.
@@ -35,11 +43,30 @@ class PixelAccumulator {
   // The same, as floating-point values in [0, 1] (for statistics).
   std::vector<double> mean(uint32_t background_rgb) const;
 
+  // The noise of the averaged image, in 8-bit units squared: summed over pixels and channels, the
+  // sample variance across repetitions of the pixel's value divided by R (the squared standard error
+  // of its mean). Needs noise tracking and R >= 2; `samples` counts pixel channels.
+  struct Noise {
+    double sum_squared_error = 0;
+    uint64_t samples = 0;
+  };
+  std::optional<Noise> noise() const;
+
  private:
+  void foldRow(int row);  // the repetition's sums of pixel row `row` into the squares
+
   int x0_, y0_, width_, height_, level_;
   int repetitions_ = 0;
   std::vector<uint32_t> sum_;     // 3 per pixel: sum of active sub-pixel colours
   std::vector<uint32_t> active_;  // per pixel: number of active sub-pixels summed
+  // Noise tracking: per pixel, the sum over repetitions of sum_c S_c^2 (S: the repetition's pixel sum
+  // over its L^2 sub-pixels, background included) where the repetition touched the pixel, and how many
+  // repetitions touched it; one pixel row of the repetition being added at a time.
+  std::optional<uint32_t> noise_background_;
+  std::vector<uint64_t> square_sum_;
+  std::vector<uint32_t> touched_;
+  std::vector<uint32_t> row_sum_;     // 3 per pixel of one row
+  std::vector<uint16_t> row_active_;  // per pixel of one row
 };
 
 }  // namespace tessera

@@ -102,10 +102,12 @@ std::string LiveFrames::statsLine() const {
   const Camera& c = shown_.camera;
   return "ok frame=" + std::to_string(shown_.frame_id) + " camera=eye:" + vec(c.eye) +
          ";center:" + vec(c.center) + ";up:" + vec(c.up) + ";fovy:" + fixed(c.fovy_deg, 6) +
-         " field=" + word(scene_.read.field) + " tf=" + word(scene_.tf.name) + " L=" + std::to_string(shown_.level) +
-         " R=" + std::to_string(shown_.repetitions) + " R_requested=" + std::to_string(scene_.repetitions) +
+         " field=" + word(scene_.read.field) + " tf=" + word(scene_.tf.name) +
+         " L=" + std::to_string(shown_.level) + " R=" + std::to_string(shown_.repetitions) +
+         " R_requested=" + std::to_string(scene_.repetitions) +
          " particles=" + std::to_string(shown_.particles) + " frame_s=" + fixed(shown_.seconds, 4) +
-         " error_estimate=nan";
+         " error_estimate=" +
+         (std::isnan(shown_.error_estimate) ? std::string("nan") : fixed(shown_.error_estimate, 4));
 }
 
 std::vector<std::string> LiveFrames::hud() const {
@@ -116,7 +118,9 @@ std::vector<std::string> LiveFrames::hud() const {
           "L " + std::to_string(shown_.level) + " of " + std::to_string(scene_.level) + "   R " +
               std::to_string(shown_.repetitions) + " of " + std::to_string(scene_.repetitions) +
               (refined ? "   done" : "   refining"),
-          "field " + scene_.read.field + "   tf " + scene_.tf.name,
+          "field " + scene_.read.field + "   tf " + scene_.tf.name + "   error ~ " +
+              (std::isnan(shown_.error_estimate) ? std::string("-") : fixed(shown_.error_estimate, 2)) +
+              " (8-bit RMSE)",
           "keys: drag rotate, right-drag pan, wheel zoom, f field, t tf, up/down L, left/right R, r reset, "
           "p poster, q quit"};
 }
@@ -308,6 +312,7 @@ std::optional<FrameRequest> LiveFrames::next(uint64_t) {
   r.field = scene_.read.field;
   r.tf = scene_.tf;
   r.preview_scale = options_.preview_scale;
+  r.track_noise = scene_.repetitions >= 2;
   frame_view_ = viewVersion();
   frame_snapshot_.reset();
   const bool same_view = shown_.view == frame_view_;
@@ -349,6 +354,7 @@ void LiveFrames::finished(const FrameReport& report) {
   shown_.repetitions = report.first_repetition + report.repetitions;
   shown_.frame_id = report.frame_id;
   shown_.camera = report.camera;
+  shown_.error_estimate = report.error_estimate;
   if (report.repetitions > 0) {
     shown_.seconds = report.seconds;
     shown_.particles = fresh ? report.particles : shown_.particles + report.particles;

@@ -61,6 +61,7 @@ class LiveFrames final : public FrameSource {
     uint64_t frame_id = 0;
     double seconds = 0;
     uint64_t particles = 0;
+    double error_estimate = NAN;
     Camera camera;
   };
   const Shown& shown() const { return shown_; }

@@ -35,6 +35,8 @@ FrameStats sampleStats() {
   s.bytes_received = std::numeric_limits<uint64_t>::max();
   s.peak_rss_bytes = 123456789012ull;
   s.presented_at = 1765766400.123456;
+  s.noise_sum_squared = 1234.5;
+  s.noise_samples = 3 * 1920 * 1080;
   return s;
 }
 PosterRequest sampleRequest() {
@@ -131,7 +133,7 @@ TEST_CASE("Control messages have the documented sizes and little-endian layout")
   CHECK(sampleDone().encode().size() == TileDone::kBytes);
   CHECK(TileDone::kBytes == 17);
   CHECK(sampleStats().encode().size() == FrameStats::kBytes);
-  CHECK(FrameStats::kBytes == 126);
+  CHECK(FrameStats::kBytes == 142);
   CHECK(sampleRequest().encode().size() == PosterRequest::kBytes);
   CHECK(PosterRequest::kBytes == 17);
   CHECK(sampleRows().encode().size() == PosterRows::kHeaderBytes + 5 * 3 * 3);
