@@ -64,6 +64,11 @@ bool startPng(std::FILE* file, png_structp* png_out, png_infop* info_out, char* 
   *info_out = info;
   if (setjmp(png_jmpbuf(png))) return false;
   png_init_io(png, file);
+  // Posters are large and written by the master while the wall waits: zlib's fastest level with the
+  // "up" filter (rows of a rendered image resemble the row above) is several times faster than the
+  // defaults and the files are about as small.
+  png_set_compression_level(png, 1);
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_UP);
   png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
                PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
