@@ -42,13 +42,16 @@ void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutp
   const wall::TileLayout& layout = *spec.layout;
   std::string field = spec.field;
   std::vector<Partition> parts;
-  double load_seconds = 0;  // reported with the next frame
+  std::vector<Bounds> bounds;  // per partition, for culling whole partitions
+  double load_seconds = 0;     // reported with the next frame
   auto load = [&] {
     const auto t0 = Clock::now();
     DataSummary summary;
     summary.rank = comm.rank();
     parts.clear();
     parts = loadShare(spec, field, summary);
+    bounds.clear();
+    for (const Partition& p : parts) bounds.push_back(p.bounds());
     summary.load_seconds = secondsSince(t0);
     load_seconds += summary.load_seconds;
     comm.send(0, kTagToMaster, summary.encode());
@@ -87,10 +90,10 @@ void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutp
 
     output.beginFrame(frame);
     GenerationStats generation;
-    PipelineTimes times;
+    PipelineStats times;
     for (int rep = frame.first_repetition; rep < frame.first_repetition + frame.repetitions; ++rep) {
       const uint64_t before = generation.particles;
-      pipeline.run(parts, generator, uint32_t(rep), output, generation, times);
+      pipeline.run(parts, bounds, generator, uint32_t(rep), output, generation, times);
       output.endRepetition(uint32_t(rep), generation.particles - before);
     }
     stats.seconds.generate = times.generate;

@@ -44,13 +44,16 @@ PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& 
   PixelAccumulator acc(0, 0, view.width(), view.height(), options.level, noise);
   AccumulateSink sink(acc);
 
+  std::vector<Bounds> bounds;
+  for (const Partition& p : parts) bounds.push_back(p.bounds());
   PbvrResult result;
   for (int rep = 0; rep < options.repetitions; ++rep) {
     const auto t0 = Clock::now();
     GenerationStats stats;
-    PipelineTimes times;
+    PipelineStats times;
     sink.taken = 0;
-    pipeline.run(parts, generator, uint32_t(rep), sink, stats, times);
+    pipeline.run(parts, bounds, generator, uint32_t(rep), sink, stats, times);
+    if (rep == 0) result.partitions_culled = times.partitions_culled;
     if (sink.taken == 0) acc.addEmpty();
     // What is known of the cells is the same in every repetition; the particles drawn are not.
     if (rep == 0)

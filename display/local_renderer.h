@@ -30,6 +30,7 @@ struct PbvrResult {
   Image image;
   GenerationStats stats;
   uint64_t active_subpixels = 0;  // summed over repetitions
+  uint64_t partitions_culled = 0;  // whole partitions outside the view (their cells not looked at)
   double seconds_generate_project = 0;
   double seconds_resolve = 0;
   // The reference-free RMSE estimate of the image in 8-bit units, from the spread of the repetitions

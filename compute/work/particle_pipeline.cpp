@@ -6,6 +6,7 @@
 #include <mutex>
 #include <thread>
 
+#include "common/base/error.h"
 #include "common/base/timing.h"
 
 namespace tessera {
@@ -49,7 +50,7 @@ int workerThreads(int threads) {
 
 ParticlePipeline::ParticlePipeline(const View& view, int level, const TransferFunction& tf,
                                    const wall::TileLayout& layout, int threads, size_t budget_bytes)
-    : layout_(layout) {
+    : view_(view), layout_(layout) {
   const int n = workerThreads(threads);
   budget_per_thread_ = budget_bytes == 0 ? SIZE_MAX : std::max<size_t>(1, budget_bytes / size_t(n));
   for (int t = 0; t < n; ++t) routers_.push_back(std::make_unique<TileRouter>(view, level, tf, layout));
@@ -57,26 +58,39 @@ ParticlePipeline::ParticlePipeline(const View& view, int level, const TransferFu
 
 ParticlePipeline::~ParticlePipeline() = default;
 
-void ParticlePipeline::run(std::span<const Partition> parts, const ParticleGenerator& generator,
-                           uint32_t repetition, TileSink& sink, GenerationStats& stats,
-                           PipelineTimes& times) {
+void ParticlePipeline::run(std::span<const Partition> parts, std::span<const Bounds> bounds,
+                           const ParticleGenerator& generator, uint32_t repetition, TileSink& sink,
+                           GenerationStats& stats, PipelineStats& times) {
+  TESSERA_CHECK(bounds.empty() || bounds.size() == parts.size());
   struct Chunk {
     size_t part, begin, end;
   };
   std::vector<Chunk> chunks;
-  for (size_t p = 0; p < parts.size(); ++p)
+  for (size_t p = 0; p < parts.size(); ++p) {
+    if (!bounds.empty() && !bounds[p].empty()) {
+      const Bounds& b = bounds[p];
+      glm::dvec3 corners[8];
+      for (int i = 0; i < 8; ++i)
+        corners[i] = glm::dvec3(i & 1 ? b.hi.x : b.lo.x, i & 2 ? b.hi.y : b.lo.y, i & 4 ? b.hi.z : b.lo.z);
+      if (view_.outsideFrustum(corners)) {
+        ++times.partitions_culled;
+        times.cells_culled_with_partitions += parts[p].cellCount();
+        continue;
+      }
+    }
     for (size_t c = 0; c < parts[p].cellCount(); c += kChunkCells)
       chunks.push_back({p, c, std::min(parts[p].cellCount(), c + kChunkCells)});
+  }
 
   const int n = threads();
   std::vector<GenerationStats> thread_stats(static_cast<size_t>(n));
-  std::vector<PipelineTimes> thread_times(static_cast<size_t>(n));
+  std::vector<PipelineStats> thread_times(static_cast<size_t>(n));
   std::atomic<size_t> next{0};
   std::atomic<bool> failed{false};
   onThreads(n, failed, [&](int t) {
     TileRouter& router = *routers_[size_t(t)];
     GenerationStats& st = thread_stats[size_t(t)];
-    PipelineTimes& tt = thread_times[size_t(t)];
+    PipelineStats& tt = thread_times[size_t(t)];
     std::vector<Particle> batch;
     batch.reserve(kBatch);
     auto route_batch = [&] {
@@ -115,12 +129,12 @@ void ParticlePipeline::run(std::span<const Partition> parts, const ParticleGener
   sink.poll();
 }
 
-void ParticlePipeline::mergeAndDrain(uint32_t repetition, TileSink& sink, PipelineTimes& times) {
+void ParticlePipeline::mergeAndDrain(uint32_t repetition, TileSink& sink, PipelineStats& times) {
   // Per tile, in parallel over tiles: merge every worker's buffer into the first one and hand it on.
   const int n = threads(), tiles = layout_.tileCount();
   std::atomic<int> next{0};
   std::atomic<bool> failed{false};
-  std::vector<PipelineTimes> thread_times(static_cast<size_t>(n));
+  std::vector<PipelineStats> thread_times(static_cast<size_t>(n));
   onThreads(std::min(n, tiles), failed, [&](int t) {
     for (int tile; !failed && (tile = next.fetch_add(1)) < tiles;) {
       const auto t0 = Clock::now();
@@ -143,7 +157,7 @@ void ParticlePipeline::mergeAndDrain(uint32_t repetition, TileSink& sink, Pipeli
       thread_times[size_t(t)].sink += secondsSince(t1);
     }
   });
-  for (const PipelineTimes& tt : thread_times) {
+  for (const PipelineStats& tt : thread_times) {
     times.merge += tt.merge / n;
     times.sink += tt.sink / n;
   }

@@ -39,9 +39,11 @@ class TileSink {
 };
 
 // Seconds per stage of one run, summed over the workers and divided by their number (so a stage's
-// figure is comparable with wall time).
-struct PipelineTimes {
+// figure is comparable with wall time), and what was left out before any cell was looked at.
+struct PipelineStats {
   double generate = 0, project = 0, sink = 0, merge = 0;
+  uint64_t partitions_culled = 0;  // whole partitions outside the view frustum
+  uint64_t cells_culled_with_partitions = 0;
 };
 
 class ParticlePipeline {
@@ -54,13 +56,17 @@ class ParticlePipeline {
 
   int threads() const { return int(routers_.size()); }
 
-  // Generates repetition `repetition` of every cell of `parts`; adds to `stats` and `times`.
-  void run(std::span<const Partition> parts, const ParticleGenerator& generator, uint32_t repetition,
-           TileSink& sink, GenerationStats& stats, PipelineTimes& times);
+  // Generates repetition `repetition` of every cell of `parts`; adds to `stats` and `times`. With
+  // `bounds` (one per partition), a partition whose box is outside the view frustum is left out without
+  // looking at its cells (each of them would be culled: the image is the same).
+  void run(std::span<const Partition> parts, std::span<const Bounds> bounds,
+           const ParticleGenerator& generator, uint32_t repetition, TileSink& sink, GenerationStats& stats,
+           PipelineStats& times);
 
  private:
-  void mergeAndDrain(uint32_t repetition, TileSink& sink, PipelineTimes& times);
+  void mergeAndDrain(uint32_t repetition, TileSink& sink, PipelineStats& times);
 
+  const View& view_;
   const wall::TileLayout& layout_;
   size_t budget_per_thread_;
   std::vector<std::unique_ptr<TileRouter>> routers_;  // one per worker

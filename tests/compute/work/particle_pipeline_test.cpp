@@ -72,8 +72,8 @@ TEST_CASE("any thread count and memory budget give the same sub-pixels in every 
   auto run = [&](int threads, size_t budget, CollectSink& sink) {
     ParticlePipeline pipeline(view, 2, tf, layout, threads, budget);
     GenerationStats stats;
-    PipelineTimes times;
-    pipeline.run(parts, generator, 1, sink, stats, times);
+    PipelineStats times;
+    pipeline.run(parts, {}, generator, 1, sink, stats, times);
     return stats.particles;
   };
   CollectSink reference(layout, 2);
@@ -91,4 +91,46 @@ TEST_CASE("any thread count and memory budget give the same sub-pixels in every 
     // A tiny budget hands buffers over many times mid-repetition.
     if (budget == 1) CHECK(sink.takes > int(layout.tileCount()));
   }
+}
+
+TEST_CASE("partitions outside the view are left out whole, and the sub-pixels stay the same") {
+  AirflowParams ap;
+  ap.cells = 4000;
+  ap.parts = 8;
+  std::vector<Partition> parts;
+  std::vector<Bounds> bounds;
+  Bounds all;
+  for (int p = 0; p < ap.parts; ++p) {
+    parts.push_back(makeAirflowPartition(ap, p, "pressure"));
+    bounds.push_back(parts.back().bounds());
+    all.extend(bounds.back());
+  }
+  TransferFunction tf = TransferFunction::preset("default");
+  tf.resolveRange(-1, 1);
+  // Zoomed in on one end of the channel: most partitions are off screen.
+  Camera cam = Camera::framing(all, 1.0, 0, 0, 4.0);
+  cam.center = bounds.front().center();
+  cam.eye = cam.center + glm::dvec3(0, 0, 3 * all.diagonal() / 8);
+  const View view(cam, 96, 96, all);
+  const wall::TileLayout layout(96, 96, {{0, 0, 96, 96}});
+  const OpticalDepthTable tau(tf);
+  GeneratorSettings gs;
+  gs.level = 2;
+  gs.dt = all.diagonal() / 50;
+  const ParticleGenerator generator(tau, view, gs);
+  auto run = [&](std::span<const Bounds> b, CollectSink& sink, PipelineStats& times) {
+    ParticlePipeline pipeline(view, 2, tf, layout, 2, 0);
+    GenerationStats stats;
+    pipeline.run(parts, b, generator, 0, sink, stats, times);
+    return stats.particles;
+  };
+  CollectSink every(layout, 2), culled(layout, 2);
+  PipelineStats t_every, t_culled;
+  const uint64_t n = run({}, every, t_every);
+  CHECK(run(bounds, culled, t_culled) == n);
+  CHECK(t_every.partitions_culled == 0);
+  CHECK(t_culled.partitions_culled > 0);
+  CHECK(t_culled.partitions_culled < uint64_t(ap.parts));
+  CHECK(n > 0);
+  CHECK(culled.contents() == every.contents());
 }
