@@ -68,6 +68,10 @@ bool writePngRaw(PngWriteJob* job) {
     return false;
   }
   png_init_io(png, job->file);
+  // The poster writer's settings (io/png_strip_writer.cpp), so a poster and the same image written
+  // here are the same file, byte for byte.
+  png_set_compression_level(png, 1);
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_UP);
   png_set_IHDR(png, info, static_cast<png_uint_32>(job->width), static_cast<png_uint_32>(job->height), 8,
                PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);

@@ -23,6 +23,8 @@ void printSummary(const std::string& path, int w, int h, const Scene& scene, con
                   double load_s) {
   const GenerationStats& s = r.stats;
   std::printf("wrote %s (%dx%d, L=%d, R=%d)\n", path.c_str(), w, h, scene.level, scene.repetitions);
+  if (r.partitions_culled)
+    std::printf("partitions outside the view, left out whole: %llu\n", (unsigned long long)r.partitions_culled);
   std::printf("cells %llu: empty %llu, culled %llu, invalid %llu, non-finite %llu\n",
               (unsigned long long)s.cells, (unsigned long long)s.cells_empty,
               (unsigned long long)s.cells_culled, (unsigned long long)s.cells_invalid,
