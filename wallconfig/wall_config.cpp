@@ -77,54 +77,13 @@ std::string joinKeys(const KeyList& keys) {
   return s;
 }
 
-// How a JSON value reads in a message: what was found.
 std::string describe(const json& v) {
-  std::string dumped = v.dump();
-  if (dumped.size() > 40) dumped = dumped.substr(0, 37) + "...";
-  switch (v.type()) {
-    case json::value_t::null:
-      return "null";
-    case json::value_t::boolean:
-      return dumped;
-    case json::value_t::string:
-      return "the string " + dumped;
-    case json::value_t::number_integer:
-    case json::value_t::number_unsigned:
-    case json::value_t::number_float:
-      return dumped;
-    case json::value_t::array:
-      return "an array " + dumped;
-    case json::value_t::object:
-      return "an object " + dumped;
-    default:
-      return dumped;
-  }
-}
-
-size_t editDistance(std::string_view a, std::string_view b) {
-  std::vector<size_t> row(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    size_t diag = row[0];
-    row[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diag = up;
-    }
-  }
-  return row[b.size()];
+  return describeJson(v);
 }
 
 // The valid key closest to a misspelled one, if it is close enough to be a plausible typo.
 std::string closestKey(std::string_view key, const KeyList& valid) {
-  std::string best;
-  size_t best_d = std::max<size_t>(2, key.size() / 3) + 1;
-  for (std::string_view v : valid) {
-    const size_t d = editDistance(key, v);
-    if (d < best_d) best_d = d, best = std::string(v);
-  }
-  return best;
+  return closestName(key, valid);
 }
 
 std::string childPath(const std::string& parent, const std::string& key) {
@@ -552,76 +511,11 @@ void parsePhysical(const Reader& r, const json& p, WallConfig& cfg) {
   cfg.physical.bezel_y_mm = get("bezel_y_mm", false);
 }
 
-// JSON parse with a check for duplicate keys, which nlohmann::json would silently resolve to the last.
-json parseJson(std::string_view text, const std::string& source) {
-  struct Frame {
-    explicit Frame(bool is_array) : array(is_array) {}
-    bool array;
-    long index = -1;
-    std::string key;
-    std::vector<std::string> keys;
-  };
-  std::vector<Frame> stack;
-  std::string duplicate;  // path of the first duplicate key
-  auto path = [&]() {
-    std::string p;
-    for (const Frame& f : stack) {
-      if (f.array)
-        p += "[" + std::to_string(std::max(f.index, 0L)) + "]";
-      else
-        p += (p.empty() ? "" : ".") + f.key;
-    }
-    return p;
-  };
-  auto element = [&]() {
-    if (!stack.empty() && stack.back().array) ++stack.back().index;
-  };
-  json::parser_callback_t cb = [&](int, json::parse_event_t event, json& parsed) {
-    switch (event) {
-      case json::parse_event_t::object_start:
-        element();
-        stack.emplace_back(false);
-        break;
-      case json::parse_event_t::array_start:
-        element();
-        stack.emplace_back(true);
-        break;
-      case json::parse_event_t::object_end:
-      case json::parse_event_t::array_end:
-        if (!stack.empty()) stack.pop_back();
-        break;
-      case json::parse_event_t::key: {
-        Frame& f = stack.back();
-        f.key = parsed.get<std::string>();
-        if (duplicate.empty() && std::find(f.keys.begin(), f.keys.end(), f.key) != f.keys.end())
-          duplicate = path();
-        f.keys.push_back(f.key);
-        break;
-      }
-      case json::parse_event_t::value:
-        element();
-        break;
-    }
-    return true;
-  };
-  json doc;
-  try {
-    doc = json::parse(text.begin(), text.end(), cb);
-  } catch (const json::exception& e) {
-    throwJsonSyntaxError(e, text, source);
-  }
-  if (!duplicate.empty())
-    throw InputError(
-        FileLoc{source, -1, -1, duplicate},
-        "duplicate key; each key may appear once per object (JSON parsers would silently keep one)");
-  return doc;
-}
-
 }  // namespace
 
 WallConfig parseWallConfig(std::string_view json_text, const std::string& source) {
   const Reader r(source);
-  const json doc = parseJson(json_text, source);
+  const json doc = parseJsonTextStrict(json_text, source);
   if (!doc.is_object())
     throw InputError(
         FileLoc{source, -1, -1, ""},

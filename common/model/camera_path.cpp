@@ -171,29 +171,10 @@ std::string joinKeys(const KeyList& keys) {
   return s;
 }
 
-size_t editDistance(std::string_view a, std::string_view b) {
-  std::vector<size_t> row(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    size_t diag = row[0];
-    row[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diag = up;
-    }
-  }
-  return row[b.size()];
-}
-
 // The valid name closest to a misspelled one, if it is close enough to be a plausible typo.
 template <typename Names>
 std::string closest(std::string_view name, const Names& valid) {
-  std::string best;
-  size_t best_d = std::max<size_t>(2, name.size() / 3) + 1;
-  for (std::string_view v : valid)
-    if (const size_t d = editDistance(name, v); d < best_d) best_d = d, best = std::string(v);
-  return best;
+  return closestName(name, std::vector<std::string_view>(valid.begin(), valid.end()));
 }
 
 // A hint for an unknown key, ending in its separator: the level it belongs to, a synonym, or a close
@@ -208,76 +189,8 @@ std::string hintFor(std::string_view key, const KeyList& valid, bool in_keyframe
   return best.empty() ? "" : "did you mean \"" + best + "\"? ";
 }
 
-// How a JSON value reads in a message.
 std::string describe(const json& v) {
-  std::string dumped = v.dump();
-  if (dumped.size() > 40) dumped = dumped.substr(0, 37) + "...";
-  switch (v.type()) {
-    case json::value_t::string:
-      return "the string " + dumped;
-    case json::value_t::array:
-      return "an array " + dumped;
-    case json::value_t::object:
-      return "an object " + dumped;
-    default:
-      return dumped;
-  }
-}
-
-// JSON with a check for duplicate keys, which nlohmann::json would silently resolve to the last one
-// (a keyframe edited by copy and paste easily has two "eye"s).
-json parseWithoutDuplicates(std::string_view text, const std::string& source) {
-  struct Level {
-    explicit Level(bool is_array) : array(is_array) {}
-    bool array;
-    long index = -1;
-    std::string key;
-    std::vector<std::string> keys;
-  };
-  std::vector<Level> stack;
-  std::string duplicate;
-  auto path = [&] {
-    std::string p;
-    for (const Level& l : stack)
-      p += l.array ? "[" + std::to_string(std::max(l.index, 0L)) + "]" : (p.empty() ? "" : ".") + l.key;
-    return p;
-  };
-  auto element = [&] {
-    if (!stack.empty() && stack.back().array) ++stack.back().index;
-  };
-  json::parser_callback_t callback = [&](int, json::parse_event_t event, json& parsed) {
-    switch (event) {
-      case json::parse_event_t::object_start:
-      case json::parse_event_t::array_start:
-        element();
-        stack.emplace_back(event == json::parse_event_t::array_start);
-        break;
-      case json::parse_event_t::object_end:
-      case json::parse_event_t::array_end:
-        stack.pop_back();
-        break;
-      case json::parse_event_t::key: {
-        Level& l = stack.back();
-        l.key = parsed.get<std::string>();
-        if (duplicate.empty() && std::find(l.keys.begin(), l.keys.end(), l.key) != l.keys.end())
-          duplicate = path();
-        l.keys.push_back(l.key);
-        break;
-      }
-      case json::parse_event_t::value:
-        element();
-        break;
-    }
-    return true;
-  };
-  json doc;
-  try {
-    doc = json::parse(text.begin(), text.end(), callback);
-  } catch (const json::exception& e) {
-    throwJsonSyntaxError(e, text, source);
-  }
-  if (!duplicate.empty()) fail(source, duplicate, "duplicate key; each key may be given once in an object");
-  return doc;
+  return describeJson(v);
 }
 
 class Reader {
@@ -523,7 +436,7 @@ CameraPath CameraPath::load(const std::string& path) {
 CameraPath CameraPath::fromJson(std::string_view text, const std::string& source,
                                 const std::string& base_dir) {
   const Reader r(source);
-  const json doc = parseWithoutDuplicates(text, source);
+  const json doc = parseJsonTextStrict(text, source);
   if (!doc.is_object())
     r.fail("", "expected a JSON object with \"keyframes\" at the top level, found " + describe(doc));
   r.reportUnknownKeys(doc);
