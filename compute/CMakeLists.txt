@@ -8,6 +8,7 @@ add_library(tessera_compute STATIC
   model/cell_geometry.cpp
   model/optical_depth_table.cpp
   model/particle_count.cpp
+  model/poisson.cpp
   model/tet_integral.cpp
   projection/projector.cpp
   projection/tile_router.cpp

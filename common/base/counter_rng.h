@@ -1,6 +1,12 @@
-// Counter-based random numbers (Philox4x32-10, Salmon et al., SC'11): every random number is a pure
-// function of (seed, global cell id, repetition, sample index), so an image does not depend on the
-// order in which cells are processed, on the number of ranks or threads, or on message arrival.
+// Counter-based random numbers (Philox4x64-10, Salmon et al., SC'11): every random number is a pure
+// function of (seed, global cell id, repetition, sample index, draw index), so an image does not
+// depend on the order in which cells are processed, on the number of ranks or threads, on message
+// arrival, or on how one cell's particles are split between threads.
+//
+// The 256-bit counter holds the cell id, the repetition (with the stream kind above it), the sample
+// index and the draw index, each in its own 64-bit word, and the seed is the key: no two
+// (seed, cell, repetition, sample, draw) give the same block, and no stream ever wraps (a 32-bit draw
+// counter repeated after 2^32 blocks, so a cell needing more than ~4e9 particles got duplicates).
 #pragma once
 
 #include <array>
@@ -8,47 +14,61 @@
 
 namespace tessera {
 
-// One Philox4x32-10 block: 4 x 32 random bits from a 128-bit counter and a 64-bit key.
-inline std::array<uint32_t, 4> philox4x32(std::array<uint32_t, 4> ctr, std::array<uint32_t, 2> key) {
-  constexpr uint32_t kM0 = 0xD2511F53u, kM1 = 0xCD9E8D57u;
-  constexpr uint32_t kW0 = 0x9E3779B9u, kW1 = 0xBB67AE85u;
+// The 64 x 64 -> 128-bit product Philox needs (a GCC/Clang extension, one instruction on x86-64).
+__extension__ using Uint128 = unsigned __int128;
+
+// One Philox4x64-10 block: 4 x 64 random bits from a 256-bit counter and a 128-bit key.
+inline std::array<uint64_t, 4> philox4x64(std::array<uint64_t, 4> ctr, std::array<uint64_t, 2> key) {
+  constexpr uint64_t kM0 = 0xD2E7470EE14C6C93ull, kM1 = 0xCA5A826395121157ull;
+  constexpr uint64_t kW0 = 0x9E3779B97F4A7C15ull, kW1 = 0xBB67AE8584CAA73Bull;
   for (int round = 0; round < 10; ++round) {
-    const uint64_t p0 = uint64_t(kM0) * ctr[0];
-    const uint64_t p1 = uint64_t(kM1) * ctr[2];
-    ctr = {uint32_t(p1 >> 32) ^ ctr[1] ^ key[0], uint32_t(p1), uint32_t(p0 >> 32) ^ ctr[3] ^ key[1],
-           uint32_t(p0)};
+    const Uint128 p0 = Uint128(kM0) * ctr[0];
+    const Uint128 p1 = Uint128(kM1) * ctr[2];
+    ctr = {uint64_t(p1 >> 64) ^ ctr[1] ^ key[0], uint64_t(p1), uint64_t(p0 >> 64) ^ ctr[3] ^ key[1],
+           uint64_t(p0)};
     key[0] += kW0;
     key[1] += kW1;
   }
   return ctr;
 }
 
-// The random stream of one cell in one repetition. Draws are numbered 0, 1, 2, ... (the sample
-// index); draw k is the same number whoever computes it, whenever.
+// The random stream of one sample of one cell in one repetition. Sample k (k = 0, 1, ...) is the
+// stream particle k of the cell draws from, so particles [k0, k1) of a cell can be drawn by any thread
+// and come out the same; the cell's own draws (its particle count) use a stream of their own. Within
+// a stream draws are numbered 0, 1, 2, ... with a 64-bit block counter.
 class CellRandom {
  public:
+  // The cell's own stream: counts and other per-cell decisions.
   CellRandom(uint64_t seed, uint64_t cell_id, uint32_t repetition)
-      : key_{uint32_t(seed), uint32_t(seed >> 32)},
-        cell_lo_(uint32_t(cell_id)),
-        cell_hi_(uint32_t(cell_id >> 32)),
-        repetition_(repetition) {}
+      : ctr_{cell_id, uint64_t(repetition) | (kCellStream << 32), 0, 0}, key_{seed, 0} {}
+  // The stream of sample (particle) `sample` of the cell.
+  CellRandom(uint64_t seed, uint64_t cell_id, uint32_t repetition, uint64_t sample)
+      : ctr_{cell_id, uint64_t(repetition) | (kSampleStream << 32), sample, 0}, key_{seed, 0} {}
 
-  // Uniform in the open interval (0, 1), 32 bits of resolution.
+  // Uniform in the open interval (0, 1) with 52 bits of resolution: (m + 1/2) 2^-52, m < 2^52, so both
+  // ends are excluded exactly (1 - 2^-53 is representable).
   double uniform() {
     if (lane_ == 4) {
-      block_ = philox4x32({cell_lo_, cell_hi_, repetition_, counter_++}, key_);
+      block_ = philox4x64(ctr_, key_);
+      ++ctr_[3];
       lane_ = 0;
     }
-    return (double(block_[lane_++]) + 0.5) * (1.0 / 4294967296.0);
+    return (double(block_[lane_++] >> 12) + 0.5) * (1.0 / 4503599627370496.0);
   }
-  // Number of 4-lane blocks drawn so far (the next sample index is 4 * blocks - unused lanes).
-  uint32_t blocksDrawn() const { return counter_; }
+  // Number of 4-lane blocks drawn so far from this stream.
+  uint64_t blocksDrawn() const { return ctr_[3]; }
+  // Continues the stream at block `block` (draw 4 * block): a random access that the counter design
+  // makes free, used to check that a stream never repeats.
+  void seekBlock(uint64_t block) {
+    ctr_[3] = block;
+    lane_ = 4;
+  }
 
  private:
-  std::array<uint32_t, 2> key_;
-  uint32_t cell_lo_, cell_hi_, repetition_;
-  uint32_t counter_ = 0;
-  std::array<uint32_t, 4> block_{};
+  static constexpr uint64_t kSampleStream = 0, kCellStream = 1;
+  std::array<uint64_t, 4> ctr_;
+  std::array<uint64_t, 2> key_;
+  std::array<uint64_t, 4> block_{};
   int lane_ = 4;
 };
 

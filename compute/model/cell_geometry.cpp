@@ -321,16 +321,125 @@ double volume(CellType type, std::span<const glm::dvec3> global_nodes) {
   return sum;
 }
 
+namespace {
+
+// Bernstein coefficients of a polynomial of degree <= 2 per axis on a box, from its values on the
+// 3 x 3 x 3 grid {0, 1/2, 1} of the box (index a + 3 b + 9 c). In one variable the quadratic with
+// values f0, fm, f1 has coefficients f0, 2 fm - (f0 + f1) / 2, f1; the tensor product applies that
+// along each axis. `axes` = 2 for a polynomial in (u, v) only (9 values).
+void toBernstein(double* f, int axes) {
+  const int stride[3] = {1, 3, 9};
+  const int count = axes == 3 ? 27 : 9;
+  for (int axis = 0; axis < axes; ++axis)
+    for (int i = 0; i < count; ++i) {
+      if ((i / stride[axis]) % 3 != 0) continue;
+      const double f0 = f[i], fm = f[i + stride[axis]], f1 = f[i + 2 * stride[axis]];
+      f[i + stride[axis]] = 2.0 * fm - 0.5 * (f0 + f1);
+    }
+}
+
+// det J on the 3^axes grid of the parametric box [lo, lo + size] (w fixed at 0 when axes = 2).
+void gridValues(CellType type, std::span<const glm::dvec3> nodes, const glm::dvec3& lo, double size, int axes,
+                double* f) {
+  for (int c = 0; c < (axes == 3 ? 3 : 1); ++c)
+    for (int b = 0; b < 3; ++b)
+      for (int a = 0; a < 3; ++a) {
+        const glm::dvec3 p = lo + size * 0.5 * glm::dvec3(a, b, axes == 3 ? c : 0);
+        f[a + 3 * b + 9 * c] = det(jacobian(type, nodes, p));
+      }
+}
+
+// The exact minimum over [0, 1] of the quadratic with values f0, fm, f1 at 0, 1/2, 1:
+// f(w) = f0 + b w + c w^2 with b = 4 fm - 3 f0 - f1, c = 2 (f0 + f1 - 2 fm).
+double quadraticMin(double f0, double fm, double f1) {
+  double m = std::min(f0, f1);
+  const double b = 4.0 * fm - 3.0 * f0 - f1, c = 2.0 * (f0 + f1 - 2.0 * fm);
+  if (c > 0) {
+    const double w = -b / (2.0 * c);
+    if (w > 0 && w < 1) m = std::min(m, f0 + b * w + c * w * w);
+  }
+  return m;
+}
+
+// True if det J > threshold on the whole box [lo, lo + size]^axes: the Bernstein minimum decides,
+// otherwise the box is split in 2^axes and each half checked, up to `depth` more levels. A grid value
+// (a point of the cell) at or below the threshold proves the contrary. Undecided at the last level
+// (det J within round-off of the threshold somewhere) counts as valid.
+bool positiveOnBox(CellType type, std::span<const glm::dvec3> nodes, const glm::dvec3& lo, double size, int axes,
+                   double threshold, int depth) {
+  double f[27];
+  gridValues(type, nodes, lo, size, axes, f);
+  const int count = axes == 3 ? 27 : 9;
+  for (int i = 0; i < count; ++i)
+    if (!(f[i] > threshold)) return false;
+  toBernstein(f, axes);
+  if (*std::min_element(f, f + count) > threshold || depth == 0) return true;
+  const double half = 0.5 * size;
+  for (int c = 0; c < (axes == 3 ? 2 : 1); ++c)
+    for (int b = 0; b < 2; ++b)
+      for (int a = 0; a < 2; ++a)
+        if (!positiveOnBox(type, nodes, lo + half * glm::dvec3(a, b, c), half, axes, threshold, depth - 1))
+          return false;
+  return true;
+}
+
+}  // namespace
+
+JacobianBounds jacobianBounds(CellType type, std::span<const glm::dvec3> global_nodes) {
+  const LocalNodes local(type, global_nodes);
+  const std::span<const glm::dvec3> nodes = local.nodes;
+  switch (type) {
+    case CellType::Tetra: {
+      const double d = det(jacobian(type, nodes, {0, 0, 0}));
+      return {d, d};
+    }
+    case CellType::Hexahedron:
+    case CellType::Pyramid: {
+      // The pyramid's det J = (1 - w)^2 q(u, v): the bounds of q (its values at w = 0).
+      const int axes = type == CellType::Hexahedron ? 3 : 2;
+      double f[27];
+      gridValues(type, nodes, glm::dvec3(0), 1.0, axes, f);
+      toBernstein(f, axes);
+      const int count = axes == 3 ? 27 : 9;
+      const double lo = *std::min_element(f, f + count), hi = *std::max_element(f, f + count);
+      return {type == CellType::Pyramid ? std::min(lo, 0.0) : lo, hi};
+    }
+    case CellType::Wedge: {
+      // Linear in (u, v): the extremes over each triangle are at its vertices; quadratic in w along
+      // the three vertical edges (Bernstein coefficients in w for the maximum, the exact minimum).
+      JacobianBounds r{INFINITY, -INFINITY};
+      for (const glm::dvec2 c : {glm::dvec2(0, 0), glm::dvec2(1, 0), glm::dvec2(0, 1)}) {
+        const double f0 = det(jacobian(type, nodes, {c.x, c.y, 0.0}));
+        const double fm = det(jacobian(type, nodes, {c.x, c.y, 0.5}));
+        const double f1 = det(jacobian(type, nodes, {c.x, c.y, 1.0}));
+        r.lo = std::min(r.lo, quadraticMin(f0, fm, f1));
+        r.hi = std::max({r.hi, f0, f1, 2.0 * fm - 0.5 * (f0 + f1)});
+      }
+      return r;
+    }
+  }
+  return {};
+}
+
 bool isValid(CellType type, std::span<const glm::dvec3> global_nodes) {
   const LocalNodes local(type, global_nodes);
   const std::span<const glm::dvec3> nodes = local.nodes;
   const double h = longestEdge(type, nodes);
   const double threshold = 1e-12 * h * h * h;
   if (!(h > 0) || !std::isfinite(h)) return false;
-  if (!(det(jacobian(type, nodes, parametricCenter(type))) > threshold)) return false;
   for (const glm::dvec3& c : checkedCorners(type))
     if (!(det(jacobian(type, nodes, c)) > threshold)) return false;
-  return true;
+  switch (type) {
+    case CellType::Tetra:
+      return true;  // constant det J: the corner decides
+    case CellType::Wedge:
+      return jacobianBounds(type, nodes).lo > threshold;  // exact minimum
+    case CellType::Hexahedron:
+      return positiveOnBox(type, nodes, glm::dvec3(0), 1.0, 3, threshold, 3);
+    case CellType::Pyramid:
+      return positiveOnBox(type, nodes, glm::dvec3(0), 1.0, 2, threshold, 3);
+  }
+  return false;
 }
 
 bool toParametric(CellType type, std::span<const glm::dvec3> nodes, const glm::dvec3& x, glm::dvec3& p,

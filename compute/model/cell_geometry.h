@@ -59,9 +59,23 @@ std::span<const QuadraturePoint> volumeRule(CellType type);
 // Negative for inverted cells; zero for degenerate ones.
 double volume(CellType type, std::span<const glm::dvec3> nodes);
 
-// Quality check used by the particle model: the cell is "valid" if det J > 0 at every node (corner)
-// and at the parametric centre (the Jacobian test of mesh quality tools), relative to the cell's
-// size (det J > 1e-12 * h^3 with h the longest edge). The pyramid apex is excluded from the check.
+// Rigorous bounds on det J over the whole parametric domain: lo <= det J(p) <= hi for every p.
+// det J is a polynomial of degree <= 2 in each of u, v, w (hexahedron), degree 1 in (u, v) times
+// degree 2 in w (wedge), constant (tetrahedron), and (1 - w)^2 q(u, v) with q of degree 2 in u and v
+// (pyramid: 0 at the apex, so lo is the bound of q, det J's value on the base). A polynomial lies
+// between its smallest and largest Bernstein coefficient, and the corner coefficients are values,
+// so the bounds are tight where the extremes are at corners. Sampling over-estimates nothing and
+// under-estimates nothing with them (the 27-point maximum times 1.25 could be exceeded by 1.95x).
+struct JacobianBounds {
+  double lo = 0, hi = 0;
+};
+JacobianBounds jacobianBounds(CellType type, std::span<const glm::dvec3> nodes);
+
+// Quality check shared by the particle model and the reference renderer, so that both draw the same
+// cells: a cell is valid if det J > 1e-12 h^3 (h the longest edge: relative to the cell's size) on the
+// whole parametric domain (the pyramid's apex excepted, where the collapsed map has det J = 0 by
+// construction). Decided by the Bernstein bounds, refined by subdivision where the lower bound is not
+// conclusive; a cell whose det J dips below the threshold between its nodes (tangled) is invalid.
 bool isValid(CellType type, std::span<const glm::dvec3> nodes);
 
 // Inverse map by Newton iteration (bounded: at most 30 steps). Returns true and p if x lies in the

@@ -70,85 +70,144 @@ double evaluateCapped(const PiecewiseLinear& g, double s, double cap) {
   return std::min(v, cap);
 }
 
-double tetMean(const double values[4], const PiecewiseLinear& g, double cap) {
-  double a[4] = {values[0], values[1], values[2], values[3]};
-  std::sort(a, a + 4);
-  const double lo = a[0], hi = a[3];
-  const double mean = 0.25 * (a[0] + a[1] + a[2] + a[3]);
-  if (!(hi > lo)) return evaluateCapped(g, lo, cap);
+double levelDensity(const double a[4], double t) {
+  if (!(t > a[0] && t < a[3])) return 0.0;
+  if (t < a[1]) {  // one vertex below: the slice is a triangle near vertex 0
+    const double d = t - a[0];
+    return 3.0 * (d / (a[1] - a[0])) * (d / (a[2] - a[0])) / (a[3] - a[0]);
+  }
+  if (t > a[2]) {  // one vertex above
+    const double d = a[3] - t;
+    return 3.0 * (d / (a[3] - a[2])) * (d / (a[3] - a[1])) / (a[3] - a[0]);
+  }
+  // Two below, two above: the derivative of the volume below, written as a sum of non-negative
+  // products (the textbook difference of two B-spline terms cancels when a0 ~ a1 or a2 ~ a3).
+  const double p1 = t - a[1], q21 = a[2] - a[1], q31 = a[3] - a[1], q20 = a[2] - a[0], q30 = a[3] - a[0];
+  const double delta = a[1] - a[0];
+  if (!(q21 > 0)) return 3.0 * delta / (q20 * q30);  // a1 = a2 = t: the value where both sides meet
+  const double num = p1 * (q21 * (a[3] - t) + q31 * (a[2] - t)) + delta * (q21 * (a[3] - t) + p1 * (a[2] - t));
+  return 3.0 * num / (q20 * q30 * q21 * q31);
+}
 
-  // The points of min(g, cap) on [lo, hi]: the ends, g's knots inside, and the crossings of the cap.
-  struct Point {
-    double s, v;
-  };
-  Point buf[64];
-  std::vector<Point> heap;
-  size_t n = 0;
-  auto push = [&](double s, double v) {
-    if (n < 64)
-      buf[n] = {s, v};
-    else {
-      if (heap.empty()) heap.assign(buf, buf + 64);
-      heap.push_back({s, v});
-    }
-    ++n;
-  };
-  auto at = [&](size_t i) -> Point& { return heap.empty() ? buf[i] : heap[i]; };
+namespace {
 
+// Gauss-Legendre, 2 points on [0, 1] (exact for cubics).
+constexpr double kGauss0 = 0.5 - 0.28867513459481288225, kGauss1 = 0.5 + 0.28867513459481288225;
+
+// Mass of the weighted level density over [s0, s0 + w * y] for a piece with linear weight v0 -> v1
+// over [s0, s0 + w] (the weight at fraction y of the piece is v0 + (v1 - v0) y).
+double pieceMass(const double a[4], double s0, double w, double v0, double v1, double y) {
+  const double f0 = kGauss0 * y, f1 = kGauss1 * y;
+  return 0.5 * w * y *
+         ((v0 + (v1 - v0) * f0) * levelDensity(a, s0 + w * f0) + (v0 + (v1 - v0) * f1) * levelDensity(a, s0 + w * f1));
+}
+
+// Calls fn(s0, v0, s1, v1) for the linear pieces of min(g, cap) on [a0, a3] (a sorted), split at the
+// cap crossings and at the inner vertex values a1, a2, so that on each piece the weight is linear
+// and the level density one quadratic.
+template <class Fn>
+void forEachPiece(const double a[4], const PiecewiseLinear& g, double cap, Fn&& fn) {
   const auto& xs = g.s;
   const auto& gs = g.g;
+  const double lo = a[0], hi = a[3];
+  auto capped = [&](double s0, double v0, double s1, double v1) {
+    // No cap crossing inside: min(v, cap) is linear. Split at the inner vertex values.
+    v0 = std::min(v0, cap);
+    v1 = std::min(v1, cap);
+    for (const double b : {a[1], a[2]})
+      if (b > s0 && b < s1) {
+        const double vb = v0 + (v1 - v0) * ((b - s0) / (s1 - s0));
+        fn(s0, v0, b, vb);
+        s0 = b;
+        v0 = vb;
+      }
+    fn(s0, v0, s1, v1);
+  };
+  double prev_s = lo, prev_v;
   size_t k = size_t(std::upper_bound(xs.begin(), xs.end(), lo) - xs.begin());
-  double prev_s = lo;
-  double prev_v = [&] {
-    if (k == 0) return gs.front();
-    if (k == xs.size()) return gs.back();
-    return gs[k - 1] + (lo - xs[k - 1]) / (xs[k] - xs[k - 1]) * (gs[k] - gs[k - 1]);
-  }();
-  push(lo, std::min(prev_v, cap));
-  auto segment_to = [&](double s, double v) {
-    // Linear piece (prev_s, prev_v) -> (s, v); insert the cap crossing if it crosses.
-    if (s > prev_s && (prev_v - cap) * (v - cap) < 0) {
-      const double sc = prev_s + (cap - prev_v) / (v - prev_v) * (s - prev_s);
-      push(sc, cap);
+  if (k == 0)
+    prev_v = gs.front();
+  else if (k == xs.size())
+    prev_v = gs.back();
+  else
+    prev_v = gs[k - 1] + (lo - xs[k - 1]) / (xs[k] - xs[k - 1]) * (gs[k] - gs[k - 1]);
+  auto segmentTo = [&](double s, double v) {
+    if (s > prev_s) {
+      if ((prev_v - cap) * (v - cap) < 0) {
+        const double sc = prev_s + (cap - prev_v) / (v - prev_v) * (s - prev_s);
+        capped(prev_s, prev_v, sc, cap);
+        capped(sc, cap, s, v);
+      } else {
+        capped(prev_s, prev_v, s, v);
+      }
     }
-    push(s, std::min(v, cap));
+    // At a jump (equal knots) only the value changes.
     prev_s = s;
     prev_v = v;
   };
-  for (; k < xs.size() && xs[k] < hi; ++k) segment_to(xs[k], gs[k]);
-  {
-    double v_hi;
-    const size_t kh = size_t(std::upper_bound(xs.begin(), xs.end(), hi) - xs.begin());
-    if (kh == 0)
-      v_hi = gs.front();
-    else if (kh == xs.size())
-      v_hi = gs.back();
-    else
-      v_hi = gs[kh - 1] + (hi - xs[kh - 1]) / (xs[kh] - xs[kh - 1]) * (gs[kh] - gs[kh - 1]);
-    // A jump exactly at hi has zero measure; interpolating from the left keeps the function continuous here.
-    if (k < xs.size() && xs[k] == hi && k > 0 && xs[k - 1] < hi)
-      v_hi = gs[k - 1] + (hi - xs[k - 1]) / (xs[k] - xs[k - 1]) * (gs[k] - gs[k - 1]);
-    segment_to(hi, v_hi);
-  }
+  for (; k < xs.size() && xs[k] < hi; ++k) segmentTo(xs[k], gs[k]);
+  // The value at hi from the left (a jump exactly at hi has zero measure).
+  double v_hi;
+  if (k == 0)
+    v_hi = gs.front();
+  else if (k == xs.size())
+    v_hi = gs.back();
+  else
+    v_hi = gs[k - 1] + (hi - xs[k - 1]) / (xs[k] - xs[k - 1]) * (gs[k] - gs[k - 1]);
+  segmentTo(hi, v_hi);
+}
 
-  // E[g] = g(lo) + sum over breakpoints of slope changes * E[(s - t)_+] + jumps * P(s > t).
-  double result = at(0).v;
-  double slope = 0.0;
-  for (size_t i = 0; i + 1 < n; ++i) {
-    const Point& p = at(i);
-    const Point& q = at(i + 1);
-    if (q.s == p.s) {  // jump at p.s
-      if (q.v != p.v) result += (q.v - p.v) * clipMoments(a, p.s).above_fraction;
-      continue;
+}  // namespace
+
+double tetMean(const double values[4], const PiecewiseLinear& g, double cap) {
+  double a[4] = {values[0], values[1], values[2], values[3]};
+  std::sort(a, a + 4);
+  if (!(a[3] > a[0])) return evaluateCapped(g, a[0], cap);
+  double sum = 0;
+  forEachPiece(a, g, cap, [&](double s0, double v0, double s1, double v1) {
+    sum += pieceMass(a, s0, s1 - s0, v0, v1, 1.0);
+  });
+  return std::max(sum, 0.0);
+}
+
+double levelPieces(const double a[4], const PiecewiseLinear& g, double cap, std::vector<LevelPiece>& out) {
+  double sum = 0;
+  forEachPiece(a, g, cap, [&](double s0, double v0, double s1, double v1) {
+    const double m = pieceMass(a, s0, s1 - s0, v0, v1, 1.0);
+    if (!(m > 0)) return;
+    sum += m;
+    out.push_back({s0, s1, v0, v1, sum});
+  });
+  return sum;
+}
+
+double sampleLevel(const double a[4], std::span<const LevelPiece> pieces, double u) {
+  const double target = u * pieces.back().cumulative;
+  const auto it = std::lower_bound(pieces.begin(), pieces.end(), target,
+                                   [](const LevelPiece& p, double t) { return p.cumulative < t; });
+  const LevelPiece& p = it == pieces.end() ? pieces.back() : *it;
+  const double before = &p == pieces.data() ? 0.0 : (&p - 1)->cumulative;
+  const double w = p.s1 - p.s0;
+  const double want = std::clamp(target - before, 0.0, p.cumulative - before);
+  // Newton on F(y) = mass over the first fraction y of the piece, bracketed by bisection: F is a
+  // monotone quartic, F'(y) = w v(y) f(s0 + w y).
+  double lo = 0, hi = 1, y = (p.cumulative > before) ? want / (p.cumulative - before) : 0.5;
+  for (int iter = 0; iter < 60; ++iter) {
+    const double r = pieceMass(a, p.s0, w, p.v0, p.v1, y) - want;
+    if (r > 0)
+      hi = y;
+    else
+      lo = y;
+    const double slope = w * (p.v0 + (p.v1 - p.v0) * y) * levelDensity(a, p.s0 + w * y);
+    double next = slope > 0 ? y - r / slope : 0.5 * (lo + hi);
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    if (std::abs(next - y) <= 1e-15) {
+      y = next;
+      break;
     }
-    const double new_slope = (q.v - p.v) / (q.s - p.s);
-    if (new_slope != slope) {
-      const double excess = p.s <= lo ? mean - lo : clipMoments(a, p.s).mean_excess;
-      result += (new_slope - slope) * excess;
-      slope = new_slope;
-    }
+    y = next;
   }
-  return std::max(result, 0.0);
+  return p.s0 + w * y;
 }
 
 }  // namespace tessera

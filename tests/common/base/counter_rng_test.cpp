@@ -1,31 +1,67 @@
 #include "common/base/counter_rng.h"
 
+#include <cmath>
 #include <set>
 
 #include <catch2/catch.hpp>
 
 using namespace tessera;
 
-TEST_CASE("Philox4x32-10 matches the Random123 known-answer vectors") {
-  // Known-answer tests from Random123's kat_vectors (philox4x32 10 rounds).
-  CHECK(philox4x32({0, 0, 0, 0}, {0, 0}) ==
-        std::array<uint32_t, 4>{0x6627e8d5u, 0xe169c58du, 0xbc57ac4cu, 0x9b00dbd8u});
-  CHECK(philox4x32({0xffffffffu, 0xffffffffu, 0xffffffffu, 0xffffffffu}, {0xffffffffu, 0xffffffffu}) ==
-        std::array<uint32_t, 4>{0x408f276du, 0x41c83b0eu, 0xa20bc7c6u, 0x6d5451fdu});
-  CHECK(philox4x32({0x243f6a88u, 0x85a308d3u, 0x13198a2eu, 0x03707344u}, {0xa4093822u, 0x299f31d0u}) ==
-        std::array<uint32_t, 4>{0xd16cfe09u, 0x94fdccebu, 0x5001e420u, 0x24126ea1u});
+TEST_CASE("Philox4x64-10 matches the Random123 known-answer vectors") {
+  // Known-answer tests from Random123's kat_vectors (philox4x64, 10 rounds).
+  CHECK(philox4x64({0, 0, 0, 0}, {0, 0}) == std::array<uint64_t, 4>{0x16554d9eca36314cull, 0xdb20fe9d672d0fdcull,
+                                                                     0xd7e772cee186176bull, 0x7e68b68aec7ba23bull});
+  const uint64_t ones = ~uint64_t(0);
+  CHECK(philox4x64({ones, ones, ones, ones}, {ones, ones}) ==
+        std::array<uint64_t, 4>{0x87b092c3013fe90bull, 0x438c3c67be8d0224ull, 0x9cc7d7c69cd777b6ull,
+                                0xa09caebf594f0ba0ull});
+  CHECK(philox4x64({0x243f6a8885a308d3ull, 0x13198a2e03707344ull, 0xa4093822299f31d0ull, 0x082efa98ec4e6c89ull},
+                   {0x452821e638d01377ull, 0xbe5466cf34e90c6cull}) ==
+        std::array<uint64_t, 4>{0xa528f45403e61d95ull, 0x38c72dbd566e9788ull, 0xa5a1610e72fd18b5ull,
+                                0x57bd43b5e52b7fe6ull});
 }
 
-TEST_CASE("a cell's random stream depends only on seed, cell and repetition") {
+TEST_CASE("a cell's random stream depends only on seed, cell, repetition and sample") {
   CellRandom a(7, 123456789012ull, 3), b(7, 123456789012ull, 3);
   for (int i = 0; i < 100; ++i) CHECK(a.uniform() == b.uniform());
   CellRandom other_cell(7, 123456789013ull, 3), other_rep(7, 123456789012ull, 4),
-      other_seed(8, 123456789012ull, 3);
+      other_seed(8, 123456789012ull, 3), sample0(7, 123456789012ull, 3, 0);
   CellRandom ref(7, 123456789012ull, 3);
   const double r = ref.uniform();
   CHECK(other_cell.uniform() != r);
   CHECK(other_rep.uniform() != r);
   CHECK(other_seed.uniform() != r);
+  // The cell's own stream is not the stream of any of its samples.
+  CHECK(sample0.uniform() != r);
+  // Samples are independent streams, whatever their index: 5 and 2^32 + 5 differ (a 32-bit sample
+  // index would alias them).
+  CellRandom s5(7, 1, 0, 5), s5_high(7, 1, 0, (uint64_t(1) << 32) + 5), s5_again(7, 1, 0, 5);
+  const double v5 = s5.uniform();
+  CHECK(s5_high.uniform() != v5);
+  CHECK(s5_again.uniform() == v5);
+}
+
+TEST_CASE("a stream does not repeat after 2^32 blocks (64-bit draw counter)") {
+  // With a 32-bit counter, block 2^32 is block 0 again: a cell drawing more than 2^34 numbers would
+  // repeat its particles exactly.
+  for (uint64_t start : {uint64_t(1) << 32, (uint64_t(1) << 32) + 1, uint64_t(1) << 63}) {
+    CellRandom first(3, 9, 1, 77), later(3, 9, 1, 77);
+    later.seekBlock(start);
+    const uint64_t back = start % 4096;
+    first.seekBlock(back);
+    int same = 0;
+    for (int i = 0; i < 8; ++i) {
+      const double a = first.uniform(), b = later.uniform();
+      same += a == b;
+    }
+    CHECK(same < 8);
+    CHECK(later.blocksDrawn() == start + 2);
+  }
+  // Seeking reproduces the stream: block b read directly equals block b read in sequence.
+  CellRandom seq(3, 9, 1, 77), direct(3, 9, 1, 77);
+  for (int i = 0; i < 4 * 10; ++i) seq.uniform();
+  direct.seekBlock(10);
+  for (int i = 0; i < 4; ++i) CHECK(seq.uniform() == direct.uniform());
 }
 
 TEST_CASE("uniforms lie in the open unit interval and have mean one half") {
@@ -40,4 +76,7 @@ TEST_CASE("uniforms lie in the open unit interval and have mean one half") {
   }
   // Standard error of the mean is sqrt(1/12 / n); 5 sigma: false-alarm rate below 1e-6.
   CHECK(std::abs(sum / n - 0.5) < 5.0 * std::sqrt(1.0 / 12.0 / n));
+  // The extremes of the mapping stay inside (0, 1).
+  CHECK((double(0) + 0.5) * (1.0 / 4503599627370496.0) > 0.0);
+  CHECK((double((uint64_t(1) << 52) - 1) + 0.5) * (1.0 / 4503599627370496.0) < 1.0);
 }

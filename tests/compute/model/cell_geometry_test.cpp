@@ -340,3 +340,55 @@ TEST_CASE("The tetrahedra of a cell's split fill an affine cell exactly", "[cell
     CHECK(sum == Approx(volume(type, nodes)).epsilon(1e-12));
   }
 }
+
+TEST_CASE("The Bernstein bounds of det J hold everywhere in distorted cells of every type", "[cell_geometry]") {
+  std::mt19937_64 rng(17);
+  for (CellType type : kAllTypes) {
+    INFO(cellTypeName(type));
+    for (int trial = 0; trial < 200; ++trial) {
+      const auto nodes = distortedCell(type, rng, 0.3);
+      const JacobianBounds b = jacobianBounds(type, nodes);
+      double lo = INFINITY, hi = -INFINITY;
+      for (int i = 0; i < 2000; ++i) {
+        const double d = glm::determinant(jacobian(type, nodes, randomParametric(type, rng)));
+        lo = std::min(lo, d);
+        hi = std::max(hi, d);
+      }
+      // Rigorous: no sampled value outside (a relative 1e-12 for round-off).
+      CHECK(b.lo <= lo + 1e-12 * std::abs(lo));
+      CHECK(b.hi >= hi - 1e-12 * std::abs(hi));
+      // And useful: the upper bound is within 2x of the sampled maximum for these moderate distortions.
+      CHECK(b.hi <= 2.0 * hi);
+    }
+  }
+}
+
+TEST_CASE("A tangled hexahedron with positive corners and centre is not valid", "[cell_geometry]") {
+  // det J > 0.05 at the 8 corners and 1.39 at the centre, but -0.023 inside (found by a random
+  // search): checking corners and centre only called it valid, and both renderers drew a cell whose
+  // volume integrals mix positive and negative parts.
+  const std::vector<glm::dvec3> tangled = {{0.000, 0.000, 0.000}, {1.356, 0.268, -0.324}, {1.394, 1.821, -0.404},
+                                           {-0.469, 0.611, 0.541}, {-0.366, 0.747, 1.318}, {1.331, -0.576, 1.062},
+                                           {0.835, 0.585, 1.555},  {0.274, 0.898, 0.537}};
+  double corner_min = INFINITY, inner_min = INFINITY;
+  for (int c = 0; c < 8; ++c) {
+    const glm::dvec3 p(c & 1, (c >> 1) & 1, (c >> 2) & 1);
+    corner_min = std::min(corner_min, glm::determinant(jacobian(CellType::Hexahedron, tangled, p)));
+  }
+  for (int i = 0; i <= 10; ++i)
+    for (int j = 0; j <= 10; ++j)
+      for (int k = 0; k <= 10; ++k)
+        inner_min = std::min(inner_min, glm::determinant(jacobian(CellType::Hexahedron, tangled,
+                                                                  glm::dvec3(i, j, k) / 10.0)));
+  REQUIRE(corner_min > 0.3);
+  REQUIRE(glm::determinant(jacobian(CellType::Hexahedron, tangled, {0.5, 0.5, 0.5})) > 1.0);
+  REQUIRE(inner_min < -0.02);
+  CHECK_FALSE(isValid(CellType::Hexahedron, tangled));
+  CHECK(jacobianBounds(CellType::Hexahedron, tangled).lo < 0);
+
+  // Moderately distorted cells stay valid (the subdivision settles what the Bernstein bound leaves open).
+  std::mt19937_64 rng(3);
+  int valid = 0;
+  for (int trial = 0; trial < 100; ++trial) valid += isValid(CellType::Hexahedron, distortedCell(CellType::Hexahedron, rng, 0.15));
+  CHECK(valid == 100);
+}

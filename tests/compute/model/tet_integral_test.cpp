@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -37,8 +38,9 @@ Estimate monteCarloMean(const double s[4], F&& f, int n = 2000000) {
 
 // |exact - estimate| within 5 standard errors: a false alarm has probability below 6e-7 per check.
 void checkAgainst(double exact, const Estimate& e) {
-  INFO("exact " << exact << " Monte Carlo " << e.mean << " +- " << e.sigma);
-  CHECK(std::abs(exact - e.mean) <= 5.0 * e.sigma + 1e-12);
+  INFO("exact " << std::setprecision(17) << exact << " Monte Carlo " << e.mean << " +- " << e.sigma);
+  // (plus the round-off of summing 10^6 terms, when the function is constant and sigma is 0)
+  CHECK(std::abs(exact - e.mean) <= 5.0 * e.sigma + 1e-9 * std::abs(exact));
 }
 
 }  // namespace
@@ -114,5 +116,99 @@ TEST_CASE("tetMean agrees with a fine reference on random tetrahedra and functio
     const PiecewiseLinear g{xs, gs};
     checkAgainst(tetMean(s, g, cap), monteCarloMean(
                                          s, [&](double v) { return evaluateCapped(g, v, cap); }, 400000));
+  }
+}
+
+TEST_CASE("the level density integrates to one and is the derivative of the volume below") {
+  const double cases[][4] = {{0.0, 1.0, 2.0, 4.0}, {0.1, 0.1, 0.8, 0.9}, {0.0, 1e-9, 1.0, 1.0 + 1e-9},
+                             {0.3, 0.3, 0.3, 0.6}, {-2.0, 0.5, 0.5, 0.7}};
+  for (const auto& a : cases) {
+    INFO("values " << a[0] << " " << a[1] << " " << a[2] << " " << a[3]);
+    // Composite midpoint rule with 200 000 cells: the density is piecewise quadratic, error ~1e-10.
+    const int n = 200000;
+    const double h = (a[3] - a[0]) / n;
+    double sum = 0;
+    for (int i = 0; i < n; ++i) sum += levelDensity(a, a[0] + (i + 0.5) * h) * h;
+    CHECK(sum == Approx(1.0).margin(1e-6));
+    // f = -d/dt P(s > t), by central differences away from the vertex values.
+    for (double frac : {0.13, 0.37, 0.61, 0.89}) {
+      const double t = a[0] + frac * (a[3] - a[0]), d = 1e-6 * (a[3] - a[0]);
+      const double fd = (clipMoments(a, t - d).above_fraction - clipMoments(a, t + d).above_fraction) / (2 * d);
+      CHECK(levelDensity(a, t) == Approx(fd).epsilon(1e-4).margin(1e-3));
+    }
+  }
+}
+
+TEST_CASE("tetMean keeps full precision for spikes down to 1e-10 of the scalar range") {
+  // A triangular spike of height 7 and half-width w at c: E[g] = 7 w f(c) (1 + O(w^2)), with f the
+  // level density at c (checked above). The old sum of slope changes times clipped moments lost
+  // 0.4 % at w = 1e-7 and 9.5 % at 1e-8.
+  const double s[4] = {0.12, 0.35, 0.62, 0.93};
+  double sorted[4] = {0.12, 0.35, 0.62, 0.93};
+  for (double c : {0.3, 0.5, 0.8})
+    for (double w : {1e-3, 1e-5, 1e-7, 1e-8, 1e-10}) {
+      const std::vector<double> xs = {0.0, c - w, c, c + w, 1.0}, gs = {0.0, 0.0, 7.0, 0.0, 0.0};
+      // The knots as stored (c - w rounds to a multiple of ulp(c), a relative 1e-6 of w = 1e-10).
+      const double exact = 7.0 * 0.5 * (xs[3] - xs[1]) * levelDensity(sorted, c);
+      INFO("centre " << c << " half-width " << w);
+      // The O(w^2) term is below 1e-5 relative at w = 1e-3 (f'' / f ~ 10 here).
+      CHECK(tetMean(s, {xs, gs}, 1e9) == Approx(exact).epsilon(w > 1e-4 ? 1e-4 : 1e-9));
+    }
+}
+
+TEST_CASE("levels drawn from the weighted level distribution follow it (chi-square) and invert it exactly") {
+  const double a[4] = {0.1, 0.35, 0.6, 0.9};
+  struct Tf {
+    std::vector<double> xs, gs;
+    double cap;
+  };
+  for (const Tf& tf : {Tf{{0.0, 1.0}, {0.2, 3.0}, 1e9}, Tf{{0.0, 0.5 - 1e-5, 0.5, 0.5 + 1e-5, 1.0}, {0, 0, 5, 0, 0}, 1e9},
+                       Tf{{0.0, 0.3, 0.3, 1.0}, {0.0, 0.0, 2.0, 9.0}, 4.0}}) {
+    const PiecewiseLinear g{tf.xs, tf.gs};
+    std::vector<LevelPiece> pieces;
+    const double total = levelPieces(a, g, tf.cap, pieces);
+    REQUIRE(!pieces.empty());
+    CHECK(total == Approx(tetMean(a, g, tf.cap)).epsilon(1e-14));
+    // Inversion: the mass below the drawn level is u times the total.
+    for (double u : {1e-9, 0.01, 0.25, 0.5, 0.77, 0.999999}) {
+      const double t = sampleLevel(a, pieces, u);
+      // Mass below t: the pieces of the distribution cut at t.
+      const std::vector<double> cut_xs = [&] {
+        std::vector<double> x = tf.xs;
+        return x;
+      }();
+      double below = 0;
+      for (const LevelPiece& p : pieces) {
+        if (p.s1 <= t) {
+          below = p.cumulative;
+          continue;
+        }
+        if (p.s0 < t) {
+          // Fine midpoint rule over [s0, t] (the integrand is a cubic: 2000 cells, error ~1e-12).
+          const int n = 2000;
+          const double h = (t - p.s0) / n;
+          for (int i = 0; i < n; ++i) {
+            const double x = p.s0 + (i + 0.5) * h;
+            below += (p.v0 + (p.v1 - p.v0) * (x - p.s0) / (p.s1 - p.s0)) * levelDensity(a, x) * h;
+          }
+        }
+        break;
+      }
+      CHECK(below / total == Approx(u).margin(1e-9));
+    }
+    // Sampling: 20 equal-mass bins found by inversion must each receive n / 20 draws.
+    std::vector<double> edges;
+    for (int b = 1; b < 20; ++b) edges.push_back(sampleLevel(a, pieces, b / 20.0));
+    std::vector<double> hits(20, 0);
+    CellRandom rng(4, 4, 4);
+    const int n = 100000;
+    for (int i = 0; i < n; ++i) {
+      const double t = sampleLevel(a, pieces, rng.uniform());
+      hits[size_t(std::upper_bound(edges.begin(), edges.end(), t) - edges.begin())] += 1;
+    }
+    double chi2 = 0;
+    for (double h : hits) chi2 += (h - n / 20.0) * (h - n / 20.0) / (n / 20.0);
+    // 19 degrees of freedom, false-alarm rate 1e-4: 48.6 (Wilson-Hilferty).
+    CHECK(chi2 < 48.6);
   }
 }
