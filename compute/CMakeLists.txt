@@ -6,16 +6,19 @@
 #   work/        work assignment (files and cell ranges to ranks)
 add_library(tessera_compute STATIC
   model/cell_geometry.cpp
+  model/cell_subdivision.cpp
   model/optical_depth_table.cpp
   model/particle_count.cpp
   model/poisson.cpp
   model/tet_integral.cpp
+  model/view_density.cpp
   projection/projector.cpp
   projection/tile_router.cpp
   reference/point_locator.cpp
   reference/reference_raycaster.cpp
   sampling/cell_sampler.cpp
   sampling/particle_generator.cpp
+  sampling/tet_slice_sampler.cpp
   work/work_assignment.cpp
 )
 target_link_libraries(tessera_compute PUBLIC tessera_common tessera_wallconfig Threads::Threads PRIVATE tessera_warnings)

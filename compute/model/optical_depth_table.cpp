@@ -68,4 +68,10 @@ double OpticalDepthTable::maxOver(double lo, double hi) const {
   return m;
 }
 
+double OpticalDepthTable::minOver(double lo, double hi) const {
+  double m = std::min((*this)(lo), (*this)(hi));
+  for (size_t k = upper(lo); k < s_.size() && s_[k] < hi; ++k) m = std::min(m, tau_[k]);
+  return m;
+}
+
 }  // namespace tessera

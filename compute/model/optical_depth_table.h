@@ -2,7 +2,7 @@
 // the scalar, with knots fine enough that linear interpolation is accurate to a relative tolerance.
 //
 // Per-cell particle counts (eq. 8) integrate min(tau(s), tau_max) exactly for this piecewise-linear
-// representation (see cell_integral.h), so a step or a spike narrower than a cell's scalar range is
+// representation (see tet_integral.h), so a step or a spike narrower than a cell's scalar range is
 // counted from its real width, not from the cell-average opacity.
 #pragma once
 
@@ -30,6 +30,8 @@ class OpticalDepthTable {
   double operator()(double s) const;
   // Largest tau over [lo, hi] (exact for the piecewise-linear function: attained at a knot or an end).
   double maxOver(double lo, double hi) const;
+  // Smallest tau over [lo, hi] (likewise exact).
+  double minOver(double lo, double hi) const;
   // True if tau is zero everywhere on [lo, hi] (the cell produces no particles: DESIGN.md section 9).
   bool zeroOver(double lo, double hi) const { return maxOver(lo, hi) <= 0.0; }
   // Index of the first knot with s_k > s (upper bound).

@@ -6,25 +6,27 @@
 #include <glm/glm.hpp>
 
 #include "compute/model/cell_geometry.h"
+#include "compute/model/cell_subdivision.h"
+#include "compute/model/poisson.h"
 #include "compute/model/tet_integral.h"
 
 namespace tessera {
 
+uint64_t drawCount(CountMode mode, double expected, CellRandom& rng) {
+  switch (mode) {
+    case CountMode::Poisson:
+      return drawPoisson(expected, rng);
+    case CountMode::Paper:
+      return roundStochastically(expected, rng.uniform());
+  }
+  return 0;
+}
+
 namespace {
 
-struct TetSum {
-  double volume = 0, integral = 0;
-  // Adds the tetrahedra of `type`'s split of the cell with corners x and values s.
-  void add(CellType type, const glm::dvec3* x, const double* s, const PiecewiseLinear& g, double cap) {
-    for (const geom::TetCorners& i : geom::tetDecomposition(type)) {
-      const double v = geom::tetVolume(x[i[0]], x[i[1]], x[i[2]], x[i[3]]);
-      if (!(v > 0)) continue;
-      const double vals[4] = {s[i[0]], s[i[1]], s[i[2]], s[i[3]]};
-      volume += v;
-      integral += v * tetMean(vals, g, cap);
-    }
-  }
-};
+double tolerance(double n) {
+  return std::max(kCountTolerance, kRelativeCountTolerance * n);
+}
 
 // Largest deviation of min(tau, cap) from its chord between lo and hi (at the knots and the cap
 // crossings inside: the function is piecewise linear, so that is its maximum). A jump inside counts
@@ -60,92 +62,203 @@ double chordDeviation(const OpticalDepthTable& tau, const PiecewiseLinear& g, do
   return dev;
 }
 
-// Volume mean of s over the cell by the volume rule (cell_geometry.h).
-double meanScalar(CellType type, std::span<const glm::dvec3> nodes, std::span<const double> values) {
-  double sum = 0, wsum = 0;
-  for (const geom::QuadraturePoint& q : geom::volumeRule(type)) {
-    const double j = q.weight * glm::determinant(geom::jacobian(type, nodes, q.p));
-    sum += j * geom::interpolate(type, values, q.p);
-    wsum += j;
-  }
-  return wsum > 0 ? sum / wsum : 0.0;
+// The density of one straight tetrahedron of a split: at its centroid (perspective) or everywhere.
+struct DensitySource {
+  const ViewDensity* view = nullptr;  // null: `uniform` everywhere
+  PointDensity uniform{};
+  glm::dvec3 origin{0};
+  PointDensity at(const glm::dvec3& local) const { return view ? view->at(origin + local) : uniform; }
+};
+
+// N from the level-k split: sum over the straight tetrahedra of volume x 1/(A dt) x E[min(tau, cap)]
+// with the density at each centroid, rescaled to the cell's exact volume (faces that are not planar
+// make the tetrahedra's union differ from the cell by O(1/k^2)).
+double splitCount(const CellShape& cell, double volume, const PiecewiseLinear& g, const DensitySource& density,
+                  int k) {
+  double sum = 0, tet_volume = 0;
+  forEachSubTet(cell.type, cell.nodes, cell.values, k, [&](const SubTet& t) {
+    const double v = geom::tetVolume(t.x[0], t.x[1], t.x[2], t.x[3]);
+    if (!(v > 0)) return;
+    const PointDensity d = density.at(0.25 * (t.x[0] + t.x[1] + t.x[2] + t.x[3]));
+    tet_volume += v;
+    sum += v * d.inv_area_dt * tetMean(t.s.data(), g, d.cap());
+  });
+  return tet_volume > 0 ? sum * (volume / tet_volume) : 0.0;
 }
 
-// Mean of min(g(s), cap) over a hexahedron from the 6-tetrahedron split of k^3 parametric sub-cells
-// (trilinear positions and values at the sub-cell corners).
-double hexMean(std::span<const glm::dvec3> nodes, std::span<const double> values, int k,
-               const PiecewiseLinear& g, double cap) {
-  constexpr int corner[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
-                                {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
-  TetSum sum;
-  glm::dvec3 x[8];
-  double s[8];
-  for (int a = 0; a < k; ++a)
-    for (int b = 0; b < k; ++b)
-      for (int c = 0; c < k; ++c) {
-        for (int i = 0; i < 8; ++i) {
-          const glm::dvec3 p((a + corner[i][0]) / double(k), (b + corner[i][1]) / double(k),
-                             (c + corner[i][2]) / double(k));
-          x[i] = geom::toPhysical(CellType::Hexahedron, nodes, p);
-          s[i] = geom::interpolate(CellType::Hexahedron, values, p);
-        }
-        sum.add(CellType::Hexahedron, x, s, g, cap);
+// Levels k = 1, 2, 4, 8 until two agree within tolerance; piecewise-linear approximations converge
+// as 1/k^2, so between levels the finer one is extrapolated (Richardson) for the next comparison.
+CellCount refine(const CellShape& cell, double volume, const PiecewiseLinear& g, const DensitySource& density) {
+  double prev = splitCount(cell, volume, g, density, 1);
+  double n = prev;
+  for (int k = 2; k <= kMaxSubdivision; k *= 2) {
+    n = splitCount(cell, volume, g, density, k);
+    if (std::abs(n - prev) <= tolerance(n)) return {std::max(n, 0.0), k, 0};
+    const double extrapolated = (4.0 * n - prev) / 3.0;
+    prev = n;
+    n = extrapolated;
+  }
+  return {std::max(n, 0.0), kMaxSubdivision, 0};
+}
+
+CellCount countWith(const CellShape& cell, const CellMoments& m, const OpticalDepthTable& tau,
+                    const DensitySource& density, bool refined) {
+  const PiecewiseLinear g{tau.knots(), tau.values()};
+  const int n = nodeCount(cell.type);
+  double lo = cell.values[0], hi = cell.values[0];
+  for (int i = 1; i < n; ++i) {
+    lo = std::min(lo, cell.values[size_t(i)]);
+    hi = std::max(hi, cell.values[size_t(i)]);
+  }
+  const double tau_max = tau.maxOver(lo, hi);
+  CellCount result;
+
+  if (!density.view || density.view->uniform()) {
+    // One density everywhere: cap and 1/(A dt) are constants.
+    const PointDensity d = density.view ? density.view->at(cell.origin) : density.uniform;
+    const double cap = d.cap(), to_particles = m.volume * d.inv_area_dt;
+    result.clamp_ratio = tau_max / cap;
+    if (cell.type == CellType::Tetra) {
+      result.expected = to_particles * tetMean(cell.values.data(), g, cap);
+      return result;
+    }
+    if (!(hi > lo)) {
+      result.expected = to_particles * evaluateCapped(g, lo, cap);
+      if (!refined) return result;
+    }
+    if (!refined && hi > lo) {
+      // If min(tau, cap) is within `dev` of its chord on [lo, hi], E[g(s)] is within dev of the
+      // chord at E[s] (the chord is linear, so its mean is exact): use that when the error is
+      // negligible in particles.
+      double glo, ghi;
+      const double dev = chordDeviation(tau, g, lo, hi, cap, glo, ghi);
+      const double linear = std::max(0.0, glo + (m.mean_scalar - lo) / (hi - lo) * (ghi - glo));
+      if (dev * to_particles <= tolerance(linear * to_particles)) {
+        result.expected = linear * to_particles;
+        return result;
       }
-  return sum.volume > 0 ? sum.integral / sum.volume : 0.0;
+    }
+    const CellCount r = refine(cell, m.volume, g, density);
+    result.expected = r.expected;
+    result.subdivision = r.subdivision;
+    return result;
+  }
+
+  // Perspective: bounds of the density over the cell (inside the convex hull of its nodes).
+  std::array<glm::dvec3, geom::kMaxNodes> corners;
+  for (int i = 0; i < n; ++i) corners[size_t(i)] = cell.origin + cell.nodes[size_t(i)];
+  const DensityBounds b = density.view->over(std::span<const glm::dvec3>(corners.data(), size_t(n)));
+  result.clamp_ratio = tau_max / b.cap_lo;
+  const bool never_clamped = tau_max <= b.cap_lo;
+  if (!refined && b.depth_hi <= kGaussDepthRatio * b.depth_lo) {
+    // Small depth range: the volume rule integrates the smooth perspective factors (z^-2, z^-3)
+    // against the polynomial field and Jacobian to well within tolerance.
+    auto rule = [&](auto&& f) {
+      double sum = 0;
+      for (int q = 0; q < m.count; ++q) sum += m.points[size_t(q)].weight * f(m.points[size_t(q)]);
+      return sum;
+    };
+    if (tau.minOver(lo, hi) >= b.cap_hi) {
+      // Fully clamped: rho = rho_max everywhere.
+      result.expected = rule([&](const CellMoments::Point& p) { return density.at(p.x).rho_max; });
+      return result;
+    }
+    if (never_clamped && hi > lo) {
+      double glo, ghi;
+      const double dev = chordDeviation(tau, g, lo, hi, INFINITY, glo, ghi);
+      const double slope = (ghi - glo) / (hi - lo);
+      const double inv_integral = rule([&](const CellMoments::Point& p) { return density.at(p.x).inv_area_dt; });
+      const double linear = rule([&](const CellMoments::Point& p) {
+        return density.at(p.x).inv_area_dt * (glo + (p.s - lo) * slope);
+      });
+      if (dev * inv_integral <= tolerance(linear)) {
+        result.expected = std::max(0.0, linear);
+        return result;
+      }
+    }
+    if (never_clamped && cell.type == CellType::Tetra) {
+      // N = integral of tau(s) / (A dt): the mean of 1/(A dt) times the integral of tau, with an
+      // error |integral of (tau - t0)(1/(A dt) - its mean)| <= V (tau range / 2)(1/(A dt) range).
+      const double inv_mean =
+          rule([&](const CellMoments::Point& p) { return density.at(p.x).inv_area_dt; }) / m.volume;
+      const double n_tet = m.volume * inv_mean * tetMean(cell.values.data(), g, INFINITY);
+      const double bound = m.volume * 0.5 * (tau_max - tau.minOver(lo, hi)) * (b.inv_hi - b.inv_lo);
+      if (bound <= tolerance(n_tet)) {
+        result.expected = n_tet;
+        return result;
+      }
+    }
+  }
+  const CellCount r = refine(cell, m.volume, g, density);
+  result.expected = r.expected;
+  result.subdivision = r.subdivision;
+  return result;
 }
 
 }  // namespace
 
-double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, std::span<const double> values,
-                             double volume, const OpticalDepthTable& tau, const DensityParams& density) {
-  const double mean_scalar = type == CellType::Tetra ? 0.25 * (values[0] + values[1] + values[2] + values[3])
-                                                     : meanScalar(type, nodes, values);
-  return expectedParticleCount(type, nodes, values, volume, mean_scalar, tau, density);
+CellMoments cellMoments(const CellShape& cell) {
+  CellMoments m;
+  if (cell.type == CellType::Tetra) {
+    // The 4-point degree-2 rule: the volume rule's single point would ignore the perspective factor's
+    // variation. The volume and mean are exact.
+    const glm::dvec3 a = cell.nodes[0], b = cell.nodes[1], c = cell.nodes[2], d = cell.nodes[3];
+    m.volume = geom::tetVolume(a, b, c, d);
+    m.mean_scalar = 0.25 * (cell.values[0] + cell.values[1] + cell.values[2] + cell.values[3]);
+    const double p = 0.5854101966249685, q = 0.1381966011250105;
+    const glm::dvec3 x[4] = {a, b, c, d};
+    for (int i = 0; i < 4; ++i) {
+      glm::dvec3 pos(0);
+      double s = 0;
+      for (int j = 0; j < 4; ++j) {
+        const double w = i == j ? p : q;
+        pos += w * x[j];
+        s += w * cell.values[size_t(j)];
+      }
+      m.points[size_t(i)] = {pos, 0.25 * m.volume, s};
+    }
+    m.count = 4;
+    return m;
+  }
+  const auto rule = geom::volumeRule(cell.type);
+  double scalar_sum = 0;
+  for (size_t k = 0; k < rule.size(); ++k) {
+    const double w = rule[k].weight * glm::determinant(geom::jacobian(cell.type, cell.nodes, rule[k].p));
+    const double s = geom::interpolate(cell.type, cell.values, rule[k].p);
+    m.points[k] = {geom::toPhysical(cell.type, cell.nodes, rule[k].p), w, s};
+    m.volume += w;
+    scalar_sum += w * s;
+  }
+  m.count = int(rule.size());
+  m.mean_scalar = m.volume > 0 ? scalar_sum / m.volume : 0.0;
+  return m;
+}
+
+CellCount countParticles(const CellShape& cell, const CellMoments& moments, const OpticalDepthTable& tau,
+                         const ViewDensity& density, bool refined) {
+  DensitySource source;
+  source.view = &density;
+  source.origin = cell.origin;
+  return countWith(cell, moments, tau, source, refined);
+}
+
+CellCount countParticles(const CellShape& cell, const CellMoments& moments, const OpticalDepthTable& tau,
+                         const PointDensity& density, bool refined) {
+  DensitySource source;
+  source.uniform = density;
+  return countWith(cell, moments, tau, source, refined);
 }
 
 double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, std::span<const double> values,
-                             double volume, double mean_scalar, const OpticalDepthTable& tau,
-                             const DensityParams& density) {
-  const PiecewiseLinear g{tau.knots(), tau.values()};
-  const double cap = density.tau_cap;
-  const double per_depth =
-      1.0 / (density.cross_section * density.dt);  // particles per unit volume per unit tau
+                             double volume, const OpticalDepthTable& tau, const DensityParams& density) {
+  // Relative to the first node, as the generator works.
+  std::array<glm::dvec3, geom::kMaxNodes> local;
   const int n = nodeCount(type);
-  double lo = values[0], hi = values[0];
-  for (int i = 1; i < n; ++i) {
-    lo = std::min(lo, values[i]);
-    hi = std::max(hi, values[i]);
-  }
-  if (type == CellType::Tetra) return volume * tetMean(values.data(), g, cap) * per_depth;
-  if (!(hi > lo)) return volume * evaluateCapped(g, lo, cap) * per_depth;
-  // If min(tau, cap) is within `dev` of its chord on [lo, hi], E[g(s)] is within dev of the chord at
-  // E[s] (the chord is linear, so its mean is exact): use that when the error is negligible in particles.
-  double glo, ghi;
-  const double dev = chordDeviation(tau, g, lo, hi, cap, glo, ghi);
-  const double linear = std::max(0.0, glo + (mean_scalar - lo) / (hi - lo) * (ghi - glo));
-  const double to_particles = volume * per_depth;
-  if (dev * to_particles <= std::max(kCountTolerance, kRelativeCountTolerance * linear * to_particles))
-    return linear * to_particles;
-  if (type == CellType::Hexahedron) {
-    // Piecewise-linear approximations on k^3 sub-hexahedra converge as 1/k^2: refine k = 1, 2, 4, 8
-    // until two levels agree, then extrapolate (Richardson). Smooth data stops at k = 2.
-    double prev = hexMean(nodes, values, 1, g, cap);
-    double mean = prev;
-    for (int k = 2; k <= kMaxHexSubdivision; k *= 2) {
-      mean = hexMean(nodes, values, k, g, cap);
-      const double change = std::abs(mean - prev) * to_particles;
-      if (change <= std::max(kCountTolerance, kRelativeCountTolerance * mean * to_particles))
-        return mean * to_particles;
-      const double extrapolated = (4.0 * mean - prev) / 3.0;
-      prev = mean;
-      mean = extrapolated;
-    }
-    return std::max(mean, 0.0) * to_particles;
-  }
-  TetSum sum;  // wedges and pyramids
-  sum.add(type, nodes.data(), values.data(), g, cap);
-  if (!(sum.volume > 0)) return 0.0;
-  return (sum.integral / sum.volume) * to_particles;
+  for (int i = 0; i < n; ++i) local[size_t(i)] = nodes[size_t(i)] - nodes[0];
+  CellShape cell{type, std::span<const glm::dvec3>(local.data(), size_t(n)), values, nodes[0]};
+  CellMoments m = cellMoments(cell);
+  m.volume = volume;
+  return countParticles(cell, m, tau, density.point()).expected;
 }
 
 }  // namespace tessera

@@ -1,52 +1,114 @@
 // The number of particles in a cell (paper eqs. 8 and 9).
 //
-// N = integral over the cell of rho(x) dV with rho = min(tau(s(x)), tau_max) / (A dt) (eqs. 6-7, see
-// density.h), tau_max = A dt rho_max. The integral is exact for tetrahedra (s linear, tau piecewise
-// linear: tet_integral.h). Other cells use the exact form when min(tau, tau_max) is linear over the
-// cell's scalar range (then E[g(s)] = g(E[s]) with E[s] by Gauss quadrature), and otherwise a
-// decomposition into tetrahedra of an adaptive parametric subdivision (hexahedra) or of the cell
-// itself (wedges, pyramids), rescaled to the cell's exact volume.
+// N = integral over the cell of rho(x) dV with rho = min(tau(s(x)) / (A(x) dt), rho_max(x)) (eqs. 4-7
+// at each point: view_density.h). Closed forms where they are exact or provably within tolerance:
+// - one density everywhere (orthographic views): tetrahedra exactly (s linear, tau piecewise linear:
+//   tet_integral.h); other cells exactly when min(tau, cap) is linear over the cell's scalar range;
+// - perspective cells of small depth range: fully clamped (rho = rho_max) or never clamped with tau
+//   linear, by Gauss quadrature of the product with the volume rule; tetrahedra whose density varies
+//   so little that the product's error bound is within tolerance.
+// Otherwise the cell is split into straight tetrahedra (cell_subdivision.h) at levels k = 1, 2, 4, 8
+// until two levels agree, each tetrahedron with its own density at its centroid: this integrates the
+// product of min(tau, cap) and the perspective weight (not the product of their means), and refines
+// wedges and pyramids as it does hexahedra.
+//
+// The count drawn for a cell (CountMode) is Poisson with mean N by default: the opacity law of eq. 4
+// is that of a Poisson process, and the paper's rounding (eq. 9) makes images too opaque where cells
+// cover few sub-pixels (+39 % coverage at one sub-pixel per cell and opacity 0.5).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <span>
 
 #include <glm/vec3.hpp>
 
+#include "common/base/counter_rng.h"
 #include "common/model/mesh.h"
 #include "compute/model/optical_depth_table.h"
+#include "compute/model/view_density.h"
 
 namespace tessera {
 
-struct DensityParams {
-  double cross_section = 1;  // A = (l / L)^2
-  double dt = 1;             // the transfer function's reference length
-  double tau_cap = 1;        // A dt rho_max: optical depth per dt where the hard-core clamp starts
+// How a cell's particle count is drawn from its expected count N.
+enum class CountMode {
+  Poisson,  // Poisson(N): the particles form the Poisson process eq. 4 assumes (the default)
+  Paper,    // eq. 9: floor(N) + 1 with probability N - floor(N) (same mean, too opaque on fine meshes)
 };
 
-// Accuracy of non-tetrahedral counts: an error below kCountTolerance particles, or below
-// kRelativeCountTolerance of the count, is accepted. Hexahedra whose density is not close enough to
-// linear in s are split into k^3 sub-cells of 6 tetrahedra each, k doubling up to kMaxHexSubdivision
-// until two levels agree within that accuracy.
-inline constexpr double kCountTolerance = 0.01;
-inline constexpr double kRelativeCountTolerance = 2e-3;
-inline constexpr int kMaxHexSubdivision = 8;
+// The count of one cell, from the cell's own random stream. 64-bit: a big cell at high opacity and
+// L = 16 can need more than 2^32 particles.
+uint64_t drawCount(CountMode mode, double expected, CellRandom& rng);
 
-// Expected particle count of one cell (eq. 8). `volume` is the cell's physical volume (> 0).
-double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, std::span<const double> values,
-                             double volume, const OpticalDepthTable& tau, const DensityParams& density);
-// The same with the volume mean of the scalar over the cell already known (the generator has it).
-double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, std::span<const double> values,
-                             double volume, double mean_scalar, const OpticalDepthTable& tau,
-                             const DensityParams& density);
-
-// Eq. 9: floor(N) + 1 with probability N - floor(N). `u` is uniform in (0, 1). 64-bit: a big cell at
-// high opacity and L = 16 can need more than 2^31 particles.
+// Eq. 9: floor(N) + 1 with probability N - floor(N). `u` is uniform in (0, 1).
 inline uint64_t roundStochastically(double n, double u) {
   if (!(n > 0)) return 0;
   if (n >= 1.8e19) return UINT64_MAX;
   const double f = n - static_cast<double>(static_cast<uint64_t>(n));
   return static_cast<uint64_t>(n) + (u <= f && f > 0 ? 1 : 0);
 }
+
+// Accuracy of counts that are not exact: an error below kCountTolerance particles, or below
+// kRelativeCountTolerance of the count, is accepted.
+inline constexpr double kCountTolerance = 0.01;
+inline constexpr double kRelativeCountTolerance = 2e-3;
+// Perspective cells whose far corner is at most this much deeper than the near one use the volume
+// rule for the perspective weight (2-point Gauss per axis of z^-2: error below 2e-4 of the count).
+inline constexpr double kGaussDepthRatio = 1.25;
+
+// A cell as the count sees it: nodes relative to `origin` (the first node), values at the nodes.
+struct CellShape {
+  CellType type = CellType::Tetra;
+  std::span<const glm::dvec3> nodes;
+  std::span<const double> values;
+  glm::dvec3 origin{0};
+};
+
+// The cell's volume rule (cell_geometry.h; tetrahedra: the 4-point degree-2 rule) evaluated once:
+// volume, volume mean of the scalar, and the points with their weights w det J.
+struct CellMoments {
+  struct Point {
+    glm::dvec3 x;  // relative to the cell's origin
+    double weight;
+    double s;
+  };
+  double volume = 0;
+  double mean_scalar = 0;
+  std::array<Point, 8> points{};
+  int count = 0;
+};
+CellMoments cellMoments(const CellShape& cell);
+
+struct CellCount {
+  double expected = 0;  // N, eq. 8
+  // 0: a closed form; k >= 1: the level-k split into straight tetrahedra the refinement settled on.
+  int subdivision = 0;
+  // tau's maximum over the cell's scalar range divided by the smallest cap in the cell: above 1 the
+  // hard-core clamp (eq. 7) may limit the density somewhere in the cell. The cap grows as L, so
+  // L * clamp_ratio is the level that lifts it.
+  double clamp_ratio = 0;
+};
+
+// Eq. 8 for one cell. With `refined`, the closed forms for non-tetrahedral cells are skipped and the
+// level the split converges on is returned (what exact sampling decomposes the cell with).
+CellCount countParticles(const CellShape& cell, const CellMoments& moments, const OpticalDepthTable& tau,
+                         const ViewDensity& density, bool refined = false);
+// The same with one density everywhere (no view): `density` at every point.
+CellCount countParticles(const CellShape& cell, const CellMoments& moments, const OpticalDepthTable& tau,
+                         const PointDensity& density, bool refined = false);
+
+// Orthographic-style parameters of the density (density.h): cross-section A, dt, and the cap
+// tau_cap = A dt rho_max.
+struct DensityParams {
+  double cross_section = 1;  // A = (l / L)^2
+  double dt = 1;             // the transfer function's reference length
+  double tau_cap = 1;        // A dt rho_max: optical depth per dt where the hard-core clamp starts
+  PointDensity point() const { return {1.0 / (cross_section * dt), tau_cap / (cross_section * dt)}; }
+};
+
+// Expected particle count of one cell (eq. 8) with one density everywhere; `volume` is the cell's
+// physical volume (> 0), `nodes` in any frame.
+double expectedParticleCount(CellType type, std::span<const glm::dvec3> nodes, std::span<const double> values,
+                             double volume, const OpticalDepthTable& tau, const DensityParams& density);
 
 }  // namespace tessera

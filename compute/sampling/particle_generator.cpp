@@ -6,9 +6,10 @@
 
 #include <glm/glm.hpp>
 
-#include "compute/sampling/cell_sampler.h"
+#include "compute/model/cell_subdivision.h"
 #include "compute/model/density.h"
-#include "compute/model/tet_integral.h"
+#include "compute/sampling/cell_sampler.h"
+#include "compute/sampling/tet_slice_sampler.h"
 
 namespace tessera {
 
@@ -18,15 +19,26 @@ void GenerationStats::add(const GenerationStats& o) {
   cells_invalid += o.cells_invalid;
   cells_nonfinite += o.cells_nonfinite;
   cells_culled += o.cells_culled;
+  cells_split += o.cells_split;
+  cells_exact += o.cells_exact;
+  cells_clamped += o.cells_clamped;
+  cells_extreme += o.cells_extreme;
+  max_cell_particles = std::max(max_cell_particles, o.max_cell_particles);
+  level_unclamped = std::max(level_unclamped, o.level_unclamped);
   particles += o.particles;
   particles_given_up += o.particles_given_up;
   bound_exceeded += o.bound_exceeded;
   expected_particles += o.expected_particles;
+  expected_particles_clamped += o.expected_particles_clamped;
 }
 
 ParticleGenerator::ParticleGenerator(const OpticalDepthTable& tau, const View& view,
                                      const GeneratorSettings& settings)
-    : tau_(tau), view_(view), settings_(settings) {}
+    : tau_(tau),
+      view_(view),
+      settings_(settings),
+      density_(view, settings.level, settings.dt),
+      g_{tau.knots(), tau.values()} {}
 
 namespace {
 
@@ -34,175 +46,170 @@ namespace {
 bool accept(double u, double weight, double bound, const glm::dvec3& x, double s, Particle& out,
             GenerationStats& stats) {
   if (!(u * bound < weight)) return false;
-  if (weight > bound) ++stats.bound_exceeded;  // the bound was an underestimate here
+  if (weight > bound) ++stats.bound_exceeded;  // would mean a bound is not rigorous
   out.position = x;
   out.scalar = s;
   ++stats.particles;
   return true;
 }
 
-// Parametric points where |det J| is evaluated to bound it: corners, edge and face midpoints, centre.
-double jacobianBound(CellType type, std::span<const glm::dvec3> nodes) {
-  double m = 0;
-  for (int a = 0; a <= 2; ++a)
-    for (int b = 0; b <= 2; ++b)
-      for (int c = 0; c <= 2; ++c) {
-        glm::dvec3 p(a * 0.5, b * 0.5, c * 0.5);
-        if (type == CellType::Wedge && p.x + p.y > 1.0) continue;
-        m = std::max(m, std::abs(glm::determinant(geom::jacobian(type, nodes, p))));
-      }
-  // det J of a trilinear map is a polynomial that can peak between these points: keep a margin (an
-  // underestimate only biases the rare samples above it, which are counted in bound_exceeded).
-  return 1.25 * m;
+// Records the clamp statistics of one counted cell (or piece set): `ratio` = tau_max / cap_min.
+void countClamp(double ratio, double expected, int level, GenerationStats& stats) {
+  if (!(ratio > 1.0)) return;
+  ++stats.cells_clamped;
+  stats.expected_particles_clamped += expected;
+  const double lift = std::ceil(ratio * level * (1.0 + 1e-12));
+  stats.level_unclamped =
+      std::max(stats.level_unclamped, lift >= 4294967295.0 ? UINT32_MAX : uint32_t(lift));
 }
 
-}  // namespace
-
-DensityParams ParticleGenerator::densityAt(const glm::dvec3& x) const {
-  // Eqs. 5-7 at x: the particle radius from the pixel length l at x's depth, the cross-section from
-  // the pixel's footprint across the ray (View::pixelFootprint), one sub-pixel of it.
-  const double l = view_.pixelLength(std::max(view_.depthOf(x), view_.nearDistance()));
-  DensityParams dp;
-  dp.cross_section = view_.pixelFootprint(x) / (double(settings_.level) * settings_.level);
-  dp.dt = settings_.dt;
-  dp.tau_cap = dp.cross_section * maxDensity(particleRadius(l, settings_.level)) * settings_.dt;
-  return dp;
-}
-
-namespace {
-
-// Refinement depth bound of the near-eye split: at most 8^5 pieces per tetrahedron of the cell.
-constexpr int kMaxSplitDepth = 5;
-
-struct Tet {
-  std::array<glm::dvec3, 4> x;
-  std::array<double, 4> s;
-};
-
-// Bey's red refinement of a tetrahedron into 8 children of equal volume (edge midpoints).
-void refineTet(const Tet& t, Tet out[8]) {
-  glm::dvec3 m[4][4];
-  double ms[4][4];
-  for (int i = 0; i < 4; ++i)
-    for (int j = i + 1; j < 4; ++j) {
-      m[i][j] = m[j][i] = 0.5 * (t.x[i] + t.x[j]);
-      ms[i][j] = ms[j][i] = 0.5 * (t.s[i] + t.s[j]);
-    }
-  auto mk = [&](int k, std::array<int, 4> a, std::array<int, 4> b) {
-    // Vertex v is corner a[v] if b[v] < 0, otherwise the midpoint of edge (a[v], b[v]).
-    for (int v = 0; v < 4; ++v) {
-      out[k].x[v] = b[v] < 0 ? t.x[a[v]] : m[a[v]][b[v]];
-      out[k].s[v] = b[v] < 0 ? t.s[a[v]] : ms[a[v]][b[v]];
-    }
-  };
-  mk(0, {0, 0, 0, 0}, {-1, 1, 2, 3});
-  mk(1, {0, 1, 1, 1}, {1, -1, 2, 3});
-  mk(2, {0, 1, 2, 2}, {2, 2, -1, 3});
-  mk(3, {0, 1, 2, 3}, {3, 3, 3, -1});
-  // The inner octahedron, cut along its diagonal m02-m13.
-  mk(4, {0, 0, 0, 1}, {1, 2, 3, 3});
-  mk(5, {0, 0, 1, 1}, {1, 2, 2, 3});
-  mk(6, {0, 0, 1, 2}, {2, 3, 3, 3});
-  mk(7, {0, 1, 1, 2}, {2, 2, 3, 3});
-}
-
-}  // namespace
-
-void ParticleGenerator::planSplit(CellPlan& p, CellRandom& rng, GenerationStats& stats) const {
-  p.split = true;
-  p.pieces.clear();
-  const PiecewiseLinear g{tau_.knots(), tau_.values()};
-  const double near = view_.nearDistance();
-  std::vector<std::pair<Tet, int>> stack;
-  for (const geom::TetCorners& corners : geom::tetDecomposition(p.type)) {
-    Tet tet;
-    for (int v = 0; v < 4; ++v) {
-      tet.x[size_t(v)] = p.nodes[size_t(corners[size_t(v)])];
-      tet.s[size_t(v)] = p.values[size_t(corners[size_t(v)])];
-    }
-    stack.push_back({tet, 0});
+SubTet sortedByValue(const SubTet& t) {
+  std::array<int, 4> order = {0, 1, 2, 3};
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return t.s[size_t(a)] < t.s[size_t(b)]; });
+  SubTet out;
+  for (size_t v = 0; v < 4; ++v) {
+    out.x[v] = t.x[size_t(order[v])];
+    out.s[v] = t.s[size_t(order[v])];
   }
-  // Depth-first in a fixed order, so the pieces (and their random numbers) are always the same.
-  double expected = 0;
+  return out;
+}
+
+}  // namespace
+
+void ParticleGenerator::addPiece(CellPlan& p, const SubTet& tet, double n) const {
+  if (!(n > 0)) return;
+  const SubTet t = sortedByValue(tet);
+  TetPiece piece;
+  piece.x = t.x;
+  piece.s = t.s;
+  std::array<glm::dvec3, 4> corners;
+  for (size_t v = 0; v < 4; ++v) corners[v] = p.origin + t.x[v];
+  const DensityBounds b = density_.over(corners);
+  const double tau_max = tau_.maxOver(t.s[0], t.s[3]);
+  const double volume = geom::tetVolume(t.x[0], t.x[1], t.x[2], t.x[3]);
+  const double bound = b.maxDensity(tau_max);
+  // Rejection from uniform points accepts n / (volume * bound) of them; below kMinAcceptance (a
+  // narrow spike or step in the piece's range) draw the level exactly instead.
+  if (n >= kMinAcceptance * volume * bound || !(t.s[3] > t.s[0])) {
+    piece.accept_max = bound;
+  } else {
+    piece.cap = b.cap_hi;
+    piece.accept_max = b.inv_hi;
+    piece.levels_begin = uint32_t(p.levels.size());
+    levelPieces(t.s.data(), g_, piece.cap, p.levels);
+    piece.levels_count = uint32_t(p.levels.size() - piece.levels_begin);
+    if (piece.levels_count == 0) return;
+  }
+  piece.cumulative = (p.pieces.empty() ? 0.0 : p.pieces.back().cumulative) + n;
+  p.pieces.push_back(piece);
+}
+
+bool ParticleGenerator::planSplit(CellPlan& p, const CellShape& shape, GenerationStats& stats) const {
+  ++stats.cells_split;
+  // Start from the split that linearises this cell's field within the count tolerance (the level a
+  // count with the density of the centroid settles on), not from the cell's own 6/3/2 tetrahedra.
+  int k0 = 1;
+  if (p.type != CellType::Tetra) {
+    const CellMoments m = cellMoments(shape);
+    glm::dvec3 centroid(0);
+    for (int i = 0; i < p.n; ++i) centroid += p.nodes[size_t(i)];
+    const PointDensity centre = density_.at(p.origin + centroid / double(p.n));
+    k0 = std::max(1, countParticles(shape, m, tau_, centre, true).subdivision);
+  }
+  std::vector<std::pair<SubTet, int>> stack;
+  forEachSubTet(shape.type, shape.nodes, shape.values, k0, [&](const SubTet& t) { stack.push_back({t, 0}); });
+  std::reverse(stack.begin(), stack.end());
+  // Depth-first in a fixed order, so the pieces are always the same.
+  const double near = view_.nearDistance();
+  double expected = 0, clamp_ratio = 0;
   while (!stack.empty()) {
     auto [tet, level] = stack.back();
     stack.pop_back();
+    std::array<glm::dvec3, 4> corners;
     double zmin = INFINITY, zmax = -INFINITY;
-    for (const auto& x : tet.x) {
-      const double z = view_.depthOf(x);
+    for (size_t v = 0; v < 4; ++v) {
+      corners[v] = p.origin + tet.x[v];
+      const double z = view_.depthOf(corners[v]);
       zmin = std::min(zmin, z);
       zmax = std::max(zmax, z);
     }
     // Pieces outside the view produce nothing visible: near the eye they would hold most particles.
-    if (view_.outsideFrustum(tet.x)) continue;
+    if (view_.outsideFrustum(corners)) continue;
     if (level < kMaxSplitDepth && zmax > kPieceDepthRatio * std::max(zmin, near)) {
-      Tet children[8];
+      SubTet children[8];
       refineTet(tet, children);
       for (int c = 7; c >= 0; --c) stack.push_back({children[c], level + 1});
       continue;
     }
-    const double volume = geom::tetVolume(tet.x[0], tet.x[1], tet.x[2], tet.x[3]);
-    if (!(volume > 0)) continue;
-    const glm::dvec3 centroid = 0.25 * (tet.x[0] + tet.x[1] + tet.x[2] + tet.x[3]);
-    const DensityParams dp = densityAt(centroid);
-    const double footprint_c = view_.pixelFootprint(centroid);
-    // Mean over the piece of the cross-section ratio A(x_c) / A(x) by the 5-point rule (exact for cubics).
-    auto weight = [&](const glm::dvec3& x) { return footprint_c / view_.pixelFootprint(x); };
-    double w_mean = -0.8 * weight(centroid);
-    for (int v = 0; v < 4; ++v) w_mean += 0.45 * weight(tet.x[size_t(v)] / 3.0 + centroid * (2.0 / 3.0));
-    w_mean = std::max(w_mean, 0.0);
-    const double n = volume * tetMean(tet.s.data(), g, dp.tau_cap) * w_mean / (dp.cross_section * dp.dt);
-    expected += n;
-    TetPiece piece;
-    piece.x = tet.x;
-    piece.s = tet.s;
-    piece.count = roundStochastically(n, rng.uniform());
-    if (piece.count == 0) continue;
-    const double lo = std::min({tet.s[0], tet.s[1], tet.s[2], tet.s[3]});
-    const double hi = std::max({tet.s[0], tet.s[1], tet.s[2], tet.s[3]});
-    piece.tau_cap = dp.tau_cap;
-    piece.footprint_center = footprint_c;
-    double w_max = 0;
-    for (const auto& x : tet.x) w_max = std::max(w_max, weight(x));
-    w_max *= kWeightMargin;
-    piece.accept_max = std::min(tau_.maxOver(lo, hi), dp.tau_cap) * w_max;
-    if (piece.accept_max > 0) p.pieces.push_back(piece);
+    // The piece as a tetrahedral cell of its own (relative to its first vertex).
+    std::array<glm::dvec3, 4> local;
+    for (size_t v = 0; v < 4; ++v) local[v] = tet.x[v] - tet.x[0];
+    const CellShape piece{CellType::Tetra, local, tet.s, p.origin + tet.x[0]};
+    const CellMoments m = cellMoments(piece);
+    if (!(m.volume > 0)) continue;
+    const CellCount c = countParticles(piece, m, tau_, density_);
+    expected += c.expected;
+    clamp_ratio = std::max(clamp_ratio, c.clamp_ratio);
+    addPiece(p, tet, c.expected);
   }
+  p.expected = expected;
   stats.expected_particles += expected;
-  if (p.pieces.empty()) p.split = false;
+  countClamp(clamp_ratio, expected, settings_.level, stats);
+  return !p.pieces.empty();
 }
 
-bool ParticleGenerator::drawInPiece(const TetPiece& piece, CellRandom& rng, Particle& out,
-                                    GenerationStats& stats) const {
-  const PiecewiseLinear g{tau_.knots(), tau_.values()};
-  for (uint32_t attempt = 0; attempt < settings_.max_attempts_per_particle; ++attempt) {
-    const glm::dvec3 q = sampleParametric(CellType::Tetra, rng);
-    const double u = rng.uniform();
-    const double w0 = 1.0 - q.x - q.y - q.z;
-    const double s = w0 * piece.s[0] + q.x * piece.s[1] + q.y * piece.s[2] + q.z * piece.s[3];
-    const glm::dvec3 x = w0 * piece.x[0] + q.x * piece.x[1] + q.y * piece.x[2] + q.z * piece.x[3];
-    const double w = piece.footprint_center / view_.pixelFootprint(x);
-    const double weight = evaluateCapped(g, s, piece.tau_cap) * w;
-    if (accept(u, weight, piece.accept_max, x, s, out, stats)) return true;
+bool ParticleGenerator::planExact(CellPlan& p, const CellShape& shape, const CellCount& count) const {
+  if (p.type == CellType::Tetra) {
+    SubTet t;
+    for (size_t v = 0; v < 4; ++v) {
+      t.x[v] = p.nodes[v];
+      t.s[v] = p.values[v];
+    }
+    addPiece(p, t, count.expected);
+    return !p.pieces.empty();
   }
-  ++stats.particles_given_up;
-  return false;
+  // The straight tetrahedra of the split the count converged on, each with its share of N.
+  int k = count.subdivision;
+  if (k == 0) k = std::max(1, countParticles(shape, cellMoments(shape), tau_, density_, true).subdivision);
+  std::vector<std::pair<SubTet, double>> tets;
+  double total = 0;
+  forEachSubTet(shape.type, shape.nodes, shape.values, k, [&](const SubTet& t) {
+    const double v = geom::tetVolume(t.x[0], t.x[1], t.x[2], t.x[3]);
+    if (!(v > 0) || tau_.zeroOver(std::min({t.s[0], t.s[1], t.s[2], t.s[3]}),
+                                  std::max({t.s[0], t.s[1], t.s[2], t.s[3]})))
+      return;
+    const PointDensity d = density_.at(p.origin + 0.25 * (t.x[0] + t.x[1] + t.x[2] + t.x[3]));
+    const double w = v * d.inv_area_dt * tetMean(t.s.data(), g_, d.cap());
+    if (!(w > 0)) return;
+    tets.push_back({t, w});
+    total += w;
+  });
+  if (!(total > 0)) return false;
+  for (const auto& [t, w] : tets) addPiece(p, t, w * (count.expected / total));
+  return !p.pieces.empty();
 }
 
-bool ParticleGenerator::plan(const Partition& part, size_t cell, CellRandom& rng, CellPlan& p,
+bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repetition, CellPlan& p,
                              GenerationStats& stats) const {
   ++stats.cells;
+  p.cell_id = part.cellId(cell).value;
+  p.repetition = repetition;
+  p.count = 0;
+  p.expected = 0;
+  p.pieces.clear();
+  p.levels.clear();
   p.type = part.types[cell];
   const auto ids = part.cellNodes(cell);
   p.n = int(ids.size());
+  std::array<glm::dvec3, geom::kMaxNodes> absolute{};
   double lo = INFINITY, hi = -INFINITY;
   bool finite = true;
   for (int i = 0; i < p.n; ++i) {
-    p.nodes[i] = part.points[ids[i]];
-    p.values[i] = part.scalars[ids[i]];
-    finite = finite && std::isfinite(p.values[i]);
-    lo = std::min(lo, p.values[i]);
-    hi = std::max(hi, p.values[i]);
+    absolute[size_t(i)] = part.points[ids[size_t(i)]];
+    p.values[size_t(i)] = part.scalars[ids[size_t(i)]];
+    finite = finite && std::isfinite(p.values[size_t(i)]);
+    lo = std::min(lo, p.values[size_t(i)]);
+    hi = std::max(hi, p.values[size_t(i)]);
   }
   if (!finite) {
     ++stats.cells_nonfinite;
@@ -213,109 +220,131 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, CellRandom& rng
     ++stats.cells_empty;
     return false;
   }
-  const std::span<const glm::dvec3> nodes(p.nodes.data(), p.n);
-  const std::span<const double> values(p.values.data(), p.n);
-  if (!geom::isValid(p.type, nodes)) {
+  const std::span<const glm::dvec3> corners(absolute.data(), size_t(p.n));
+  if (!geom::isValid(p.type, corners)) {
     ++stats.cells_invalid;
     return false;
   }
   // View culling: every node behind the near plane, or all on one side outside the canvas.
-  if (view_.outsideFrustum(std::span<const glm::dvec3>(p.nodes.data(), size_t(p.n)))) {
+  if (view_.outsideFrustum(corners)) {
     ++stats.cells_culled;
     return false;
   }
-  glm::dvec3 centroid(0);
-  for (int i = 0; i < p.n; ++i) centroid += p.nodes[i];
-  centroid /= double(p.n);
-  // One pass of the volume rule (cell_geometry.h) gives the volume, the volume mean of the scalar
-  // (used by eq. 8 when the density is linear in s) and the quadrature points for the footprint weight.
-  // Jacobians from node-0-relative positions keep tiny cells far from the origin accurate.
-  std::array<glm::dvec3, geom::kMaxNodes> local{};
-  for (int i = 0; i < p.n; ++i) local[size_t(i)] = p.nodes[size_t(i)] - p.nodes[0];
-  const std::span<const glm::dvec3> local_nodes(local.data(), size_t(p.n));
-  const auto rule = geom::volumeRule(p.type);
-  std::array<double, 8> det_w{};
-  std::array<glm::dvec3, 8> rule_x{};
-  double volume = 0, scalar_sum = 0;
-  for (size_t k = 0; k < rule.size(); ++k) {
-    det_w[k] = rule[k].weight * glm::determinant(geom::jacobian(p.type, local_nodes, rule[k].p));
-    rule_x[k] = p.nodes[0] + geom::toPhysical(p.type, local_nodes, rule[k].p);
-    volume += det_w[k];
-    scalar_sum += det_w[k] * geom::interpolate(p.type, values, rule[k].p);
-  }
-  if (!(volume > 0)) {
+  // Everything below works relative to the first node: a 1e-6 cell at an offset of 1e7 keeps its
+  // Jacobian (and the sampled positions) accurate.
+  p.origin = absolute[0];
+  for (int i = 0; i < p.n; ++i) p.nodes[size_t(i)] = absolute[size_t(i)] - p.origin;
+  const CellShape shape{p.type, std::span<const glm::dvec3>(p.nodes.data(), size_t(p.n)),
+                        std::span<const double>(p.values.data(), size_t(p.n)), p.origin};
+  const CellMoments moments = cellMoments(shape);
+  if (!(moments.volume > 0)) {
     ++stats.cells_invalid;
     return false;
   }
+  CellRandom rng(settings_.seed, p.cell_id, repetition);  // the cell's own stream: its count
+  p.uniform = density_.uniform();
+  p.density = density_.at(p.origin);
 
   // A cell spanning a wide range of depths (near the eye) is split into pieces with their own pixel lengths.
   if (!view_.orthographic()) {
     double zmin = INFINITY, zmax = -INFINITY;
-    for (int i = 0; i < p.n; ++i) {
-      const double z = view_.depthOf(p.nodes[i]);
+    for (const glm::dvec3& x : corners) {
+      const double z = view_.depthOf(x);
       zmin = std::min(zmin, z);
       zmax = std::max(zmax, z);
     }
     if (zmax > kDepthRatio * std::max(zmin, view_.nearDistance())) {
-      planSplit(p, rng, stats);
-      return p.split;
+      if (!planSplit(p, shape, stats)) return false;
+      p.count = drawCount(settings_.count_mode, p.expected, rng);
+      stats.max_cell_particles = std::max(stats.max_cell_particles, p.count);
+      stats.cells_extreme += p.count > kExtremeCellParticles;
+      return p.count > 0;
     }
   }
-  // Eqs. 5-7 at this cell's centroid: l is the object-space length of one pixel there. Inside the
-  // cell the cross-section varies as A(x) (View::pixelFootprint): the weight A(x_c) / A(x) corrects
-  // the count (by its volume mean) and the sampling (in the rejection test).
-  const DensityParams dp = densityAt(centroid);
-  p.footprint_center = view_.pixelFootprint(centroid);
-  double w_mean = 1.0, w_max = 1.0;
-  p.weighted = !view_.orthographic();
-  if (p.weighted) {
-    double sum = 0;
-    w_max = 0;
-    if (p.type == CellType::Tetra) {
-      // The 4-point degree-2 rule (the volume rule's single point would ignore the variation).
-      const double a = 0.5854101966249685, b = 0.1381966011250105;
-      for (const glm::dvec3 q :
-           {glm::dvec3(b, b, b), glm::dvec3(a, b, b), glm::dvec3(b, a, b), glm::dvec3(b, b, a)})
-        sum += 0.25 * volume * p.footprint_center / view_.pixelFootprint(geom::toPhysical(p.type, nodes, q));
-    } else {
-      for (size_t k = 0; k < rule.size(); ++k)
-        sum += det_w[k] * p.footprint_center / view_.pixelFootprint(rule_x[k]);
-    }
-    const double wsum = volume;
-    w_mean = wsum > 0 ? sum / wsum : 1.0;
-    for (int i = 0; i < p.n; ++i)
-      w_max = std::max(w_max, p.footprint_center / view_.pixelFootprint(p.nodes[i]));
-    w_max *= kWeightMargin;
-  }
-  const double mean_scalar = p.type == CellType::Tetra
-                                 ? 0.25 * (p.values[0] + p.values[1] + p.values[2] + p.values[3])
-                                 : scalar_sum / volume;
-  const double expected =
-      expectedParticleCount(p.type, nodes, values, volume, mean_scalar, tau_, dp) * w_mean;
-  stats.expected_particles += expected;
-  p.count = roundStochastically(expected, rng.uniform());  // eq. 9: the cell's first random number
+
+  const CellCount count = countParticles(shape, moments, tau_, density_);
+  p.expected = count.expected;
+  stats.expected_particles += count.expected;
+  countClamp(count.clamp_ratio, count.expected, settings_.level, stats);
+  p.count = drawCount(settings_.count_mode, count.expected, rng);
+  stats.max_cell_particles = std::max(stats.max_cell_particles, p.count);
+  stats.cells_extreme += p.count > kExtremeCellParticles;
   if (p.count == 0) return false;
-  p.tau_cap = dp.tau_cap;
-  const double g_max = std::min(tau_.maxOver(lo, hi), dp.tau_cap);
-  const double j_max = hasConstantJacobian(p.type) ? 1.0 : jacobianBound(p.type, nodes);
-  p.accept_max = g_max * j_max * w_max;
-  return p.accept_max > 0;
+
+  // Rejection over the whole cell: candidates uniform in the parametric domain (tetrahedra:
+  // barycentric, uniform in space), accepted with probability rho |det J| / accept_max.
+  const DensityBounds b = density_.over(corners);
+  const double j_max = hasConstantJacobian(p.type) ? 1.0 : geom::jacobianBounds(p.type, shape.nodes).hi;
+  p.accept_max = b.maxDensity(tau_.maxOver(lo, hi)) * j_max;
+  // Accepted fraction: N over (the domain's measure x bound); tetrahedra sample their physical volume.
+  const double measure = hasConstantJacobian(p.type) ? moments.volume : geom::parametricVolume(p.type);
+  if (count.expected >= kMinAcceptance * measure * p.accept_max) return p.accept_max > 0;
+  // A narrow feature: exact sampling from straight tetrahedra.
+  if (!planExact(p, shape, count)) return false;
+  ++stats.cells_exact;
+  return true;
 }
 
-bool ParticleGenerator::draw(const CellPlan& p, CellRandom& rng, Particle& out,
-                             GenerationStats& stats) const {
-  const std::span<const glm::dvec3> nodes(p.nodes.data(), p.n);
-  const std::span<const double> values(p.values.data(), p.n);
-  const PiecewiseLinear g{tau_.knots(), tau_.values()};
+bool ParticleGenerator::drawInPiece(const CellPlan& plan, const TetPiece& piece, CellRandom& rng, Particle& out,
+                                    GenerationStats& stats) const {
+  for (uint32_t attempt = 0; attempt < settings_.max_attempts_per_particle; ++attempt) {
+    if (piece.levels_count == 0) {
+      // Rejection: uniform in the tetrahedron, accepted with probability rho / bound.
+      const glm::dvec3 q = sampleParametric(CellType::Tetra, rng);
+      const double u = rng.uniform();
+      const double w0 = 1.0 - q.x - q.y - q.z;
+      const double s = w0 * piece.s[0] + q.x * piece.s[1] + q.y * piece.s[2] + q.z * piece.s[3];
+      const glm::dvec3 x = plan.origin + (q.x * (piece.x[1] - piece.x[0]) + q.y * (piece.x[2] - piece.x[0]) +
+                                          q.z * (piece.x[3] - piece.x[0]) + piece.x[0]);
+      const PointDensity d = plan.uniform ? plan.density : density_.at(x);
+      if (accept(u, d(tauAt(s)), piece.accept_max, x, s, out, stats)) return true;
+      continue;
+    }
+    // Exact: the level from the piece's weighted level distribution, the point uniform on its slice.
+    const std::span<const LevelPiece> levels(plan.levels.data() + piece.levels_begin, piece.levels_count);
+    const double t = sampleLevel(piece.s.data(), levels, rng.uniform());
+    const glm::dvec3 x = plan.origin + pointOnSlice(piece.x, piece.s, t, rng);
+    if (plan.uniform) {
+      out.position = x;
+      out.scalar = t;
+      ++stats.particles;
+      return true;
+    }
+    // Perspective: the proposal used the largest cap and 1/(A dt) of the piece; correct to the
+    // density at x by rejection (min(tau, cap(x)) / (A(x) dt) <= min(tau, cap) accept_max).
+    const double tau = tauAt(t);
+    const double u = rng.uniform();
+    if (accept(u, density_.at(x)(tau), std::min(tau, piece.cap) * piece.accept_max, x, t, out, stats)) return true;
+  }
+  ++stats.particles_given_up;
+  return false;
+}
+
+bool ParticleGenerator::drawParticle(const CellPlan& p, uint64_t sample, Particle& out,
+                                     GenerationStats& stats) const {
+  CellRandom rng(settings_.seed, p.cell_id, p.repetition, sample);
+  if (!p.pieces.empty()) {
+    // The piece by its share of the expected count.
+    const TetPiece* piece = &p.pieces.front();
+    if (p.pieces.size() > 1) {
+      const double target = rng.uniform() * p.pieces.back().cumulative;
+      const auto it = std::upper_bound(p.pieces.begin(), p.pieces.end(), target,
+                                       [](double t, const TetPiece& q) { return t < q.cumulative; });
+      piece = it == p.pieces.end() ? &p.pieces.back() : &*it;
+    }
+    return drawInPiece(p, *piece, rng, out, stats);
+  }
+  const std::span<const glm::dvec3> nodes(p.nodes.data(), size_t(p.n));
+  const std::span<const double> values(p.values.data(), size_t(p.n));
   const bool constant_j = hasConstantJacobian(p.type);
   for (uint32_t attempt = 0; attempt < settings_.max_attempts_per_particle; ++attempt) {
     const glm::dvec3 q = sampleParametric(p.type, rng);
     const double u = rng.uniform();
     const double s = geom::interpolate(p.type, values, q);
-    double weight = evaluateCapped(g, s, p.tau_cap);
+    const glm::dvec3 x = p.origin + geom::toPhysical(p.type, nodes, q);
+    const PointDensity d = p.uniform ? p.density : density_.at(x);
+    double weight = d(tauAt(s));
     if (!constant_j) weight *= std::abs(glm::determinant(geom::jacobian(p.type, nodes, q)));
-    const glm::dvec3 x = geom::toPhysical(p.type, nodes, q);
-    if (p.weighted) weight *= p.footprint_center / view_.pixelFootprint(x);
     if (accept(u, weight, p.accept_max, x, s, out, stats)) return true;
   }
   ++stats.particles_given_up;

@@ -215,8 +215,9 @@ TEST_CASE("tiny cells and slivers get exactly their share of particles") {
       sum += double(stats.particles);
     }
     CHECK(inside);
-    // The mean count over repetitions is the expectation: Var(count) <= 1/4 per repetition (eq. 9).
-    CHECK(std::abs(sum / reps - expected) < 5 * std::sqrt(0.25 / reps));
+    // The mean count over repetitions is the expectation: the count is Poisson, Var = N per
+    // repetition; 5 standard errors (false-alarm rate below 6e-7).
+    CHECK(std::abs(sum / reps - expected) < 5 * std::sqrt(expected / reps));
   }
 }
 
@@ -246,9 +247,9 @@ TEST_CASE("streaming generation does not grow memory with the particle count") {
 TEST_CASE("the mean particle count over many repetitions matches the integral of eq. 8") {
   // A distorted hexahedron with a strongly trilinear field, a smooth and a step transfer function. The
   // reference integral is the midpoint rule on 128^3 parametric sub-cubes (the per-cell count itself
-  // is accurate to 1% of it, particle_count_test). Each repetition's count is floor or ceil of the
-  // expectation (eq. 9), so its variance is at most 1/4: the mean of R repetitions lies within
-  // 1% + 5 sqrt(0.25 / R) of the integral (false-alarm rate of the statistical part below 6e-7).
+  // is accurate to 1% of it, particle_count_test). Each repetition's count is Poisson with the
+  // expectation as its mean and variance: the mean of R repetitions lies within 1% + 5 sqrt(N / R)
+  // of the integral (false-alarm rate of the statistical part below 6e-7).
   Partition hex = distortedHex();
   const float values[8] = {0.0f, 0.9f, 0.2f, 0.7f, 0.4f, 1.0f, 0.1f, 0.6f};
   hex.scalars.assign(values, values + 8);
@@ -284,6 +285,6 @@ TEST_CASE("the mean particle count over many repetitions matches the integral of
     }
     INFO("mean " << sum / reps << " integral " << integral);
     REQUIRE(integral > 100);
-    CHECK(std::abs(sum / reps - integral) <= 0.01 * integral + 5 * std::sqrt(0.25 / reps));
+    CHECK(std::abs(sum / reps - integral) <= 0.01 * integral + 5 * std::sqrt(integral / reps));
   }
 }

@@ -1,0 +1,100 @@
+// The view-dependent particle density (see view_density.h).
+#include "compute/model/view_density.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <glm/geometric.hpp>
+
+#include "common/base/error.h"
+#include "compute/model/density.h"
+
+namespace tessera {
+
+namespace {
+// Bounds are widened by this relative amount so that round-off in `at` never exceeds them.
+constexpr double kRoundOff = 1e-12;
+}  // namespace
+
+ViewDensity::ViewDensity(const View& view, int level, double dt)
+    : eye_(view.eye()),
+      forward_(view.forward()),
+      near_(view.nearDistance()),
+      dt_(dt),
+      level_(level),
+      orthographic_(view.orthographic()) {
+  TESSERA_CHECK(level >= 1 && dt > 0);
+  // pixelLength(z) = z / k in perspective, 1 / k in orthographic views.
+  k_ = 1.0 / view.pixelLength(1.0);
+  if (orthographic_) {
+    // A = l^2 / L^2 with l = 1 / k; rho_max = (L / l)^3 (eqs. 5-7 with the sub-pixel cross-section).
+    const double l = 1.0 / k_;
+    const double area = particleCrossSection(l, level);
+    ortho_ = {1.0 / (area * dt), maxDensity(particleRadius(l, level))};
+  }
+}
+
+PointDensity ViewDensity::at(const glm::dvec3& x) const {
+  if (orthographic_) return ortho_;
+  const glm::dvec3 d = x - eye_;
+  const double z = glm::dot(d, forward_);
+  // Behind the near plane the point is seen as on it (View::pixelFootprint): depth near, the same
+  // distance from the view axis.
+  const double lateral2 = std::max(0.0, glm::dot(d, d) - z * z);
+  const double ze = std::max(z, near_);
+  const double dist = std::sqrt(lateral2 + ze * ze);
+  const double lk = double(level_) * k_;
+  const double inv_z = 1.0 / ze;
+  return {lk * lk * dist * inv_z * inv_z * inv_z / dt_, lk * lk * lk * inv_z * inv_z * inv_z};
+}
+
+DensityBounds ViewDensity::over(std::span<const glm::dvec3> points) const {
+  DensityBounds b;
+  // Depth is linear: its range over the hull is the corners' range. The distance from the view axis
+  // is convex: its maximum over the hull is a corner's; its minimum is at least the centroid's minus
+  // the largest distance of a corner from the centroid (the distance is 1-Lipschitz).
+  glm::dvec3 centroid(0);
+  double z_lo = INFINITY, z_hi = -INFINITY;
+  for (const glm::dvec3& p : points) {
+    centroid += p;
+    const double z = glm::dot(p - eye_, forward_);
+    z_lo = std::min(z_lo, z);
+    z_hi = std::max(z_hi, z);
+  }
+  centroid /= double(points.size());
+  if (orthographic_) {
+    b.inv_lo = b.inv_hi = ortho_.inv_area_dt;
+    b.rho_max_lo = b.rho_max_hi = ortho_.rho_max;
+    b.cap_lo = b.cap_hi = ortho_.cap();
+    b.depth_lo = z_lo;
+    b.depth_hi = z_hi;
+    return b;
+  }
+  auto lateral = [&](const glm::dvec3& p) {
+    const glm::dvec3 d = p - eye_;
+    const double z = glm::dot(d, forward_);
+    return std::sqrt(std::max(0.0, glm::dot(d, d) - z * z));
+  };
+  double lat_hi = 0, radius = 0;
+  for (const glm::dvec3& p : points) {
+    lat_hi = std::max(lat_hi, lateral(p));
+    radius = std::max(radius, glm::length(p - centroid));
+  }
+  const double lat_lo = std::max(0.0, lateral(centroid) - radius);
+  const double ze_lo = std::max(z_lo, near_), ze_hi = std::max(z_hi, near_);
+  const double dist_lo = std::sqrt(lat_lo * lat_lo + ze_lo * ze_lo);
+  const double dist_hi = std::sqrt(lat_hi * lat_hi + ze_hi * ze_hi);
+  const double lk = double(level_) * k_;
+  const double lo = 1.0 - kRoundOff, hi = 1.0 + kRoundOff;
+  b.inv_lo = lo * lk * lk * dist_lo / (ze_hi * ze_hi * ze_hi * dt_);
+  b.inv_hi = hi * lk * lk * dist_hi / (ze_lo * ze_lo * ze_lo * dt_);
+  b.rho_max_lo = lo * std::pow(lk / ze_hi, 3);
+  b.rho_max_hi = hi * std::pow(lk / ze_lo, 3);
+  b.cap_lo = lo * lk * dt_ / dist_hi;
+  b.cap_hi = hi * lk * dt_ / dist_lo;
+  b.depth_lo = ze_lo;
+  b.depth_hi = ze_hi;
+  return b;
+}
+
+}  // namespace tessera

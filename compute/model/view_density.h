@@ -1,0 +1,62 @@
+// The particle density at a point of space for one view (eqs. 4-7 with each point's own pixel):
+//   rho(x, s) = min(tau(s) / (A(x) dt), rho_max(x)),
+// with A(x) the area one particle covers when projected (one sub-pixel of the pixel's footprint across
+// the ray, View::pixelFootprint / L^2; density.h) and rho_max(x) = 1 / (8 r(x)^3), r = l(x) / (2L)
+// (eqs. 5, 7). In optical-depth form rho = min(tau(s), cap(x)) / (A(x) dt) with cap = A dt rho_max.
+//
+// In an orthographic view both are constants. In perspective, with z the depth (at least the near
+// plane's) and |d| the distance from the eye of the point seen on that depth:
+//   1 / (A dt) = L^2 k^2 |d| / (z^3 dt),   rho_max = (L k / z)^3,   cap = L k dt / |d|
+// (k = pixels per unit of view-plane coordinate / depth). The count integrates rho, the sampler
+// follows it, and both need bounds over a cell: the closed forms give rigorous ones from the depth and
+// distance ranges of the cell's corners.
+#pragma once
+
+#include <span>
+
+#include <glm/vec3.hpp>
+
+#include "common/model/camera.h"
+
+namespace tessera {
+
+// rho at one point as a function of the optical depth tau.
+struct PointDensity {
+  double inv_area_dt = 0;  // 1 / (A dt): particles per unit volume per unit of tau
+  double rho_max = 0;      // eq. 7
+  double operator()(double tau) const { return std::min(tau * inv_area_dt, rho_max); }
+  double cap() const { return rho_max / inv_area_dt; }  // tau_cap = A dt rho_max
+};
+
+// Bounds over a convex set (a cell inside the convex hull of its corners): lo <= value <= hi.
+struct DensityBounds {
+  double inv_lo = 0, inv_hi = 0;      // 1 / (A dt)
+  double rho_max_lo = 0, rho_max_hi = 0;
+  double cap_lo = 0, cap_hi = 0;      // tau_cap
+  double depth_lo = 0, depth_hi = 0;  // z, at least the near plane's
+  // The largest density any tau <= tau_max gives in the set.
+  double maxDensity(double tau_max) const { return std::min(tau_max * inv_hi, rho_max_hi); }
+};
+
+class ViewDensity {
+ public:
+  ViewDensity(const View& view, int level, double dt);
+
+  PointDensity at(const glm::dvec3& x) const;
+  // Rigorous bounds over the convex hull of `points` (absolute coordinates).
+  DensityBounds over(std::span<const glm::dvec3> points) const;
+  // Orthographic: the density is the same function of tau everywhere (`at` of any point).
+  bool uniform() const { return orthographic_; }
+  int level() const { return level_; }
+  double dt() const { return dt_; }
+
+ private:
+  glm::dvec3 eye_, forward_;
+  double k_ = 1;  // pixels per unit of view-plane coordinate / depth (per object unit, orthographic)
+  double near_ = 0, dt_ = 1;
+  int level_ = 1;
+  bool orthographic_ = false;
+  PointDensity ortho_{};
+};
+
+}  // namespace tessera
