@@ -152,10 +152,17 @@ bool ParticleGenerator::planSplit(CellPlan& p, const CellShape& shape, Generatio
     clamp_ratio = std::max(clamp_ratio, c.clamp_ratio);
     addPiece(p, tet, c.expected);
   }
-  p.expected = expected;
-  stats.expected_particles += expected;
-  countClamp(clamp_ratio, expected, settings_.level, stats);
-  return !p.pieces.empty();
+  if (p.pieces.empty()) return false;
+  // The pieces give the distribution; the count is the cell's own, refined with the density at the
+  // centroid of every sub-tetrahedron and extrapolated between levels, which the pieces (the finest
+  // level's linearisation, unextrapolated) fall short of by up to a few 0.1 %.
+  const double n = countParticles(shape, cellMoments(shape), tau_, density_).expected;
+  if (n > 0 && expected > 0)
+    for (TetPiece& piece : p.pieces) piece.cumulative *= n / expected;
+  p.expected = n > 0 ? n : expected;
+  stats.expected_particles += p.expected;
+  countClamp(clamp_ratio, p.expected, settings_.level, stats);
+  return true;
 }
 
 bool ParticleGenerator::planExact(CellPlan& p, const CellShape& shape, const CellCount& count) const {

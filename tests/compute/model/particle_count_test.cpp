@@ -1,6 +1,7 @@
 #include "compute/model/particle_count.h"
 
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -147,4 +148,71 @@ TEST_CASE("a huge cell at alpha near 1 with L = 16 is counted in 64 bits without
   const uint64_t k = roundStochastically(n, 0.5);
   CHECK(double(k) == Approx(n).epsilon(1e-12));
   CHECK(k > (uint64_t(1) << 32));
+}
+
+namespace {
+
+// Fine reference for eq. 8 over any cell type with one density: the midpoint rule on m^3 parametric
+// sub-cubes of the unit cube, folded onto the wedge's triangle (u + v > 1 maps to 1 - u, 1 - v:
+// the fold is measure-preserving, so the triangle gets every sub-cube twice with half the weight).
+double referenceCountAny(CellType type, std::span<const glm::dvec3> x, std::span<const double> s,
+                         const OpticalDepthTable& tau, const DensityParams& d, int m) {
+  double sum = 0;
+  for (int a = 0; a < m; ++a)
+    for (int b = 0; b < m; ++b)
+      for (int c = 0; c < m; ++c) {
+        glm::dvec3 p((a + 0.5) / m, (b + 0.5) / m, (c + 0.5) / m);
+        double w = 1.0;
+        if (type == CellType::Wedge) {
+          if (p.x + p.y > 1) p = {1 - p.x, 1 - p.y, p.z};
+          w = 0.5;
+        }
+        const double j = std::abs(glm::determinant(geom::jacobian(type, x, p)));
+        sum += w * std::min(tau(geom::interpolate(type, s, p)), d.tau_cap) * j;
+      }
+  return sum / (double(m) * m * m) / (d.cross_section * d.dt);
+}
+
+}  // namespace
+
+TEST_CASE("wedges and pyramids with non-linear fields are counted like hexahedra, against a fine quadrature") {
+  // Distorted cells, random node values (the wedge's field has u w and v w terms, the pyramid's the
+  // collapsed map's), and transfer functions with curvature, a step and a spike about 10 % of the
+  // cell's scalar range wide. One fixed tetrahedral split of the linearised field (no refinement) was
+  // off by up to 54 % on these cells (43 % on the spike); the refinement of hexahedra brings smooth
+  // and stepped densities within 1 %. A spike narrower than the split's scalar steps converges
+  // more slowly (the linearised gradient, hence the shell's thickness, is first-order accurate):
+  // within 2.5 % at level 8, as for hexahedra.
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> jitter(-0.15, 0.15), value(0.0, 1.0);
+  const std::vector<glm::dvec3> wedge = {{0, 0, 0}, {0, 1, 0}, {1, 0, 0}, {0, 0, 1}, {0, 1, 1}, {1, 0, 1}};
+  const std::vector<glm::dvec3> pyramid = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0.5, 0.5, 1}};
+  const TransferFunction tfs[] = {test::makeTf({{0.0, 0.0}, {1.0, 0.9}}),
+                                  test::makeTf({{0.0, 0.05}, {0.5, 0.05}, {0.5, 0.6}, {1.0, 0.6}}),
+                                  test::makeTf({{0.0, 0.0}, {0.47, 0.0}, {0.5, 0.8}, {0.53, 0.0}, {1.0, 0.0}})};
+  const DensityParams d = params(0.01, 2, 0.1);
+  double worst_smooth = 0, worst_spike = 0;
+  for (CellType type : {CellType::Wedge, CellType::Pyramid})
+    for (int trial = 0; trial < 6; ++trial) {
+      std::vector<glm::dvec3> x = type == CellType::Wedge ? wedge : pyramid;
+      for (auto& p : x) p += glm::dvec3(jitter(rng), jitter(rng), jitter(rng));
+      std::vector<double> s(x.size());
+      for (double& v : s) v = value(rng);
+      const double volume = geom::volume(type, x);
+      REQUIRE(geom::isValid(type, x));
+      for (int t = 0; t < 3; ++t) {
+        const OpticalDepthTable tau(tfs[t]);
+        // The reference's own error (midpoint rule, m = 160): below 1e-4 (m = 320 agrees to 1e-5).
+        const double ref = referenceCountAny(type, x, s, tau, d, 160);
+        if (ref < 1.0) continue;  // the cell misses the spike
+        const double n = expectedParticleCount(type, x, s, volume, tau, d);
+        INFO(cellTypeName(type) << " trial " << trial << " tf " << t << ": count " << n << " reference " << ref);
+        const double error = std::abs(n / ref - 1);
+        CHECK(error < (t == 2 ? 0.025 : 0.01));
+        (t == 2 ? worst_spike : worst_smooth) = std::max(t == 2 ? worst_spike : worst_smooth, error);
+      }
+    }
+  // Measured 0.5 % (smooth and step) and 1.4 % (spike) at worst.
+  INFO("worst relative error: smooth and step " << worst_smooth << ", spike " << worst_spike);
+  CHECK(worst_smooth < 0.01);
 }

@@ -288,3 +288,85 @@ TEST_CASE("the mean particle count over many repetitions matches the integral of
     CHECK(std::abs(sum / reps - integral) <= 0.01 * integral + 5 * std::sqrt(integral / reps));
   }
 }
+
+namespace {
+
+// Eq. 8 in perspective by brute force: the midpoint rule on m^3 parametric sub-cubes of a
+// hexahedron, with each point's own cross-section A(x) = pixelFootprint(x) / L^2 and hard-core
+// limit rho_max(x) from the pixel length at its depth (eqs. 5-7), straight from the View.
+double perspectiveReference(const Partition& hex, const View& view, const OpticalDepthTable& tau, int level,
+                            double dt, int m) {
+  std::vector<glm::dvec3> x;
+  std::vector<double> s;
+  for (uint32_t id : hex.cellNodes(0)) {
+    x.push_back(hex.points[id]);
+    s.push_back(hex.scalars[id]);
+  }
+  double sum = 0;
+  for (int a = 0; a < m; ++a)
+    for (int b = 0; b < m; ++b)
+      for (int c = 0; c < m; ++c) {
+        const glm::dvec3 q((a + 0.5) / m, (b + 0.5) / m, (c + 0.5) / m);
+        const glm::dvec3 p = geom::toPhysical(CellType::Hexahedron, x, q);
+        const double j = std::abs(glm::determinant(geom::jacobian(CellType::Hexahedron, x, q)));
+        const double area = view.pixelFootprint(p) / (double(level) * level);
+        const double l = view.pixelLength(std::max(view.depthOf(p), view.nearDistance()));
+        const double rho_max = 1.0 / (8.0 * std::pow(l / (2.0 * level), 3));
+        sum += std::min(tau(geom::interpolate(CellType::Hexahedron, s, q)) / (area * dt), rho_max) * j;
+      }
+  return sum / (double(m) * m * m);
+}
+
+}  // namespace
+
+TEST_CASE("perspective counts integrate the product of min(tau, cap) and the perspective weight") {
+  // A box along the view axis, from depth 1 to depth 1.5 or 1.9 (one cell, not split), with the
+  // scalar rising or falling with depth. Multiplying the cell means of min(tau, cap) and of the
+  // weight A(x_c) / A(x) instead of integrating their product was off by -13 % / +16 % at 1 to 1.5
+  // and -19 % / +28 % at 1 to 1.9. Also a cell near the eye (depths 0.5 to 1.5, split into pieces)
+  // with a strongly trilinear field, which the split used to linearise on the cell's 6 tetrahedra.
+  Camera cam;
+  cam.eye = {0, 0, 0};
+  cam.center = {0, 0, -1};
+  cam.up = {0, 1, 0};
+  cam.fovy_deg = 30;
+  cam.near_dist = 0.01;
+  struct Case {
+    double z_near, z_far, half_width;
+    bool rising, trilinear;
+  };
+  const Case cases[] = {{1.0, 1.5, 0.2, true, false}, {1.0, 1.5, 0.2, false, false}, {1.0, 1.9, 0.2, true, false},
+                        {1.0, 1.9, 0.2, false, false}, {0.5, 1.5, 0.1, true, true},  {0.5, 1.5, 0.1, false, true}};
+  const TransferFunction ramp = test::makeTf({{0.0, 0.0}, {1.0, 0.8}});
+  // Opacity up to 1 - 1e-4 (tau 9.2): above the cap (about 8 at depth 1.5 here), so the clamp acts
+  // in part of the cell and its own variation with depth matters too.
+  const TransferFunction opaque = test::makeTf({{0.0, 0.0}, {0.5, 0.3}, {1.0, 0.9999}});
+  for (const Case& k : cases)
+    for (const TransferFunction* tf : {&ramp, &opaque}) {
+      Partition hex = test::boxMesh(test::BrickSplit::Hexahedron, {-k.half_width, -k.half_width, -k.z_far},
+                                    {k.half_width, k.half_width, -k.z_near}, {1, 1, 1}, [&](const glm::dvec3& p) {
+                                      const double t = (-p.z - k.z_near) / (k.z_far - k.z_near);  // 0 near, 1 far
+                                      const double depth_term = k.rising ? t : 1 - t;
+                                      if (!k.trilinear) return depth_term;
+                                      const double u = (p.x + k.half_width) / (2 * k.half_width);
+                                      const double v = (p.y + k.half_width) / (2 * k.half_width);
+                                      return 0.15 + 0.7 * depth_term * (k.rising ? u * v : 1 - u * v);
+                                    });
+      const Bounds b = hex.bounds();
+      const View view(cam, 64, 64, b);
+      const OpticalDepthTable tau(*tf);
+      GeneratorSettings gs;
+      gs.level = 1;
+      gs.dt = 0.1;
+      const ParticleGenerator gen(tau, view, gs);
+      GenerationStats stats;
+      gen.generate(hex, 0, 0, stats, [](const Particle&) {});
+      const double ref = perspectiveReference(hex, view, tau, gs.level, gs.dt, 120);
+      INFO("depths " << k.z_near << " to " << k.z_far << (k.rising ? ", rising" : ", falling")
+                     << (k.trilinear ? ", trilinear" : "") << (tf == &opaque ? ", clamped" : "") << ": count "
+                     << stats.expected_particles << " reference " << ref);
+      REQUIRE(ref > 1000);
+      // The reference's own error (midpoint rule, m = 120, smooth integrand): below 0.05 %.
+      CHECK(stats.expected_particles == Approx(ref).epsilon(0.005));
+    }
+}
