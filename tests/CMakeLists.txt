@@ -80,6 +80,7 @@ tessera_test(convergence_test properties/convergence_test.cpp LIBS tessera_displ
 tessera_test(determinism_test properties/determinism_test.cpp LIBS tessera_display TIMEOUT 300)
 tessera_test(stiff_cases_test properties/stiff_cases_test.cpp LIBS tessera_display TIMEOUT 300)
 tessera_test(fine_mesh_test properties/fine_mesh_test.cpp LIBS tessera_display TIMEOUT 300)
+tessera_test(narrow_spike_test properties/narrow_spike_test.cpp LIBS tessera_display TIMEOUT 300)
 
 # Benchmark (not a test, not registered with CTest): generation vs projection throughput, docs/BENCHMARKS.md.
 add_executable(pbvr_bench bench/pbvr_bench.cpp)

@@ -36,7 +36,10 @@ PointLocator::PointLocator(const Partition& part) : part_(part) {
   TESSERA_CHECK(n < (size_t(1) << 32));
   cell_lo_.resize(n);
   cell_hi_.resize(n);
+  std::vector<bool> valid(n);
   for (size_t c = 0; c < n; ++c) {
+    valid[c] = geom::isValid(part.types[c], CellNodes(part, c).span());
+    invalid_cells_ += !valid[c];
     Bounds b;
     for (uint32_t id : part.cellNodes(c)) b.extend(part.points[id]);
     // Pad by a little more than the inverse map's tolerance so points on a face are not rejected
@@ -80,6 +83,7 @@ PointLocator::PointLocator(const Partition& part) : part_(part) {
       fill.assign(bin_start_.begin(), bin_start_.end() - 1);
     }
     for (size_t c = 0; c < n; ++c) {
+      if (!valid[c]) continue;
       glm::ivec3 lo, hi;
       binRange(c, lo, hi);
       for (int k = lo.z; k <= hi.z; ++k)
@@ -142,6 +146,12 @@ bool SceneLocator::locate(const glm::dvec3& x, CellHit& hit, const CellHit* hint
     }
   }
   return false;
+}
+
+uint64_t SceneLocator::invalidCells() const {
+  uint64_t n = 0;
+  for (const PointLocator& l : locators_) n += l.invalidCells();
+  return n;
 }
 
 double SceneLocator::scalarAt(const CellHit& hit) const {

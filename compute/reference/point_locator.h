@@ -20,6 +20,8 @@ struct CellHit {
 };
 
 // The index of one partition. Keeps a reference to the partition: it must outlive the locator.
+// Invalid cells (inverted, degenerate, tangled: geom::isValid, the particle model's test) are left
+// out, so that the reference and PBVR draw the same cells; they are counted.
 class PointLocator {
  public:
   explicit PointLocator(const Partition& part);
@@ -32,6 +34,8 @@ class PointLocator {
   // Union of the cells' bounding boxes (exact, not padded).
   const Bounds& bounds() const { return bounds_; }
   const Partition& partition() const { return part_; }
+  // Cells left out because they are not valid.
+  uint64_t invalidCells() const { return invalid_cells_; }
 
  private:
   const Partition& part_;
@@ -43,6 +47,7 @@ class PointLocator {
   std::vector<uint32_t>
       bin_start_;  // per bin + 1: cells of bin b are bin_cells_[bin_start_[b] .. bin_start_[b+1])
   std::vector<uint32_t> bin_cells_;
+  uint64_t invalid_cells_ = 0;
 };
 
 // Location over several partitions, with a one-cell cache for the coherent queries of a ray.
@@ -56,6 +61,7 @@ class SceneLocator {
   double scalarAt(const CellHit& hit) const;
   const Bounds& bounds() const { return bounds_; }
   const PointLocator& partLocator(size_t i) const { return locators_[i]; }
+  uint64_t invalidCells() const;
 
  private:
   std::span<const Partition> parts_;

@@ -3,6 +3,7 @@
 // simple on purpose: it is the ground truth the particle images are measured against.
 #pragma once
 
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -25,15 +26,20 @@ struct ReferenceOptions {
 struct RadianceImage {
   int width = 0, height = 0;
   std::vector<glm::dvec3> rgb;
+  uint64_t cells_invalid = 0;  // inverted, degenerate or tangled cells left out (as PBVR leaves them out)
 };
 
 // Renders the partitions seen through `view`. Along each ray, from the near plane to where it
-// leaves the scene's bounds, in n equal steps of length h <= step (midpoint samples):
-//   a_k = 1 - exp(-tau(s_k) h / dt), tau(s) = -ln(1 - alpha(s))  (alpha = 1: a_k = 1),
-//   pixel = sum_k colour(s_k) a_k T_k + T_end background,  T_k = prod_{j<k} (1 - a_j),
+// leaves the scene's bounds, in n equal steps of length h <= step:
+//   a_k = 1 - exp(-tau_k h / dt), tau(s) = -ln(1 - alpha(s))  (alpha = 1: a_k = 1),
+//   pixel = sum_k colour_k a_k T_k + T_end background,  T_k = prod_{j<k} (1 - a_j),
 // which is the convention of the particle model (alpha is the opacity of a segment of length dt).
-// Samples outside every cell, or with a non-finite scalar, contribute nothing. Rays stop early
-// once T < 1e-6.
+// tau_k is tau at the step's midpoint scalar, or, where transfer-function points lie between the
+// scalars at the step's ends (a feature narrower than the step), the mean of tau over that scalar
+// interval, integrated piece by piece (colour_k then the tau-weighted mean colour). Steps with an
+// end outside every cell use the midpoint sample; samples outside every cell, or with a non-finite
+// scalar, contribute nothing. Invalid cells are left out (geom::isValid, as in PBVR) and counted.
+// Rays stop early once T < 1e-6.
 RadianceImage renderReferenceRadiance(std::span<const Partition> parts, const TransferFunction& tf,
                                       const View& view, const glm::dvec3& background, double dt,
                                       const ReferenceOptions& options);

@@ -283,3 +283,46 @@ TEST_CASE("The default step is a quarter of the median edge", "[reference]") {
   CHECK(defaultReferenceStep(parts) == Approx(0.25 * 0.25));
   CHECK(defaultReferenceStep({}) == 0.0);
 }
+
+TEST_CASE("A spike narrower than the step is integrated from its width", "[reference]") {
+  // A unit cube, s = z, seen along z; a triangular opacity spike of peak alpha_p and half-width w at
+  // s = 0.5 (w down to 1e-5). The shell's optical depth is the integral of -ln(1 - alpha(s)) ds / dt
+  // = 2 w [((1 - a) ln(1 - a) + a) / a] / dt with a = alpha_p. Midpoint samples every 1/4 (the
+  // default step of this mesh) never land in the shell: the old reference drew nothing.
+  const double a = 0.9, dt = 1e-3;
+  for (auto split : {test::BrickSplit::Tetra, test::BrickSplit::Hexahedron})
+    for (double w : {1e-3, 1e-4, 1e-5}) {
+      std::vector<Partition> parts{
+          test::boxMesh(split, {0, 0, 0}, {1, 1, 1}, {1, 1, 1}, [](const glm::dvec3& x) { return x.z; })};
+      TransferFunction tf;
+      tf.relative = false;
+      tf.color = {{0.0, {1, 1, 1}}};
+      tf.opacity = {{0.0, 0.0}, {0.5 - w, 0.0}, {0.5, a}, {0.5 + w, 0.0}, {1.0, 0.0}};
+      const View view(orthoCamera(0.5, 0.5, 0.5), 8, 8, boundsOf(parts));
+      const RadianceImage image = renderReferenceRadiance(parts, tf, view, {0, 0, 0}, dt, {});
+      // The knots as stored: 0.5 - w and 0.5 + w are rounded to multiples of ulp(0.5).
+      const double width = 0.5 * ((0.5 + w) - (0.5 - w));
+      const double depth = 2 * width * ((1 - a) * std::log1p(-a) + a) / a / dt;
+      const double expected = -std::expm1(-depth);
+      INFO("half-width " << w << " expected opacity " << expected);
+      for (const glm::dvec3& px : image.rgb) CHECK(px.x == Approx(expected).epsilon(1e-9));
+    }
+}
+
+TEST_CASE("Invalid cells are left out and counted, as the particle model leaves them out", "[reference]") {
+  // Three cells in a row, the middle one inverted (top and bottom faces swapped): the inverse map
+  // still locates points in it, so the reference drew it while PBVR skipped it.
+  Partition p = test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {3, 1, 1}, {3, 1, 1},
+                              [](const glm::dvec3&) { return 0.5; });
+  for (int i = 0; i < 4; ++i) std::swap(p.connectivity[p.offsets[1] + i], p.connectivity[p.offsets[1] + 4 + i]);
+  std::vector<Partition> parts{p};
+  const View view(orthoCamera(1.5, 0.5, 1.0), 30, 10, boundsOf(parts));
+  const RadianceImage image = renderReferenceRadiance(parts, constantTf({1, 1, 1}, 0.5), view, {0, 0, 0}, 0.5, {});
+  CHECK(image.cells_invalid == 1);
+  // Columns 10-19 look through the middle cell only: background; the outer cells are drawn.
+  for (int y = 0; y < 10; ++y) {
+    CHECK(image.rgb[size_t(y) * 30 + 15].x == 0.0);
+    CHECK(image.rgb[size_t(y) * 30 + 5].x == Approx(0.75).epsilon(1e-12));
+    CHECK(image.rgb[size_t(y) * 30 + 25].x == Approx(0.75).epsilon(1e-12));
+  }
+}
