@@ -122,6 +122,7 @@ bool ParticleGenerator::planSplit(CellPlan& p, const CellShape& shape, Generatio
   // Depth-first in a fixed order, so the pieces are always the same.
   const double near = view_.nearDistance();
   double expected = 0, clamp_ratio = 0;
+  bool culled = false;
   while (!stack.empty()) {
     auto [tet, level] = stack.back();
     stack.pop_back();
@@ -134,7 +135,10 @@ bool ParticleGenerator::planSplit(CellPlan& p, const CellShape& shape, Generatio
       zmax = std::max(zmax, z);
     }
     // Pieces outside the view produce nothing visible: near the eye they would hold most particles.
-    if (view_.outsideFrustum(corners)) continue;
+    if (view_.outsideFrustum(corners)) {
+      culled = true;
+      continue;
+    }
     if (level < kMaxSplitDepth && zmax > kPieceDepthRatio * std::max(zmin, near)) {
       SubTet children[8];
       refineTet(tet, children);
@@ -153,13 +157,19 @@ bool ParticleGenerator::planSplit(CellPlan& p, const CellShape& shape, Generatio
     addPiece(p, tet, c.expected);
   }
   if (p.pieces.empty()) return false;
-  // The pieces give the distribution; the count is the cell's own, refined with the density at the
-  // centroid of every sub-tetrahedron and extrapolated between levels, which the pieces (the finest
-  // level's linearisation, unextrapolated) fall short of by up to a few 0.1 %.
-  const double n = countParticles(shape, cellMoments(shape), tau_, density_).expected;
-  if (n > 0 && expected > 0)
-    for (TetPiece& piece : p.pieces) piece.cumulative *= n / expected;
-  p.expected = n > 0 ? n : expected;
+  // Where the pieces cover the whole cell, they give the distribution and the count is the cell's
+  // own, refined with the density at the centroid of every sub-tetrahedron and extrapolated between
+  // levels, which the pieces (the finest level's linearisation, unextrapolated) fall short of by up
+  // to a few 0.1 %. Where pieces were dropped (outside the view, behind the near plane) their sum is
+  // the count.
+  p.expected = expected;
+  if (!culled) {
+    const double n = countParticles(shape, cellMoments(shape), tau_, density_).expected;
+    if (n > 0 && expected > 0) {
+      for (TetPiece& piece : p.pieces) piece.cumulative *= n / expected;
+      p.expected = n;
+    }
+  }
   stats.expected_particles += p.expected;
   countClamp(clamp_ratio, p.expected, settings_.level, stats);
   return true;

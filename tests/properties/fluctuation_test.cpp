@@ -137,3 +137,22 @@ TEST_CASE("the ensemble average keeps converging up to R = 10^4 (no 8-bit ensemb
     CHECK(ss / sigma2 < hi);
   }
 }
+
+TEST_CASE("on a fine mesh (cells of one sub-pixel at L = 4) sub-pixel level L still matches R = L^2 (Fig. 3)") {
+  // The viewed square meshed with 256^2 cells: one sub-pixel each at L = 4, 16 per pixel at L = 1.
+  // With the paper's rounding a cell's particles all fall into its one sub-pixel column and cover it
+  // with probability N = ln 2 instead of 1/2, so the mean and the variance of eq. 18 were both off;
+  // with Poisson counts each sub-pixel is Bernoulli(alpha) again and L is equivalent to R = L^2.
+  const Partition slab = test::boxMesh(test::BrickSplit::Hexahedron, {0.25, 0.25, 0}, {0.75, 0.75, kSlabDepth},
+                                       {256, 256, 1}, [](const glm::dvec3&) { return 0.5; });
+  for (int level : {2, 4}) {
+    INFO("fine mesh, L = " << level << " against L = 1, R = " << level * level);
+    const Moments sub = moments(renderSlab(slab, 64, 0.5, level, 1));
+    const Moments rep = moments(renderSlab(slab, 64, 0.5, 1, level * level));
+    checkEq18(sub, double(level * level));
+    checkEq18(rep, double(level * level));
+    const double pq = kAlpha * (1 - kAlpha), k = double(level * level), n = double(sub.n);
+    const double var = pq / k, mu4 = k * pq * (1 + 3 * (k - 2) * pq) / (k * k * k * k);
+    CHECK(std::abs(sub.var - rep.var) < 5 * std::sqrt(2 * (mu4 - var * var * (n - 3) / (n - 1)) / n));
+  }
+}

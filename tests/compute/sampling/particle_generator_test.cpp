@@ -6,6 +6,8 @@
 #include <cstring>
 #include <numeric>
 #include <random>
+#include <string>
+#include <thread>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -369,4 +371,211 @@ TEST_CASE("perspective counts integrate the product of min(tau, cap) and the per
       // The reference's own error (midpoint rule, m = 120, smooth integrand): below 0.05 %.
       CHECK(stats.expected_particles == Approx(ref).epsilon(0.005));
     }
+}
+
+namespace {
+
+bool sameParticle(const Particle& a, const Particle& b) {
+  return std::memcmp(&a.position, &b.position, sizeof a.position) == 0 && std::memcmp(&a.scalar, &b.scalar, sizeof a.scalar) == 0;
+}
+
+}  // namespace
+
+TEST_CASE("any split of a cell's particles into ranges drawn by any threads gives the same particles") {
+  // What a pipeline splitting a huge cell between threads relies on: particle k comes from stream k.
+  // A rejection-sampled hexahedron, an exactly sampled one (narrow spike) and a near-eye split cell.
+  struct Case {
+    const char* name;
+    Partition cell;
+    Camera camera;
+    TransferFunction tf;
+  };
+  std::vector<Case> cases;
+  {
+    Partition hex = distortedHex();
+    const float values[8] = {0.0f, 0.9f, 0.2f, 0.7f, 0.4f, 1.0f, 0.1f, 0.6f};
+    hex.scalars.assign(values, values + 8);
+    cases.push_back({"rejection", hex, orthoCamera(hex.bounds()), test::makeTf({{0.0, 0.05}, {1.0, 0.6}})});
+    cases.push_back({"exact", hex, orthoCamera(hex.bounds()),
+                     test::makeTf({{0.0, 0.0}, {0.5 - 1e-4, 0.0}, {0.5, 0.9}, {0.5 + 1e-4, 0.0}, {1.0, 0.0}})});
+    Camera near;
+    near.eye = {0.5, 0.5, 2.2};
+    near.center = {0.5, 0.5, 0.0};
+    near.up = {0, 1, 0};
+    near.fovy_deg = 60;
+    near.near_dist = 0.01;
+    cases.push_back({"near-eye split", hex, near, test::makeTf({{0.0, 0.05}, {1.0, 0.6}})});
+  }
+  for (const Case& k : cases) {
+    INFO(k.name);
+    const Bounds b = k.cell.bounds();
+    const View view(k.camera, 200, 200, b);
+    const OpticalDepthTable tau(k.tf);
+    GeneratorSettings gs;
+    gs.level = 2;
+    gs.dt = 0.05;
+    const ParticleGenerator gen(tau, view, gs);
+    CellPlan plan;
+    GenerationStats stats;
+    REQUIRE(gen.plan(k.cell, 0, 3, plan, stats));
+    REQUIRE(plan.count > 100);
+    if (std::string(k.name) == "exact") CHECK(stats.cells_exact == 1);
+    if (std::string(k.name) == "near-eye split") CHECK(stats.cells_split == 1);
+    // One thread, in order.
+    std::vector<Particle> serial;
+    std::vector<uint64_t> serial_index;
+    for (uint64_t i = 0; i < plan.count; ++i) {
+      Particle p;
+      GenerationStats s;
+      if (gen.drawParticle(plan, i, p, s)) {
+        serial.push_back(p);
+        serial_index.push_back(i);
+      }
+    }
+    // Uneven ranges drawn by three threads, each range's particles kept by index.
+    const uint64_t n = plan.count;
+    const uint64_t cuts[] = {0, 1, n / 3, n / 3 + 7, n - 1, n};
+    std::vector<std::vector<std::pair<uint64_t, Particle>>> parts(std::size(cuts) - 1);
+    std::vector<GenerationStats> part_stats(parts.size());
+    std::vector<std::thread> threads;
+    for (int t = 0; t < 3; ++t)
+      threads.emplace_back([&, t] {
+        for (size_t r = parts.size(); r-- > 0;)  // in reverse, ranges r = t, t + 3, ...
+          if (int(r % 3) == t)
+            for (uint64_t i = cuts[r]; i < cuts[r + 1]; ++i) {
+              Particle p;
+              if (gen.drawParticle(plan, i, p, part_stats[r])) parts[r].push_back({i, p});
+            }
+      });
+    for (auto& th : threads) th.join();
+    std::vector<std::pair<uint64_t, Particle>> merged;
+    for (const auto& p : parts) merged.insert(merged.end(), p.begin(), p.end());
+    REQUIRE(merged.size() == serial.size());
+    bool same = true;
+    for (size_t i = 0; i < merged.size(); ++i)
+      same = same && merged[i].first == serial_index[i] && sameParticle(merged[i].second, serial[i]);
+    CHECK(same);
+    // generateRange over the same ranges in any order agrees too.
+    std::vector<Particle> ranged;
+    GenerationStats s;
+    gen.generateRange(plan, cuts[2], cuts[4], s, [&](const Particle& p) { ranged.push_back(p); });
+    size_t first = 0;
+    while (first < serial_index.size() && serial_index[first] < cuts[2]) ++first;
+    REQUIRE(ranged.size() <= serial.size() - first);
+    bool range_same = true;
+    for (size_t i = 0; i < ranged.size(); ++i) range_same = range_same && sameParticle(ranged[i], serial[first + i]);
+    CHECK(range_same);
+  }
+}
+
+TEST_CASE("an extreme count is planned in 64 bits, reported, and its particles far apart in the range are distinct") {
+  // A unit cube at alpha near 1 (tau 27.6, below the cap 1600), L = 16 and pixels of 1e-4: about
+  // 7e13 particles, far beyond 2^32. Only planned, and a few particles drawn by index (a pipeline
+  // would split the range between threads).
+  const Partition box = test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {1, 1, 1}, {1, 1, 1},
+                                      [](const glm::dvec3&) { return 0.5; });
+  Camera cam = Camera::framing(box.bounds(), 1.0, 0, 0, 1.0, true);
+  cam.ortho_height = 1.0;
+  const View view(cam, 10000, 10000, box.bounds());
+  const OpticalDepthTable tau(test::makeTf({{0.0, 1.0 - 1e-12}, {1.0, 1.0 - 1e-12}}));
+  GeneratorSettings gs;
+  gs.level = 16;
+  gs.dt = 0.01;
+  const ParticleGenerator gen(tau, view, gs);
+  CellPlan plan;
+  GenerationStats stats;
+  REQUIRE(gen.plan(box, 0, 0, plan, stats));
+  INFO("count " << plan.count << " expected " << plan.expected);
+  CHECK(plan.count > (uint64_t(1) << 32));
+  // Poisson: within 5 standard deviations of the mean.
+  CHECK(std::abs(double(plan.count) - plan.expected) < 5 * std::sqrt(plan.expected));
+  CHECK(stats.cells_extreme == 1);
+  CHECK(stats.max_cell_particles == plan.count);
+  CHECK(stats.cells_clamped == 0);
+  // Particles 5, 2^32 + 5 and count - 1: each from its own stream (a 32-bit stream index would make
+  // the first two the same particle).
+  Particle a, b, c, a2;
+  GenerationStats s;
+  REQUIRE(gen.drawParticle(plan, 5, a, s));
+  REQUIRE(gen.drawParticle(plan, (uint64_t(1) << 32) + 5, b, s));
+  REQUIRE(gen.drawParticle(plan, plan.count - 1, c, s));
+  REQUIRE(gen.drawParticle(plan, 5, a2, s));
+  CHECK_FALSE(sameParticle(a, b));
+  CHECK_FALSE(sameParticle(a, c));
+  CHECK(sameParticle(a, a2));
+}
+
+TEST_CASE("a 1e-6 cell at an offset of 1e7 gives the particles of the same cell at the origin, moved") {
+  // Node coordinates on a grid of 2^-24 (exact in double at 1e7, whose ulp is 2^-29), a distorted
+  // cell of edge about 2^-20: relative to its first node the cell is bit for bit the one at the
+  // origin. Working relative to the first node, every accept decision is the same and the particles
+  // differ by the rounding of the final addition (<= 1 ulp of 1e7, 1.9e-9). In absolute coordinates
+  // the Jacobian of such a cell was off by 5e-3 and the particles differed.
+  const glm::dvec3 offset(1e7, -1e7, 1e7);
+  auto cell = [&](const glm::dvec3& at) {
+    Partition p = distortedHex();
+    for (auto& x : p.points) x = at + glm::round(x * 0x1p-20 * 0x1p24) * 0x1p-24;
+    return p;
+  };
+  const Partition here = cell(glm::dvec3(0)), there = cell(offset);
+  const OpticalDepthTable tau(test::makeTf({{0.0, 0.4}, {1.0, 0.4}}));
+  GeneratorSettings gs;
+  gs.level = 2;
+  gs.dt = 1e-7;
+  Camera cam = orthoCamera(here.bounds());
+  Camera cam_there = cam;
+  cam_there.eye += offset;
+  cam_there.center += offset;
+  const View view_here(cam, 64, 64, here.bounds()), view_there(cam_there, 64, 64, there.bounds());
+  const ParticleGenerator gen_here(tau, view_here, gs), gen_there(tau, view_there, gs);
+  std::vector<Particle> a, b;
+  GenerationStats sa, sb;
+  gen_here.generate(here, 0, 0, sa, [&](const Particle& p) { a.push_back(p); });
+  gen_there.generate(there, 0, 0, sb, [&](const Particle& p) { b.push_back(p); });
+  REQUIRE(a.size() > 1000);
+  REQUIRE(a.size() == b.size());
+  double worst = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const glm::dvec3 d = (b[i].position - offset) - a[i].position;
+    worst = std::max({worst, std::abs(d.x), std::abs(d.y), std::abs(d.z)});
+  }
+  INFO("largest difference " << worst << " for a cell of edge " << 0x1p-20);
+  CHECK(worst <= 4e-9);
+}
+
+TEST_CASE("clamped cells are counted, with the sub-pixel level that lifts the clamp") {
+  // Orthographic, pixels of 1/64, dt = 0.1: cap = L dt / l = 6.4 L. Opacity 1 - e^-15 (tau 15) is
+  // clamped at L = 1 and 2 and not at L = 3 = ceil(15 / 6.4).
+  const Partition slab = test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {1, 1, 0.1}, {4, 4, 1},
+                                       [](const glm::dvec3&) { return 0.5; });
+  Camera cam;
+  cam.eye = {0.5, 0.5, 2.0};
+  cam.center = {0.5, 0.5, 0.0};
+  cam.up = {0, 1, 0};
+  cam.orthographic = true;
+  cam.ortho_height = 1.0;
+  const View view(cam, 64, 64, slab.bounds());
+  const double alpha = -std::expm1(-15.0);
+  const OpticalDepthTable tau(test::makeTf({{0.0, alpha}, {1.0, alpha}}));
+  for (int level : {1, 2, 3}) {
+    GeneratorSettings gs;
+    gs.level = level;
+    gs.dt = 0.1;
+    const ParticleGenerator gen(tau, view, gs);
+    GenerationStats stats;
+    for (size_t c = 0; c < slab.cellCount(); ++c) {
+      CellPlan plan;
+      gen.plan(slab, c, 0, plan, stats);
+    }
+    INFO("L = " << level);
+    if (level < 3) {
+      CHECK(stats.cells_clamped == slab.cellCount());
+      CHECK(stats.expected_particles_clamped == Approx(stats.expected_particles));
+      CHECK(stats.level_unclamped == 3);
+    } else {
+      CHECK(stats.cells_clamped == 0);
+      CHECK(stats.expected_particles_clamped == 0);
+      CHECK(stats.level_unclamped == 0);
+    }
+  }
 }
