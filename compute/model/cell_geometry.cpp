@@ -421,6 +421,14 @@ JacobianBounds jacobianBounds(CellType type, std::span<const glm::dvec3> global_
   return {};
 }
 
+bool isValid(CellType type, std::span<const glm::dvec3> global_nodes, const JacobianBounds& bounds) {
+  const LocalNodes local(type, global_nodes);
+  const double h = longestEdge(type, local.nodes);
+  if (!(h > 0) || !std::isfinite(h)) return false;
+  if (type != CellType::Pyramid && bounds.lo > 1e-12 * h * h * h) return true;
+  return isValid(type, global_nodes);
+}
+
 bool isValid(CellType type, std::span<const glm::dvec3> global_nodes) {
   const LocalNodes local(type, global_nodes);
   const std::span<const glm::dvec3> nodes = local.nodes;

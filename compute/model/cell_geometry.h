@@ -77,6 +77,9 @@ JacobianBounds jacobianBounds(CellType type, std::span<const glm::dvec3> nodes);
 // construction). Decided by the Bernstein bounds, refined by subdivision where the lower bound is not
 // conclusive; a cell whose det J dips below the threshold between its nodes (tangled) is invalid.
 bool isValid(CellType type, std::span<const glm::dvec3> nodes);
+// The same, reusing the cell's jacobianBounds (computed for sampling anyway): a lower bound above the
+// threshold settles it without evaluating det J again, the common case.
+bool isValid(CellType type, std::span<const glm::dvec3> nodes, const JacobianBounds& bounds);
 
 // Inverse map by Newton iteration (bounded: at most 30 steps). Returns true and p if x lies in the
 // cell (within tol in parametric units); false otherwise. Linear for tetrahedra.

@@ -67,6 +67,7 @@ struct DensitySource {
   const ViewDensity* view = nullptr;  // null: `uniform` everywhere
   PointDensity uniform{};
   glm::dvec3 origin{0};
+  const DensityBounds* bounds = nullptr;  // over the cell, if known
   PointDensity at(const glm::dvec3& local) const { return view ? view->at(origin + local) : uniform; }
 };
 
@@ -145,9 +146,14 @@ CellCount countWith(const CellShape& cell, const CellMoments& m, const OpticalDe
   }
 
   // Perspective: bounds of the density over the cell (inside the convex hull of its nodes).
-  std::array<glm::dvec3, geom::kMaxNodes> corners;
-  for (int i = 0; i < n; ++i) corners[size_t(i)] = cell.origin + cell.nodes[size_t(i)];
-  const DensityBounds b = density.view->over(std::span<const glm::dvec3>(corners.data(), size_t(n)));
+  DensityBounds b;
+  if (density.bounds) {
+    b = *density.bounds;
+  } else {
+    std::array<glm::dvec3, geom::kMaxNodes> corners;
+    for (int i = 0; i < n; ++i) corners[size_t(i)] = cell.origin + cell.nodes[size_t(i)];
+    b = density.view->over(std::span<const glm::dvec3>(corners.data(), size_t(n)));
+  }
   result.clamp_ratio = tau_max / b.cap_lo;
   const bool never_clamped = tau_max <= b.cap_lo;
   if (!refined && b.depth_hi <= kGaussDepthRatio * b.depth_lo) {
@@ -167,10 +173,13 @@ CellCount countWith(const CellShape& cell, const CellMoments& m, const OpticalDe
       double glo, ghi;
       const double dev = chordDeviation(tau, g, lo, hi, INFINITY, glo, ghi);
       const double slope = (ghi - glo) / (hi - lo);
-      const double inv_integral = rule([&](const CellMoments::Point& p) { return density.at(p.x).inv_area_dt; });
-      const double linear = rule([&](const CellMoments::Point& p) {
-        return density.at(p.x).inv_area_dt * (glo + (p.s - lo) * slope);
-      });
+      double inv_integral = 0, linear = 0;
+      for (int q = 0; q < m.count; ++q) {
+        const CellMoments::Point& p = m.points[size_t(q)];
+        const double w = p.weight * density.at(p.x).inv_area_dt;
+        inv_integral += w;
+        linear += w * (glo + (p.s - lo) * slope);
+      }
       if (dev * inv_integral <= tolerance(linear)) {
         result.expected = std::max(0.0, linear);
         return result;
@@ -239,6 +248,15 @@ CellCount countParticles(const CellShape& cell, const CellMoments& moments, cons
   DensitySource source;
   source.view = &density;
   source.origin = cell.origin;
+  return countWith(cell, moments, tau, source, refined);
+}
+
+CellCount countParticles(const CellShape& cell, const CellMoments& moments, const OpticalDepthTable& tau,
+                         const ViewDensity& density, const DensityBounds& bounds, bool refined) {
+  DensitySource source;
+  source.view = &density;
+  source.origin = cell.origin;
+  source.bounds = &bounds;
   return countWith(cell, moments, tau, source, refined);
 }
 

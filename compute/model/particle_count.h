@@ -93,6 +93,9 @@ struct CellCount {
 // level the split converges on is returned (what exact sampling decomposes the cell with).
 CellCount countParticles(const CellShape& cell, const CellMoments& moments, const OpticalDepthTable& tau,
                          const ViewDensity& density, bool refined = false);
+// The same with the density's bounds over the cell already known (the sampler needs them too).
+CellCount countParticles(const CellShape& cell, const CellMoments& moments, const OpticalDepthTable& tau,
+                         const ViewDensity& density, const DensityBounds& bounds, bool refined = false);
 // The same with one density everywhere (no view): `density` at every point.
 CellCount countParticles(const CellShape& cell, const CellMoments& moments, const OpticalDepthTable& tau,
                          const PointDensity& density, bool refined = false);

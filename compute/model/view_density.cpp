@@ -26,6 +26,9 @@ ViewDensity::ViewDensity(const View& view, int level, double dt)
   TESSERA_CHECK(level >= 1 && dt > 0);
   // pixelLength(z) = z / k in perspective, 1 / k in orthographic views.
   k_ = 1.0 / view.pixelLength(1.0);
+  const double lk = double(level) * k_;
+  inv_scale_ = lk * lk / dt;
+  rho_scale_ = lk * lk * lk;
   if (orthographic_) {
     // A = l^2 / L^2 with l = 1 / k; rho_max = (L / l)^3 (eqs. 5-7 with the sub-pixel cross-section).
     const double l = 1.0 / k_;
@@ -43,9 +46,8 @@ PointDensity ViewDensity::at(const glm::dvec3& x) const {
   const double lateral2 = std::max(0.0, glm::dot(d, d) - z * z);
   const double ze = std::max(z, near_);
   const double dist = std::sqrt(lateral2 + ze * ze);
-  const double lk = double(level_) * k_;
-  const double inv_z = 1.0 / ze;
-  return {lk * lk * dist * inv_z * inv_z * inv_z / dt_, lk * lk * lk * inv_z * inv_z * inv_z};
+  const double inv_z = 1.0 / ze, inv_z3 = inv_z * inv_z * inv_z;
+  return {inv_scale_ * dist * inv_z3, rho_scale_ * inv_z3};
 }
 
 DensityBounds ViewDensity::over(std::span<const glm::dvec3> points) const {

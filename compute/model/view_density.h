@@ -54,6 +54,7 @@ class ViewDensity {
   glm::dvec3 eye_, forward_;
   double k_ = 1;  // pixels per unit of view-plane coordinate / depth (per object unit, orthographic)
   double near_ = 0, dt_ = 1;
+  double inv_scale_ = 1, rho_scale_ = 1;  // (L k)^2 / dt and (L k)^3, the perspective constants
   int level_ = 1;
   bool orthographic_ = false;
   PointDensity ortho_{};

@@ -238,11 +238,8 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
     return false;
   }
   const std::span<const glm::dvec3> corners(absolute.data(), size_t(p.n));
-  if (!geom::isValid(p.type, corners)) {
-    ++stats.cells_invalid;
-    return false;
-  }
-  // View culling: every node behind the near plane, or all on one side outside the canvas.
+  // View culling first (cheap): every node behind the near plane, or all on one side outside the
+  // canvas. An invalid cell outside the view is counted as culled.
   if (view_.outsideFrustum(corners)) {
     ++stats.cells_culled;
     return false;
@@ -251,8 +248,14 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
   // Jacobian (and the sampled positions) accurate.
   p.origin = absolute[0];
   for (int i = 0; i < p.n; ++i) p.nodes[size_t(i)] = absolute[size_t(i)] - p.origin;
-  const CellShape shape{p.type, std::span<const glm::dvec3>(p.nodes.data(), size_t(p.n)),
-                        std::span<const double>(p.values.data(), size_t(p.n)), p.origin};
+  const std::span<const glm::dvec3> local(p.nodes.data(), size_t(p.n));
+  // det J's Bernstein bounds: the validity test and the rejection bound from one evaluation.
+  const geom::JacobianBounds jacobian = geom::jacobianBounds(p.type, local);
+  if (!geom::isValid(p.type, local, jacobian)) {
+    ++stats.cells_invalid;
+    return false;
+  }
+  const CellShape shape{p.type, local, std::span<const double>(p.values.data(), size_t(p.n)), p.origin};
   const CellMoments moments = cellMoments(shape);
   if (!(moments.volume > 0)) {
     ++stats.cells_invalid;
@@ -279,7 +282,8 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
     }
   }
 
-  const CellCount count = countParticles(shape, moments, tau_, density_);
+  const DensityBounds b = density_.over(corners);
+  const CellCount count = countParticles(shape, moments, tau_, density_, b);
   p.expected = count.expected;
   stats.expected_particles += count.expected;
   countClamp(count.clamp_ratio, count.expected, settings_.level, stats);
@@ -290,8 +294,9 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
 
   // Rejection over the whole cell: candidates uniform in the parametric domain (tetrahedra:
   // barycentric, uniform in space), accepted with probability rho |det J| / accept_max.
-  const DensityBounds b = density_.over(corners);
-  const double j_max = hasConstantJacobian(p.type) ? 1.0 : geom::jacobianBounds(p.type, shape.nodes).hi;
+  const double j_max = hasConstantJacobian(p.type) ? 1.0 : jacobian.hi;
+  p.inv_hi = b.inv_hi;
+  p.rho_max_hi = b.rho_max_hi;
   p.accept_max = b.maxDensity(tau_.maxOver(lo, hi)) * j_max;
   // Accepted fraction: N over (the domain's measure x bound); tetrahedra sample their physical volume.
   const double measure = hasConstantJacobian(p.type) ? moments.volume : geom::parametricVolume(p.type);
@@ -358,11 +363,16 @@ bool ParticleGenerator::drawParticle(const CellPlan& p, uint64_t sample, Particl
     const glm::dvec3 q = sampleParametric(p.type, rng);
     const double u = rng.uniform();
     const double s = geom::interpolate(p.type, values, q);
+    const double tau = tauAt(s);
+    const double j = constant_j ? 1.0 : std::abs(glm::determinant(geom::jacobian(p.type, nodes, q)));
     const glm::dvec3 x = p.origin + geom::toPhysical(p.type, nodes, q);
-    const PointDensity d = p.uniform ? p.density : density_.at(x);
-    double weight = d(tauAt(s));
-    if (!constant_j) weight *= std::abs(glm::determinant(geom::jacobian(p.type, nodes, q)));
-    if (accept(u, weight, p.accept_max, x, s, out, stats)) return true;
+    if (p.uniform) {
+      if (accept(u, p.density(tau) * j, p.accept_max, x, s, out, stats)) return true;
+      continue;
+    }
+    // Rejected whatever the density at x is (its bound already fails): skip evaluating it.
+    if (!(u * p.accept_max < std::min(tau * p.inv_hi, p.rho_max_hi) * j)) continue;
+    if (accept(u, density_.at(x)(tau) * j, p.accept_max, x, s, out, stats)) return true;
   }
   ++stats.particles_given_up;
   return false;

@@ -101,6 +101,9 @@ struct CellPlan {
   double accept_max = 0;    // bound on rho |det J| over the cell
   bool uniform = true;      // one density everywhere (orthographic): `density`
   PointDensity density{};
+  // Perspective: 1/(A dt) and rho_max at most these in the cell, so a candidate whose tau and
+  // det J alone fall below the acceptance test is rejected before its density is evaluated.
+  double inv_hi = 0, rho_max_hi = 0;
   // Otherwise the straight tetrahedra the particles are drawn from (each chosen by its expected count).
   std::vector<TetPiece> pieces;
   std::vector<LevelPiece> levels;

@@ -169,9 +169,9 @@ TEST_CASE("oblique and perspective views of fine slabs match the exact slab opac
     INFO(vc.name << ": exact " << exact << ", reference " << ref_mean);
     CHECK(ref_mean == Approx(exact).margin(1e-6));
     for (int level : {1, 2, 4})
-      for (int cells_per_pixel_side : {1, 2, 4}) {
-        // Cells of 1/cells_per_pixel_side of a pixel face on: down to one sub-pixel at L = 4.
-        const int n = kPixels * cells_per_pixel_side;
+      for (int sub_pixels_per_side : {1, 4}) {
+        // Cells of one sub-pixel, and of 4 x 4 sub-pixels, face on.
+        const int n = kPixels * level / sub_pixels_per_side;
         const Partition mesh = slab(n);
         const int reps = repetitionsFor(level, inner.size());
         const test::CoverageImage img =

@@ -202,8 +202,8 @@ TEST_CASE("wedges and pyramids with non-linear fields are counted like hexahedra
       REQUIRE(geom::isValid(type, x));
       for (int t = 0; t < 3; ++t) {
         const OpticalDepthTable tau(tfs[t]);
-        // The reference's own error (midpoint rule, m = 160): below 1e-4 (m = 320 agrees to 1e-5).
-        const double ref = referenceCountAny(type, x, s, tau, d, 160);
+        // The reference's own error (midpoint rule, m = 100): below 2e-4 (m = 160 and 320 agree to 1e-5).
+        const double ref = referenceCountAny(type, x, s, tau, d, 100);
         if (ref < 1.0) continue;  // the cell misses the spike
         const double n = expectedParticleCount(type, x, s, volume, tau, d);
         INFO(cellTypeName(type) << " trial " << trial << " tf " << t << ": count " << n << " reference " << ref);

@@ -363,12 +363,15 @@ TEST_CASE("perspective counts integrate the product of min(tau, cap) and the per
       const ParticleGenerator gen(tau, view, gs);
       GenerationStats stats;
       gen.generate(hex, 0, 0, stats, [](const Particle&) {});
-      const double ref = perspectiveReference(hex, view, tau, gs.level, gs.dt, 120);
+      // The midpoint rule converges as 1/m^2 (the clamp's kink included): extrapolated from m = 50
+      // and 100 (Richardson), accurate to about 0.02 % (m = 120 and 80 differ by 0.2 % unextrapolated).
+      const double ref = (4.0 * perspectiveReference(hex, view, tau, gs.level, gs.dt, 100) -
+                          perspectiveReference(hex, view, tau, gs.level, gs.dt, 50)) /
+                         3.0;
       INFO("depths " << k.z_near << " to " << k.z_far << (k.rising ? ", rising" : ", falling")
                      << (k.trilinear ? ", trilinear" : "") << (tf == &opaque ? ", clamped" : "") << ": count "
                      << stats.expected_particles << " reference " << ref);
       REQUIRE(ref > 1000);
-      // The reference's own error (midpoint rule, m = 120, smooth integrand): below 0.05 %.
       CHECK(stats.expected_particles == Approx(ref).epsilon(0.005));
     }
 }
