@@ -220,6 +220,18 @@ glm::dmat3 jacobian(CellType type, std::span<const glm::dvec3> nodes, const glm:
   return j;
 }
 
+double jacobianDeterminant(CellType type, std::span<const glm::dvec3> x, const glm::dvec3& p) {
+  if (type != CellType::Hexahedron) return glm::determinant(jacobian(type, x, p));
+  auto blend = [](const glm::dvec3& e00, const glm::dvec3& e10, const glm::dvec3& e01, const glm::dvec3& e11,
+                  double s, double t) {
+    return (1 - s) * ((1 - t) * e00 + t * e01) + s * ((1 - t) * e10 + t * e11);
+  };
+  const glm::dvec3 du = blend(x[1] - x[0], x[2] - x[3], x[5] - x[4], x[6] - x[7], p.y, p.z);
+  const glm::dvec3 dv = blend(x[3] - x[0], x[2] - x[1], x[7] - x[4], x[6] - x[5], p.x, p.z);
+  const glm::dvec3 dw = blend(x[4] - x[0], x[5] - x[1], x[7] - x[3], x[6] - x[2], p.x, p.y);
+  return glm::dot(du, glm::cross(dv, dw));
+}
+
 double parametricVolume(CellType type) {
   switch (type) {
     case CellType::Tetra:
@@ -349,6 +361,29 @@ void gridValues(CellType type, std::span<const glm::dvec3> nodes, const glm::dve
       }
 }
 
+// det J of a hexahedron on the grid {0, 1/2, 1}^3 (index a + 3 b + 9 c for (u, v, w) = (a, b, c) / 2),
+// without the generic shape-function sums: dx/du is bilinear in (v, w) between the 4 edges along u,
+// and likewise for v and w, so the 27 Jacobians need only 27 blends of 4 vectors and 27 triple products.
+void hexGridValues(std::span<const glm::dvec3> x, double* f) {
+  const glm::dvec3 eu[2][2] = {{x[1] - x[0], x[5] - x[4]}, {x[2] - x[3], x[6] - x[7]}};  // [v][w]
+  const glm::dvec3 ev[2][2] = {{x[3] - x[0], x[7] - x[4]}, {x[2] - x[1], x[6] - x[5]}};  // [u][w]
+  const glm::dvec3 ew[2][2] = {{x[4] - x[0], x[7] - x[3]}, {x[5] - x[1], x[6] - x[2]}};  // [u][v]
+  auto blend = [](const glm::dvec3 (&e)[2][2], int i, int j) {
+    const double s = 0.5 * i, t = 0.5 * j;
+    return (1 - s) * ((1 - t) * e[0][0] + t * e[0][1]) + s * ((1 - t) * e[1][0] + t * e[1][1]);
+  };
+  glm::dvec3 du[3][3], dv[3][3], dw[3][3];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      du[i][j] = blend(eu, i, j);  // v = i / 2, w = j / 2
+      dv[i][j] = blend(ev, i, j);  // u = i / 2, w = j / 2
+      dw[i][j] = blend(ew, i, j);  // u = i / 2, v = j / 2
+    }
+  for (int c = 0; c < 3; ++c)
+    for (int b = 0; b < 3; ++b)
+      for (int a = 0; a < 3; ++a) f[a + 3 * b + 9 * c] = glm::dot(du[b][c], glm::cross(dv[a][c], dw[a][b]));
+}
+
 // The exact minimum over [0, 1] of the quadratic with values f0, fm, f1 at 0, 1/2, 1:
 // f(w) = f0 + b w + c w^2 with b = 4 fm - 3 f0 - f1, c = 2 (f0 + f1 - 2 fm).
 double quadraticMin(double f0, double fm, double f1) {
@@ -398,7 +433,10 @@ JacobianBounds jacobianBounds(CellType type, std::span<const glm::dvec3> global_
       // The pyramid's det J = (1 - w)^2 q(u, v): the bounds of q (its values at w = 0).
       const int axes = type == CellType::Hexahedron ? 3 : 2;
       double f[27];
-      gridValues(type, nodes, glm::dvec3(0), 1.0, axes, f);
+      if (type == CellType::Hexahedron)
+        hexGridValues(nodes, f);
+      else
+        gridValues(type, nodes, glm::dvec3(0), 1.0, axes, f);
       toBernstein(f, axes);
       const int count = axes == 3 ? 27 : 9;
       const double lo = *std::min_element(f, f + count), hi = *std::max_element(f, f + count);

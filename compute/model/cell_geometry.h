@@ -29,6 +29,10 @@ glm::dvec3 toPhysical(CellType type, std::span<const glm::dvec3> nodes, const gl
 double interpolate(CellType type, std::span<const double> values, const glm::dvec3& p);
 // Jacobian dx/dp (columns are dx/du, dx/dv, dx/dw).
 glm::dmat3 jacobian(CellType type, std::span<const glm::dvec3> nodes, const glm::dvec3& p);
+// det J at p; for hexahedra from the edge vectors (dx/du is the bilinear blend in (v, w) of the 4
+// edges along u, and so on), a third of the generic Jacobian's work: the sampler evaluates it per
+// candidate.
+double jacobianDeterminant(CellType type, std::span<const glm::dvec3> nodes, const glm::dvec3& p);
 
 // Volume of the parametric domain: 1/6 tet, 1 hex, 1/2 wedge, 1 pyramid (the pyramid's map
 // collapses the top face, so its Jacobian vanishes at w = 1).

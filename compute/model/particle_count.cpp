@@ -232,7 +232,7 @@ CellMoments cellMoments(const CellShape& cell) {
   const auto rule = geom::volumeRule(cell.type);
   double scalar_sum = 0;
   for (size_t k = 0; k < rule.size(); ++k) {
-    const double w = rule[k].weight * glm::determinant(geom::jacobian(cell.type, cell.nodes, rule[k].p));
+    const double w = rule[k].weight * geom::jacobianDeterminant(cell.type, cell.nodes, rule[k].p);
     const double s = geom::interpolate(cell.type, cell.values, rule[k].p);
     m.points[k] = {geom::toPhysical(cell.type, cell.nodes, rule[k].p), w, s};
     m.volume += w;

@@ -364,7 +364,7 @@ bool ParticleGenerator::drawParticle(const CellPlan& p, uint64_t sample, Particl
     const double u = rng.uniform();
     const double s = geom::interpolate(p.type, values, q);
     const double tau = tauAt(s);
-    const double j = constant_j ? 1.0 : std::abs(glm::determinant(geom::jacobian(p.type, nodes, q)));
+    const double j = constant_j ? 1.0 : std::abs(geom::jacobianDeterminant(p.type, nodes, q));
     const glm::dvec3 x = p.origin + geom::toPhysical(p.type, nodes, q);
     if (p.uniform) {
       if (accept(u, p.density(tau) * j, p.accept_max, x, s, out, stats)) return true;

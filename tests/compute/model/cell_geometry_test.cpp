@@ -392,3 +392,31 @@ TEST_CASE("A tangled hexahedron with positive corners and centre is not valid", 
   for (int trial = 0; trial < 100; ++trial) valid += isValid(CellType::Hexahedron, distortedCell(CellType::Hexahedron, rng, 0.15));
   CHECK(valid == 100);
 }
+
+TEST_CASE("The hexahedron's fast Jacobian grid agrees with the generic Jacobian", "[cell_geometry]") {
+  // jacobianBounds uses edge blends for hexahedra; its corner coefficients are det J's values.
+  std::mt19937_64 rng(23);
+  for (int trial = 0; trial < 100; ++trial) {
+    const auto nodes = distortedCell(CellType::Hexahedron, rng, 0.3);
+    double lo = INFINITY, hi = -INFINITY;
+    for (int c = 0; c < 8; ++c) {
+      const double d = glm::determinant(jacobian(CellType::Hexahedron, nodes, {c & 1, (c >> 1) & 1, (c >> 2) & 1}));
+      lo = std::min(lo, d);
+      hi = std::max(hi, d);
+    }
+    const JacobianBounds b = jacobianBounds(CellType::Hexahedron, nodes);
+    CHECK(b.lo <= lo + 1e-12 * std::abs(lo) + 1e-14);
+    CHECK(b.hi >= hi - 1e-12 * std::abs(hi) - 1e-14);
+  }
+}
+
+TEST_CASE("jacobianDeterminant equals the determinant of the Jacobian for every cell type", "[cell_geometry]") {
+  std::mt19937_64 rng(29);
+  for (CellType type : kAllTypes)
+    for (int trial = 0; trial < 50; ++trial) {
+      const auto nodes = distortedCell(type, rng, 0.3);
+      const glm::dvec3 p = randomParametric(type, rng);
+      const double generic = glm::determinant(jacobian(type, nodes, p));
+      CHECK(jacobianDeterminant(type, nodes, p) == Approx(generic).epsilon(1e-12).margin(1e-14));
+    }
+}
