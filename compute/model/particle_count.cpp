@@ -170,6 +170,9 @@ CellCount countWith(const CellShape& cell, const CellMoments& m, const OpticalDe
       return result;
     }
     if (never_clamped && hi > lo) {
+      // rho = tau(s) / (A dt). Split tau into its chord over [lo, hi] and the remainder r (|r| <= dev):
+      // the chord's product with 1/(A dt) is integrated by the rule; r's integral times the mean of
+      // 1/(A dt) has an error |integral of r (1/(A dt) - mean)| <= V dev max |1/(A dt) - mean|.
       double glo, ghi;
       const double dev = chordDeviation(tau, g, lo, hi, INFINITY, glo, ghi);
       const double slope = (ghi - glo) / (hi - lo);
@@ -184,17 +187,16 @@ CellCount countWith(const CellShape& cell, const CellMoments& m, const OpticalDe
         result.expected = std::max(0.0, linear);
         return result;
       }
-    }
-    if (never_clamped && cell.type == CellType::Tetra) {
-      // N = integral of tau(s) / (A dt): the mean of 1/(A dt) times the integral of tau, with an
-      // error |integral of (tau - t0)(1/(A dt) - its mean)| <= V (tau range / 2)(1/(A dt) range).
-      const double inv_mean =
-          rule([&](const CellMoments::Point& p) { return density.at(p.x).inv_area_dt; }) / m.volume;
-      const double n_tet = m.volume * inv_mean * tetMean(cell.values.data(), g, INFINITY);
-      const double bound = m.volume * 0.5 * (tau_max - tau.minOver(lo, hi)) * (b.inv_hi - b.inv_lo);
-      if (bound <= tolerance(n_tet)) {
-        result.expected = n_tet;
-        return result;
+      if (cell.type == CellType::Tetra) {
+        // The tetrahedron's remainder mean is exact (tetMean of tau minus the chord at the mean s).
+        const double inv_mean = inv_integral / m.volume;
+        const double remainder = tetMean(cell.values.data(), g, INFINITY) - (glo + (m.mean_scalar - lo) * slope);
+        const double n_tet = linear + inv_integral * remainder;
+        const double spread = std::max(b.inv_hi - inv_mean, inv_mean - b.inv_lo);
+        if (m.volume * dev * spread <= tolerance(n_tet)) {
+          result.expected = std::max(0.0, n_tet);
+          return result;
+        }
       }
     }
   }

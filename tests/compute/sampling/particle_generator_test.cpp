@@ -373,6 +373,23 @@ TEST_CASE("perspective counts integrate the product of min(tau, cap) and the per
                      << stats.expected_particles << " reference " << ref);
       REQUIRE(ref > 1000);
       CHECK(stats.expected_particles == Approx(ref).epsilon(0.005));
+      if (!k.trilinear) {
+        // The same box as 6 tetrahedra (the affine field is the same field): their counts add up to
+        // the same integral (the tetrahedra's own perspective paths).
+        const Partition tets = test::boxMesh(test::BrickSplit::Tetra, {-k.half_width, -k.half_width, -k.z_far},
+                                             {k.half_width, k.half_width, -k.z_near}, {1, 1, 1},
+                                             [&](const glm::dvec3& p) {
+                                               const double t = (-p.z - k.z_near) / (k.z_far - k.z_near);
+                                               return k.rising ? t : 1 - t;
+                                             });
+        GenerationStats tet_stats;
+        for (size_t c = 0; c < tets.cellCount(); ++c) {
+          CellPlan plan;
+          gen.plan(tets, c, 0, plan, tet_stats);
+        }
+        INFO("as tetrahedra: " << tet_stats.expected_particles);
+        CHECK(tet_stats.expected_particles == Approx(ref).epsilon(0.005));
+      }
     }
 }
 
