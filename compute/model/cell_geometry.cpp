@@ -223,9 +223,8 @@ glm::dmat3 jacobian(CellType type, std::span<const glm::dvec3> nodes, const glm:
 double jacobianDeterminant(CellType type, std::span<const glm::dvec3> x, const glm::dvec3& p) {
   if (type != CellType::Hexahedron) return glm::determinant(jacobian(type, x, p));
   auto blend = [](const glm::dvec3& e00, const glm::dvec3& e10, const glm::dvec3& e01, const glm::dvec3& e11,
-                  double s, double t) {
-    return (1 - s) * ((1 - t) * e00 + t * e01) + s * ((1 - t) * e10 + t * e11);
-  };
+                  double s,
+                  double t) { return (1 - s) * ((1 - t) * e00 + t * e01) + s * ((1 - t) * e10 + t * e11); };
   const glm::dvec3 du = blend(x[1] - x[0], x[2] - x[3], x[5] - x[4], x[6] - x[7], p.y, p.z);
   const glm::dvec3 dv = blend(x[3] - x[0], x[2] - x[1], x[7] - x[4], x[6] - x[5], p.x, p.z);
   const glm::dvec3 dw = blend(x[4] - x[0], x[5] - x[1], x[7] - x[3], x[6] - x[2], p.x, p.y);
@@ -368,7 +367,7 @@ void hexGridValues(std::span<const glm::dvec3> x, double* f) {
   const glm::dvec3 eu[2][2] = {{x[1] - x[0], x[5] - x[4]}, {x[2] - x[3], x[6] - x[7]}};  // [v][w]
   const glm::dvec3 ev[2][2] = {{x[3] - x[0], x[7] - x[4]}, {x[2] - x[1], x[6] - x[5]}};  // [u][w]
   const glm::dvec3 ew[2][2] = {{x[4] - x[0], x[7] - x[3]}, {x[5] - x[1], x[6] - x[2]}};  // [u][v]
-  auto blend = [](const glm::dvec3 (&e)[2][2], int i, int j) {
+  auto blend = [](const glm::dvec3(&e)[2][2], int i, int j) {
     const double s = 0.5 * i, t = 0.5 * j;
     return (1 - s) * ((1 - t) * e[0][0] + t * e[0][1]) + s * ((1 - t) * e[1][0] + t * e[1][1]);
   };
@@ -400,8 +399,8 @@ double quadraticMin(double f0, double fm, double f1) {
 // otherwise the box is split in 2^axes and each half checked, up to `depth` more levels. A grid value
 // (a point of the cell) at or below the threshold proves the contrary. Undecided at the last level
 // (det J within round-off of the threshold somewhere) counts as valid.
-bool positiveOnBox(CellType type, std::span<const glm::dvec3> nodes, const glm::dvec3& lo, double size, int axes,
-                   double threshold, int depth) {
+bool positiveOnBox(CellType type, std::span<const glm::dvec3> nodes, const glm::dvec3& lo, double size,
+                   int axes, double threshold, int depth) {
   double f[27];
   gridValues(type, nodes, lo, size, axes, f);
   const int count = axes == 3 ? 27 : 9;

@@ -105,7 +105,8 @@ void forEachSubTet(CellType type, std::span<const glm::dvec3> nodes, std::span<c
         for (int i = 0; i < k; ++i)
           for (int j = 0; i + j < k; ++j) {
             // Sub-triangles as (u, v) index triples: upward (i,j), (i+1,j), (i,j+1); downward when room.
-            const int tris[2][3][2] = {{{i, j}, {i + 1, j}, {i, j + 1}}, {{i + 1, j}, {i + 1, j + 1}, {i, j + 1}}};
+            const int tris[2][3][2] = {{{i, j}, {i + 1, j}, {i, j + 1}},
+                                       {{i + 1, j}, {i + 1, j + 1}, {i, j + 1}}};
             for (int t = 0; t < (i + j + 1 < k ? 2 : 1); ++t) {
               GridPoint p[6];
               for (int v = 0; v < 3; ++v) {

@@ -74,8 +74,8 @@ struct DensitySource {
 // N from the level-k split: sum over the straight tetrahedra of volume x 1/(A dt) x E[min(tau, cap)]
 // with the density at each centroid, rescaled to the cell's exact volume (faces that are not planar
 // make the tetrahedra's union differ from the cell by O(1/k^2)).
-double splitCount(const CellShape& cell, double volume, const PiecewiseLinear& g, const DensitySource& density,
-                  int k) {
+double splitCount(const CellShape& cell, double volume, const PiecewiseLinear& g,
+                  const DensitySource& density, int k) {
   double sum = 0, tet_volume = 0;
   forEachSubTet(cell.type, cell.nodes, cell.values, k, [&](const SubTet& t) {
     const double v = geom::tetVolume(t.x[0], t.x[1], t.x[2], t.x[3]);
@@ -89,7 +89,8 @@ double splitCount(const CellShape& cell, double volume, const PiecewiseLinear& g
 
 // Levels k = 1, 2, 4, 8 until two agree within tolerance; piecewise-linear approximations converge
 // as 1/k^2, so between levels the finer one is extrapolated (Richardson) for the next comparison.
-CellCount refine(const CellShape& cell, double volume, const PiecewiseLinear& g, const DensitySource& density) {
+CellCount refine(const CellShape& cell, double volume, const PiecewiseLinear& g,
+                 const DensitySource& density) {
   double prev = splitCount(cell, volume, g, density, 1);
   double n = prev;
   for (int k = 2; k <= kMaxSubdivision; k *= 2) {
@@ -190,7 +191,8 @@ CellCount countWith(const CellShape& cell, const CellMoments& m, const OpticalDe
       if (cell.type == CellType::Tetra) {
         // The tetrahedron's remainder mean is exact (tetMean of tau minus the chord at the mean s).
         const double inv_mean = inv_integral / m.volume;
-        const double remainder = tetMean(cell.values.data(), g, INFINITY) - (glo + (m.mean_scalar - lo) * slope);
+        const double remainder =
+            tetMean(cell.values.data(), g, INFINITY) - (glo + (m.mean_scalar - lo) * slope);
         const double n_tet = linear + inv_integral * remainder;
         const double spread = std::max(b.inv_hi - inv_mean, inv_mean - b.inv_lo);
         if (m.volume * dev * spread <= tolerance(n_tet)) {

@@ -63,7 +63,7 @@ double poissonLogPmf(double mean, int64_t offset) {
   const double frac = mean - base;  // exact: Sterbenz
   if (double(offset) < -base) return -INFINITY;
   if (double(offset) == -base) return -mean;  // k = 0
-  const double k = base + double(offset);  // only used where its rounding does not matter
+  const double k = base + double(offset);     // only used where its rounding does not matter
   const double diff = double(offset) - frac;  // k - mean, exact while |offset| < 2^52
   return -stirlerr(k) - bd0(k, mean, diff) - 0.5 * std::log(k) - kLogSqrt2Pi;
 }

@@ -85,7 +85,8 @@ double levelDensity(const double a[4], double t) {
   const double p1 = t - a[1], q21 = a[2] - a[1], q31 = a[3] - a[1], q20 = a[2] - a[0], q30 = a[3] - a[0];
   const double delta = a[1] - a[0];
   if (!(q21 > 0)) return 3.0 * delta / (q20 * q30);  // a1 = a2 = t: the value where both sides meet
-  const double num = p1 * (q21 * (a[3] - t) + q31 * (a[2] - t)) + delta * (q21 * (a[3] - t) + p1 * (a[2] - t));
+  const double num =
+      p1 * (q21 * (a[3] - t) + q31 * (a[2] - t)) + delta * (q21 * (a[3] - t) + p1 * (a[2] - t));
   return 3.0 * num / (q20 * q30 * q21 * q31);
 }
 
@@ -99,7 +100,8 @@ constexpr double kGauss0 = 0.5 - 0.28867513459481288225, kGauss1 = 0.5 + 0.28867
 double pieceMass(const double a[4], double s0, double w, double v0, double v1, double y) {
   const double f0 = kGauss0 * y, f1 = kGauss1 * y;
   return 0.5 * w * y *
-         ((v0 + (v1 - v0) * f0) * levelDensity(a, s0 + w * f0) + (v0 + (v1 - v0) * f1) * levelDensity(a, s0 + w * f1));
+         ((v0 + (v1 - v0) * f0) * levelDensity(a, s0 + w * f0) +
+          (v0 + (v1 - v0) * f1) * levelDensity(a, s0 + w * f1));
 }
 
 // Calls fn(s0, v0, s1, v1) for the linear pieces of min(g, cap) on [a0, a3] (a sorted), split at the

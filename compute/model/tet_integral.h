@@ -51,7 +51,8 @@ struct LevelPiece {
 // Appends the pieces of the tetrahedron's level distribution to `out` (values `sorted`, ascending,
 // with sorted[3] > sorted[0]) and returns their total mass E[min(g(s), cap)]. Pieces of zero mass are
 // left out.
-double levelPieces(const double sorted[4], const PiecewiseLinear& g, double cap, std::vector<LevelPiece>& out);
+double levelPieces(const double sorted[4], const PiecewiseLinear& g, double cap,
+                   std::vector<LevelPiece>& out);
 
 // The level t at which the weighted distribution function reaches `u` times the total (u in (0, 1)):
 // the piece by binary search, then Newton's method on the quartic distribution function inside it,

@@ -30,7 +30,7 @@ struct PointDensity {
 
 // Bounds over a convex set (a cell inside the convex hull of its corners): lo <= value <= hi.
 struct DensityBounds {
-  double inv_lo = 0, inv_hi = 0;      // 1 / (A dt)
+  double inv_lo = 0, inv_hi = 0;  // 1 / (A dt)
   double rho_max_lo = 0, rho_max_hi = 0;
   double cap_lo = 0, cap_hi = 0;      // tau_cap
   double depth_lo = 0, depth_hi = 0;  // z, at least the near plane's

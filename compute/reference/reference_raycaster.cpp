@@ -35,10 +35,12 @@ bool clipToBox(const Bounds& box, const glm::dvec3& o, const glm::dvec3& d, doub
 
 // Gauss-Legendre, 8 points on [-1, 1], for the tau-weighted colour of a step (and tau where alpha is
 // nearly constant on a piece).
-constexpr double kGaussX[8] = {-0.9602898564975363, -0.7966664774136267, -0.5255324099163290, -0.1834346424956498,
-                               0.1834346424956498,  0.5255324099163290,  0.7966664774136267,  0.9602898564975363};
-constexpr double kGaussW[8] = {0.1012285362903763, 0.2223810344533745, 0.3137066458778873, 0.3626837833783620,
-                               0.3626837833783620, 0.3137066458778873, 0.2223810344533745, 0.1012285362903763};
+constexpr double kGaussX[8] = {-0.9602898564975363, -0.7966664774136267, -0.5255324099163290,
+                               -0.1834346424956498, 0.1834346424956498,  0.5255324099163290,
+                               0.7966664774136267,  0.9602898564975363};
+constexpr double kGaussW[8] = {0.1012285362903763, 0.2223810344533745, 0.3137066458778873,
+                               0.3626837833783620, 0.3626837833783620, 0.3137066458778873,
+                               0.2223810344533745, 0.1012285362903763};
 
 // One step of the ray: its mean optical depth per dt and the colour it emits.
 struct StepMedium {
@@ -77,7 +79,8 @@ struct RayCaster {
         // alpha is linear on [a, b]: with beta = 1 - alpha, the integral of -ln(beta) ds is
         // -(b - a) (G(beta_b) - G(beta_a)) / (beta_b - beta_a), G(beta) = beta ln beta - beta (finite
         // even where alpha reaches 1). Nearly constant alpha: 8-point Gauss instead (no cancellation).
-        const double beta_a = 1 - tf.alphaAt(a + 1e-12 * (b - a)), beta_b = 1 - tf.alphaAt(b - 1e-12 * (b - a));
+        const double beta_a = 1 - tf.alphaAt(a + 1e-12 * (b - a)),
+                     beta_b = 1 - tf.alphaAt(b - 1e-12 * (b - a));
         const double half = 0.5 * (b - a), mid = 0.5 * (a + b);
         double gauss_tau = 0;
         for (int q = 0; q < 8; ++q) {

@@ -59,8 +59,7 @@ void countClamp(double ratio, double expected, int level, GenerationStats& stats
   ++stats.cells_clamped;
   stats.expected_particles_clamped += expected;
   const double lift = std::ceil(ratio * level * (1.0 + 1e-12));
-  stats.level_unclamped =
-      std::max(stats.level_unclamped, lift >= 4294967295.0 ? UINT32_MAX : uint32_t(lift));
+  stats.level_unclamped = std::max(stats.level_unclamped, lift >= 4294967295.0 ? UINT32_MAX : uint32_t(lift));
 }
 
 SubTet sortedByValue(const SubTet& t) {
@@ -192,8 +191,8 @@ bool ParticleGenerator::planExact(CellPlan& p, const CellShape& shape, const Cel
   double total = 0;
   forEachSubTet(shape.type, shape.nodes, shape.values, k, [&](const SubTet& t) {
     const double v = geom::tetVolume(t.x[0], t.x[1], t.x[2], t.x[3]);
-    if (!(v > 0) || tau_.zeroOver(std::min({t.s[0], t.s[1], t.s[2], t.s[3]}),
-                                  std::max({t.s[0], t.s[1], t.s[2], t.s[3]})))
+    if (!(v > 0) ||
+        tau_.zeroOver(std::min({t.s[0], t.s[1], t.s[2], t.s[3]}), std::max({t.s[0], t.s[1], t.s[2], t.s[3]})))
       return;
     const PointDensity d = density_.at(p.origin + 0.25 * (t.x[0] + t.x[1] + t.x[2] + t.x[3]));
     const double w = v * d.inv_area_dt * tetMean(t.s.data(), g_, d.cap());
@@ -307,8 +306,8 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
   return true;
 }
 
-bool ParticleGenerator::drawInPiece(const CellPlan& plan, const TetPiece& piece, CellRandom& rng, Particle& out,
-                                    GenerationStats& stats) const {
+bool ParticleGenerator::drawInPiece(const CellPlan& plan, const TetPiece& piece, CellRandom& rng,
+                                    Particle& out, GenerationStats& stats) const {
   for (uint32_t attempt = 0; attempt < settings_.max_attempts_per_particle; ++attempt) {
     if (piece.levels_count == 0) {
       // Rejection: uniform in the tetrahedron, accepted with probability rho / bound.
@@ -336,7 +335,8 @@ bool ParticleGenerator::drawInPiece(const CellPlan& plan, const TetPiece& piece,
     // density at x by rejection (min(tau, cap(x)) / (A(x) dt) <= min(tau, cap) accept_max).
     const double tau = tauAt(t);
     const double u = rng.uniform();
-    if (accept(u, density_.at(x)(tau), std::min(tau, piece.cap) * piece.accept_max, x, t, out, stats)) return true;
+    if (accept(u, density_.at(x)(tau), std::min(tau, piece.cap) * piece.accept_max, x, t, out, stats))
+      return true;
   }
   ++stats.particles_given_up;
   return false;

@@ -32,9 +32,9 @@
 namespace tessera {
 
 struct GeneratorSettings {
-  int level = 1;      // sub-pixel level L
-  double dt = 1;      // reference length of the transfer function
-  uint64_t seed = 1;  // random seed (same seed -> same image, bit for bit)
+  int level = 1;                              // sub-pixel level L
+  double dt = 1;                              // reference length of the transfer function
+  uint64_t seed = 1;                          // random seed (same seed -> same image, bit for bit)
   CountMode count_mode = CountMode::Poisson;  // how a cell's count is drawn (`--count poisson|paper`)
   // Bound on the rejection loop: attempts per particle before it is given up (and counted). With the
   // rigorous bounds and exact sampling below kMinAcceptance, giving up has probability < 1e-100.
@@ -46,15 +46,15 @@ struct GeneratorSettings {
 inline constexpr uint64_t kExtremeCellParticles = uint64_t(1) << 26;
 
 struct GenerationStats {
-  uint64_t cells = 0;               // cells visited
-  uint64_t cells_empty = 0;         // zero opacity over their scalar range (no work)
-  uint64_t cells_invalid = 0;       // inverted, degenerate or tangled (geom::isValid)
-  uint64_t cells_nonfinite = 0;     // NaN / Inf scalar at a node
-  uint64_t cells_culled = 0;        // entirely outside the view
-  uint64_t cells_split = 0;         // split into pieces near the eye (depth range above kDepthRatio)
-  uint64_t cells_exact = 0;         // sampled exactly (narrow transfer-function feature) instead of by rejection
-  uint64_t cells_clamped = 0;       // the hard-core clamp (eq. 7) may limit the density somewhere inside
-  uint64_t cells_extreme = 0;       // drawn count above kExtremeCellParticles
+  uint64_t cells = 0;            // cells visited
+  uint64_t cells_empty = 0;      // zero opacity over their scalar range (no work)
+  uint64_t cells_invalid = 0;    // inverted, degenerate or tangled (geom::isValid)
+  uint64_t cells_nonfinite = 0;  // NaN / Inf scalar at a node
+  uint64_t cells_culled = 0;     // entirely outside the view
+  uint64_t cells_split = 0;      // split into pieces near the eye (depth range above kDepthRatio)
+  uint64_t cells_exact = 0;      // sampled exactly (narrow transfer-function feature) instead of by rejection
+  uint64_t cells_clamped = 0;    // the hard-core clamp (eq. 7) may limit the density somewhere inside
+  uint64_t cells_extreme = 0;    // drawn count above kExtremeCellParticles
   uint64_t max_cell_particles = 0;  // the largest count drawn for one cell
   // The smallest L at which no visited cell would be clamped (0: none is clamped; saturates at
   // UINT32_MAX where alpha = 1 makes the clamp impossible to lift).
@@ -89,8 +89,8 @@ struct TetPiece {
 struct CellPlan {
   uint64_t cell_id = 0;
   uint32_t repetition = 0;
-  uint64_t count = 0;    // particles to draw
-  double expected = 0;   // N, eq. 8
+  uint64_t count = 0;   // particles to draw
+  double expected = 0;  // N, eq. 8
   // The whole cell by rejection (pieces empty): nodes relative to `origin` (the first node), so tiny
   // cells far from the origin keep their Jacobian accurate.
   CellType type = CellType::Tetra;
@@ -98,8 +98,8 @@ struct CellPlan {
   glm::dvec3 origin{0};
   std::array<glm::dvec3, geom::kMaxNodes> nodes{};
   std::array<double, geom::kMaxNodes> values{};
-  double accept_max = 0;    // bound on rho |det J| over the cell
-  bool uniform = true;      // one density everywhere (orthographic): `density`
+  double accept_max = 0;  // bound on rho |det J| over the cell
+  bool uniform = true;    // one density everywhere (orthographic): `density`
   PointDensity density{};
   // Perspective: 1/(A dt) and rho_max at most these in the cell, so a candidate whose tau and
   // det J alone fall below the acceptance test is rejected before its density is evaluated.
@@ -124,7 +124,8 @@ class ParticleGenerator {
 
   // Prepares cell `cell` of `part` for `repetition` (count drawn): false if it produces no particles.
   // Cell statistics (cells, skips, expected counts, clamping, extremes) are counted here, once.
-  bool plan(const Partition& part, size_t cell, uint32_t repetition, CellPlan& out, GenerationStats& stats) const;
+  bool plan(const Partition& part, size_t cell, uint32_t repetition, CellPlan& out,
+            GenerationStats& stats) const;
   // Draws particle `sample` (< plan.count) of the plan from its own random stream. False if the
   // bounded rejection gave up (counted). Particles are counted in stats.particles.
   bool drawParticle(const CellPlan& plan, uint64_t sample, Particle& out, GenerationStats& stats) const;

@@ -8,7 +8,8 @@ namespace tessera {
 namespace {
 
 // Uniform in the triangle (a, b, c): fold the unit square onto it.
-glm::dvec3 pointInTriangle(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, double u, double v) {
+glm::dvec3 pointInTriangle(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, double u,
+                           double v) {
   if (u + v > 1.0) {
     u = 1.0 - u;
     v = 1.0 - v;
@@ -22,7 +23,8 @@ glm::dvec3 pointOnSlice(const std::array<glm::dvec3, 4>& x, const std::array<dou
                         CellRandom& rng) {
   // The point where the slice cuts edge (i, j), s[i] < t <= s[j]: a fraction in [0, 1] of the edge.
   auto cut = [&](int i, int j) {
-    return x[size_t(i)] + (x[size_t(j)] - x[size_t(i)]) * ((t - s[size_t(i)]) / (s[size_t(j)] - s[size_t(i)]));
+    return x[size_t(i)] +
+           (x[size_t(j)] - x[size_t(i)]) * ((t - s[size_t(i)]) / (s[size_t(j)] - s[size_t(i)]));
   };
   const double pick = rng.uniform(), u = rng.uniform(), v = rng.uniform();
   int below = 0;

@@ -1,14 +1,14 @@
 // PBVR converges to the reference ray caster as L and R grow (DESIGN.md section 7), on the real spx
 // mesh (tetrahedra) and on the synthetic airflow set (curvilinear hexahedra).
 #include <cmath>
-#include <string>
+#include <sstream>
 #include <vector>
 
 #include <catch2/catch.hpp>
 
 #include "common/datasets/airflow.h"
-#include "common/model/camera.h"
 #include "common/io/dataset.h"
+#include "common/model/camera.h"
 #include "common/model/image.h"
 #include "compute/reference/reference_raycaster.h"
 #include "display/local_renderer.h"
@@ -72,10 +72,10 @@ TEST_CASE("PBVR converges to the reference on spx as L and R grow") {
   s = finish(std::move(s), "default");
   const Camera cam = Camera::framing(s.bounds, 1.0, 0, 0, 1.2);
   const std::vector<double> rmse = sweep(s, cam, 192, 192, kSweep, "convergence-spx");
-  std::string table;
+  std::ostringstream table;
   for (size_t i = 0; i < rmse.size(); ++i)
-    table += "(" + std::to_string(kSweep[i].first) + "," + std::to_string(kSweep[i].second) + ") " + std::to_string(rmse[i]) + "  ";
-  INFO("rmse at (L,R): " << table);
+    table << "(" << kSweep[i].first << "," << kSweep[i].second << ") " << rmse[i] << "  ";
+  INFO("rmse at (L,R): " << table.str());
   for (size_t i = 1; i < rmse.size(); ++i) CHECK(rmse[i] < rmse[i - 1]);
   // Noise dominates: doubling L halves it (eq. 18), R = 4 halves it again.
   CHECK(rmse[1] < 0.65 * rmse[0]);
@@ -94,10 +94,10 @@ TEST_CASE("PBVR converges to the reference on the synthetic airflow hexahedra as
   s = finish(std::move(s), test::sourcePath("examples/tf/pressure.json"));
   const Camera cam = Camera::framing(s.bounds, 2.0, 30, 20);
   const std::vector<double> rmse = sweep(s, cam, 256, 128, kSweep, "convergence-airflow");
-  std::string table;
+  std::ostringstream table;
   for (size_t i = 0; i < rmse.size(); ++i)
-    table += "(" + std::to_string(kSweep[i].first) + "," + std::to_string(kSweep[i].second) + ") " + std::to_string(rmse[i]) + "  ";
-  INFO("rmse at (L,R): " << table);
+    table << "(" << kSweep[i].first << "," << kSweep[i].second << ") " << rmse[i] << "  ";
+  INFO("rmse at (L,R): " << table.str());
   for (size_t i = 1; i < rmse.size(); ++i) CHECK(rmse[i] < rmse[i - 1]);
   // Measured 15.5, 7.7, 3.7, 1.84, 0.96 on 2026-12-12 (examples/tf/pressure.json of that day).
   CHECK(rmse.back() < 1.3);

@@ -86,8 +86,8 @@ TEST_CASE("face on, slabs of cells covering 1 to 1024 sub-pixels render opacity 
   std::vector<size_t> all(size_t(kPixels) * kPixels);
   for (size_t i = 0; i < all.size(); ++i) all[i] = i;
   // The reference ray caster over the same slab: a constant medium is integrated exactly.
-  const RadianceImage ref =
-      renderReferenceRadiance(std::span<const Partition>(&reference_mesh, 1), tf, view, {0, 0, 0}, kDepth, {});
+  const RadianceImage ref = renderReferenceRadiance(std::span<const Partition>(&reference_mesh, 1), tf, view,
+                                                    {0, 0, 0}, kDepth, {});
   double ref_mean = 0;
   for (const auto& p : ref.rgb) ref_mean += p.x;
   ref_mean /= double(ref.rgb.size());
@@ -142,7 +142,8 @@ TEST_CASE("oblique and perspective views of fine slabs match the exact slab opac
   perspective.center = {0.5, 0.5, 0.0};
   perspective.up = {0, 1, 0};
   perspective.fovy_deg = 14;
-  for (const ViewCase& vc : {ViewCase{"oblique orthographic", oblique}, ViewCase{"oblique perspective", perspective}}) {
+  for (const ViewCase& vc :
+       {ViewCase{"oblique orthographic", oblique}, ViewCase{"oblique perspective", perspective}}) {
     const Partition reference_mesh = slab(8);
     const View view(vc.camera, kPixels, kPixels, reference_mesh.bounds());
     // Pixels whose central ray crosses the top and the bottom face well inside the slab: their exact
@@ -154,15 +155,17 @@ TEST_CASE("oblique and perspective views of fine slabs match the exact slab opac
         glm::dvec3 o, d;
         view.ray(x + 0.5, y + 0.5, o, d);
         const glm::dvec3 top = o + d * ((kDepth - o.z) / d.z), bottom = o + d * (-o.z / d.z);
-        auto inside = [](const glm::dvec3& p) { return p.x > 0.05 && p.x < 0.95 && p.y > 0.05 && p.y < 0.95; };
+        auto inside = [](const glm::dvec3& p) {
+          return p.x > 0.05 && p.x < 0.95 && p.y > 0.05 && p.y < 0.95;
+        };
         if (!inside(top) || !inside(bottom)) continue;
         inner.push_back(size_t(y) * kPixels + size_t(x));
         exact += 1.0 - std::pow(1.0 - kAlpha, 1.0 / std::abs(d.z));
       }
     REQUIRE(inner.size() > 1000);
     exact /= double(inner.size());
-    const RadianceImage ref =
-        renderReferenceRadiance(std::span<const Partition>(&reference_mesh, 1), tf, view, {0, 0, 0}, kDepth, {});
+    const RadianceImage ref = renderReferenceRadiance(std::span<const Partition>(&reference_mesh, 1), tf,
+                                                      view, {0, 0, 0}, kDepth, {});
     double ref_mean = 0;
     for (size_t i : inner) ref_mean += ref.rgb[i].x;
     ref_mean /= double(inner.size());
@@ -177,7 +180,8 @@ TEST_CASE("oblique and perspective views of fine slabs match the exact slab opac
         const test::CoverageImage img =
             test::renderCoverage(std::span<const Partition>(&mesh, 1), tf, view, settings(level, 11), reps);
         const Mean m = meanOver(img.value, inner, double(level * level * reps), exact);
-        INFO("L = " << level << ", " << n << "^2 cells, R = " << reps << ": mean " << m.value << " +- " << m.bound);
+        INFO("L = " << level << ", " << n << "^2 cells, R = " << reps << ": mean " << m.value << " +- "
+                    << m.bound);
         CHECK(std::abs(m.value - exact) < m.bound);
         CHECK(std::abs(m.value - ref_mean) < m.bound);
         CHECK(img.stats.particles_given_up == 0);

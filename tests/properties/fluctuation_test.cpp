@@ -7,11 +7,11 @@
 #include <catch2/catch.hpp>
 
 #include "common/model/camera.h"
-#include "tests/support/box_mesh.h"
 #include "compute/model/optical_depth_table.h"
-#include "compute/sampling/particle_generator.h"
 #include "compute/projection/projector.h"
+#include "compute/sampling/particle_generator.h"
 #include "display/compositing/pixel_accumulator.h"
+#include "tests/support/box_mesh.h"
 #include "tests/support/test_tf.h"
 
 using namespace tessera;
@@ -138,13 +138,15 @@ TEST_CASE("the ensemble average keeps converging up to R = 10^4 (no 8-bit ensemb
   }
 }
 
-TEST_CASE("on a fine mesh (cells of one sub-pixel at L = 4) sub-pixel level L still matches R = L^2 (Fig. 3)") {
+TEST_CASE(
+    "on a fine mesh (cells of one sub-pixel at L = 4) sub-pixel level L still matches R = L^2 (Fig. 3)") {
   // The viewed square meshed with 256^2 cells: one sub-pixel each at L = 4, 16 per pixel at L = 1.
   // With the paper's rounding a cell's particles all fall into its one sub-pixel column and cover it
   // with probability N = ln 2 instead of 1/2, so the mean and the variance of eq. 18 were both off;
   // with Poisson counts each sub-pixel is Bernoulli(alpha) again and L is equivalent to R = L^2.
-  const Partition slab = test::boxMesh(test::BrickSplit::Hexahedron, {0.25, 0.25, 0}, {0.75, 0.75, kSlabDepth},
-                                       {256, 256, 1}, [](const glm::dvec3&) { return 0.5; });
+  const Partition slab =
+      test::boxMesh(test::BrickSplit::Hexahedron, {0.25, 0.25, 0}, {0.75, 0.75, kSlabDepth}, {256, 256, 1},
+                    [](const glm::dvec3&) { return 0.5; });
   for (int level : {2, 4}) {
     INFO("fine mesh, L = " << level << " against L = 1, R = " << level * level);
     const Moments sub = moments(renderSlab(slab, 64, 0.5, level, 1));

@@ -57,7 +57,8 @@ Camera faceOn() {
 
 }  // namespace
 
-TEST_CASE("spikes down to 1e-5 of a cell's range: no particle given up, the exact count, particles in the spike") {
+TEST_CASE(
+    "spikes down to 1e-5 of a cell's range: no particle given up, the exact count, particles in the spike") {
   // A unit cube with s = z (so every cell type reproduces the field exactly and the volume
   // distribution of s is uniform on [0, 1]): E[count] = integral of min(tau, cap) ds / (A dt).
   const View view(faceOn(), 64, 64, Bounds{{0, 0, 0}, {1, 1, 1}});
@@ -90,8 +91,12 @@ TEST_CASE("spikes down to 1e-5 of a cell's range: no particle given up, the exac
         if (r == 0) CHECK(stats.expected_particles == Approx(expected).epsilon(1e-9));
         all.add(stats);
       }
-      INFO((split == test::BrickSplit::Tetra ? "tetrahedra" : split == test::BrickSplit::Hexahedron ? "hexahedron" : split == test::BrickSplit::Wedge ? "wedges" : "pyramids") << " half-width " << w << ": expected " << expected << " per repetition, mean "
-                      << double(all.particles) / reps);
+      INFO((split == test::BrickSplit::Tetra        ? "tetrahedra"
+            : split == test::BrickSplit::Hexahedron ? "hexahedron"
+            : split == test::BrickSplit::Wedge      ? "wedges"
+                                                    : "pyramids")
+           << " half-width " << w << ": expected " << expected << " per repetition, mean "
+           << double(all.particles) / reps);
       REQUIRE(expected > 10);
       CHECK(all.particles_given_up == 0);
       CHECK(all.cells_exact > 0);
@@ -100,11 +105,13 @@ TEST_CASE("spikes down to 1e-5 of a cell's range: no particle given up, the exac
       CHECK(in_spike);
       // The spike is symmetric and so is the volume distribution of s: mean scalar 0.5, to within
       // 5 standard errors (the scalar's deviation is at most w).
-      CHECK(std::abs(scalar_sum / double(all.particles) - kCentre) < 5 * w / std::sqrt(double(all.particles)));
+      CHECK(std::abs(scalar_sum / double(all.particles) - kCentre) <
+            5 * w / std::sqrt(double(all.particles)));
     }
 }
 
-TEST_CASE("the image of a spike shell down to 1e-5 of a cell's range matches the exact shell and the reference") {
+TEST_CASE(
+    "the image of a spike shell down to 1e-5 of a cell's range matches the exact shell and the reference") {
   // The same cube seen face on: every pixel looks through the shell s = 0.5, whose optical depth is
   // 2 w ((1 - a) ln(1 - a) + a) / a / dt (reference_raycaster_test). Peak tau = 2.3 stays below the
   // cap L dt / l = 2.56, so the clamp does not act and PBVR must converge to it. Coverages of
@@ -128,14 +135,19 @@ TEST_CASE("the image of a spike shell down to 1e-5 of a cell's range matches the
       GeneratorSettings gs;
       gs.level = level;
       gs.dt = dt;
-      const test::CoverageImage img = test::renderCoverage(std::span<const Partition>(&mesh, 1), tf, view, gs, reps);
+      const test::CoverageImage img =
+          test::renderCoverage(std::span<const Partition>(&mesh, 1), tf, view, gs, reps);
       double mean = 0;
       for (double v : img.value) mean += v;
       mean /= double(img.value.size());
       const double samples = double(img.value.size()) * level * level * reps;
       const double bound = 5 * std::sqrt(exact * (1 - exact) / samples);
-      INFO((split == test::BrickSplit::Tetra ? "tetrahedra" : split == test::BrickSplit::Hexahedron ? "hexahedron" : split == test::BrickSplit::Wedge ? "wedges" : "pyramids") << " half-width " << w << ": PBVR " << mean << ", exact " << exact << " +- " << bound
-                      << ", reference " << ref_mean);
+      INFO((split == test::BrickSplit::Tetra        ? "tetrahedra"
+            : split == test::BrickSplit::Hexahedron ? "hexahedron"
+            : split == test::BrickSplit::Wedge      ? "wedges"
+                                                    : "pyramids")
+           << " half-width " << w << ": PBVR " << mean << ", exact " << exact << " +- " << bound
+           << ", reference " << ref_mean);
       CHECK(ref_mean == Approx(exact).epsilon(1e-6));
       CHECK(std::abs(mean - exact) < bound);
       CHECK(img.stats.particles_given_up == 0);

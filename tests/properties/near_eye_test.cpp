@@ -40,7 +40,8 @@ struct Scene {
 
 }  // namespace
 
-TEST_CASE("near the eye and inside the volume, with the scalar rising with depth, PBVR matches the reference") {
+TEST_CASE(
+    "near the eye and inside the volume, with the scalar rising with depth, PBVR matches the reference") {
   Camera inside;
   inside.eye = {0.5, 0.5, 0.9};
   inside.center = {0.5, 0.5, 0.0};
@@ -57,11 +58,11 @@ TEST_CASE("near the eye and inside the volume, with the scalar rising with depth
   const int pixels = 48, block = 6, level = 4, reps = 4;
   for (const Scene& sc : scenes) {
     // Coarse hexahedra (edge 1/4) so that cells near the eye span depth ratios of 1.5 to 3 and more.
-    const Partition mesh = test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {1, 1, 1}, {4, 4, 4},
-                                         [&](const glm::dvec3& x) {
-                                           const double depth_term = 1.0 - x.z;  // rises away from the eye
-                                           return sc.trilinear ? depth_term * (0.4 + 0.6 * x.x * x.y) : depth_term;
-                                         });
+    const Partition mesh = test::boxMesh(
+        test::BrickSplit::Hexahedron, {0, 0, 0}, {1, 1, 1}, {4, 4, 4}, [&](const glm::dvec3& x) {
+          const double depth_term = 1.0 - x.z;  // rises away from the eye
+          return sc.trilinear ? depth_term * (0.4 + 0.6 * x.x * x.y) : depth_term;
+        });
     // Opacity from 0 at s = 0 to 0.35 at s = 1, and a step at 0.6: the depth gradient of the density
     // is strong inside every cell.
     const TransferFunction tf = test::makeTf({{0.0, 0.0}, {0.6, 0.12}, {0.6, 0.3}, {1.0, 0.35}});
@@ -69,11 +70,13 @@ TEST_CASE("near the eye and inside the volume, with the scalar rising with depth
     GeneratorSettings gs;
     gs.level = level;
     gs.dt = 0.1;
-    const test::CoverageImage img = test::renderCoverage(std::span<const Partition>(&mesh, 1), tf, view, gs, reps);
+    const test::CoverageImage img =
+        test::renderCoverage(std::span<const Partition>(&mesh, 1), tf, view, gs, reps);
     ReferenceOptions ro;
     ro.supersample = 3;
     ro.step = 0.004;
-    const RadianceImage ref = renderReferenceRadiance(std::span<const Partition>(&mesh, 1), tf, view, {0, 0, 0}, gs.dt, ro);
+    const RadianceImage ref =
+        renderReferenceRadiance(std::span<const Partition>(&mesh, 1), tf, view, {0, 0, 0}, gs.dt, ro);
     double chi2 = 0, mean = 0, ref_mean = 0, var_total = 0;
     int blocks = 0;
     for (int by = 0; by < pixels; by += block)
@@ -97,8 +100,8 @@ TEST_CASE("near the eye and inside the volume, with the scalar rising with depth
       }
     const double n_all = double(pixels * pixels);
     const double sigma = std::sqrt(var_total) / n_all;
-    INFO(sc.name << ": mean opacity " << mean / n_all << ", reference " << ref_mean / n_all << " +- " << 5 * sigma
-                 << "; block chi-square " << chi2 << " for " << blocks << " blocks; particles "
+    INFO(sc.name << ": mean opacity " << mean / n_all << ", reference " << ref_mean / n_all << " +- "
+                 << 5 * sigma << "; block chi-square " << chi2 << " for " << blocks << " blocks; particles "
                  << img.stats.particles << ", split cells " << img.stats.cells_split);
     CHECK(img.stats.particles_given_up == 0);
     CHECK(img.stats.cells_split > 0);

@@ -22,8 +22,8 @@ struct CoverageImage {
   GenerationStats stats;      // of the first repetition, particles of all
 };
 
-inline CoverageImage renderCoverage(std::span<const Partition> parts, const TransferFunction& tf, const View& view,
-                                    const GeneratorSettings& gs, int repetitions) {
+inline CoverageImage renderCoverage(std::span<const Partition> parts, const TransferFunction& tf,
+                                    const View& view, const GeneratorSettings& gs, int repetitions) {
   const OpticalDepthTable tau(tf);
   const ParticleGenerator gen(tau, view, gs);
   const Projector proj(view, gs.level, tf);

@@ -9,16 +9,18 @@ using namespace tessera;
 
 TEST_CASE("Philox4x64-10 matches the Random123 known-answer vectors") {
   // Known-answer tests from Random123's kat_vectors (philox4x64, 10 rounds).
-  CHECK(philox4x64({0, 0, 0, 0}, {0, 0}) == std::array<uint64_t, 4>{0x16554d9eca36314cull, 0xdb20fe9d672d0fdcull,
-                                                                     0xd7e772cee186176bull, 0x7e68b68aec7ba23bull});
+  CHECK(philox4x64({0, 0, 0, 0}, {0, 0}) ==
+        std::array<uint64_t, 4>{0x16554d9eca36314cull, 0xdb20fe9d672d0fdcull, 0xd7e772cee186176bull,
+                                0x7e68b68aec7ba23bull});
   const uint64_t ones = ~uint64_t(0);
   CHECK(philox4x64({ones, ones, ones, ones}, {ones, ones}) ==
         std::array<uint64_t, 4>{0x87b092c3013fe90bull, 0x438c3c67be8d0224ull, 0x9cc7d7c69cd777b6ull,
                                 0xa09caebf594f0ba0ull});
-  CHECK(philox4x64({0x243f6a8885a308d3ull, 0x13198a2e03707344ull, 0xa4093822299f31d0ull, 0x082efa98ec4e6c89ull},
-                   {0x452821e638d01377ull, 0xbe5466cf34e90c6cull}) ==
-        std::array<uint64_t, 4>{0xa528f45403e61d95ull, 0x38c72dbd566e9788ull, 0xa5a1610e72fd18b5ull,
-                                0x57bd43b5e52b7fe6ull});
+  CHECK(
+      philox4x64({0x243f6a8885a308d3ull, 0x13198a2e03707344ull, 0xa4093822299f31d0ull, 0x082efa98ec4e6c89ull},
+                 {0x452821e638d01377ull, 0xbe5466cf34e90c6cull}) ==
+      std::array<uint64_t, 4>{0xa528f45403e61d95ull, 0x38c72dbd566e9788ull, 0xa5a1610e72fd18b5ull,
+                              0x57bd43b5e52b7fe6ull});
 }
 
 TEST_CASE("a cell's random stream depends only on seed, cell, repetition and sample") {

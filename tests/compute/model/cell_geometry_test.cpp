@@ -341,7 +341,8 @@ TEST_CASE("The tetrahedra of a cell's split fill an affine cell exactly", "[cell
   }
 }
 
-TEST_CASE("The Bernstein bounds of det J hold everywhere in distorted cells of every type", "[cell_geometry]") {
+TEST_CASE("The Bernstein bounds of det J hold everywhere in distorted cells of every type",
+          "[cell_geometry]") {
   std::mt19937_64 rng(17);
   for (CellType type : kAllTypes) {
     INFO(cellTypeName(type));
@@ -367,9 +368,9 @@ TEST_CASE("A tangled hexahedron with positive corners and centre is not valid", 
   // det J > 0.05 at the 8 corners and 1.39 at the centre, but -0.023 inside (found by a random
   // search): checking corners and centre only called it valid, and both renderers drew a cell whose
   // volume integrals mix positive and negative parts.
-  const std::vector<glm::dvec3> tangled = {{0.000, 0.000, 0.000}, {1.356, 0.268, -0.324}, {1.394, 1.821, -0.404},
-                                           {-0.469, 0.611, 0.541}, {-0.366, 0.747, 1.318}, {1.331, -0.576, 1.062},
-                                           {0.835, 0.585, 1.555},  {0.274, 0.898, 0.537}};
+  const std::vector<glm::dvec3> tangled = {
+      {0.000, 0.000, 0.000},  {1.356, 0.268, -0.324}, {1.394, 1.821, -0.404}, {-0.469, 0.611, 0.541},
+      {-0.366, 0.747, 1.318}, {1.331, -0.576, 1.062}, {0.835, 0.585, 1.555},  {0.274, 0.898, 0.537}};
   double corner_min = INFINITY, inner_min = INFINITY;
   for (int c = 0; c < 8; ++c) {
     const glm::dvec3 p(c & 1, (c >> 1) & 1, (c >> 2) & 1);
@@ -378,8 +379,8 @@ TEST_CASE("A tangled hexahedron with positive corners and centre is not valid", 
   for (int i = 0; i <= 10; ++i)
     for (int j = 0; j <= 10; ++j)
       for (int k = 0; k <= 10; ++k)
-        inner_min = std::min(inner_min, glm::determinant(jacobian(CellType::Hexahedron, tangled,
-                                                                  glm::dvec3(i, j, k) / 10.0)));
+        inner_min = std::min(
+            inner_min, glm::determinant(jacobian(CellType::Hexahedron, tangled, glm::dvec3(i, j, k) / 10.0)));
   REQUIRE(corner_min > 0.3);
   REQUIRE(glm::determinant(jacobian(CellType::Hexahedron, tangled, {0.5, 0.5, 0.5})) > 1.0);
   REQUIRE(inner_min < -0.02);
@@ -389,7 +390,8 @@ TEST_CASE("A tangled hexahedron with positive corners and centre is not valid", 
   // Moderately distorted cells stay valid (the subdivision settles what the Bernstein bound leaves open).
   std::mt19937_64 rng(3);
   int valid = 0;
-  for (int trial = 0; trial < 100; ++trial) valid += isValid(CellType::Hexahedron, distortedCell(CellType::Hexahedron, rng, 0.15));
+  for (int trial = 0; trial < 100; ++trial)
+    valid += isValid(CellType::Hexahedron, distortedCell(CellType::Hexahedron, rng, 0.15));
   CHECK(valid == 100);
 }
 
@@ -400,7 +402,8 @@ TEST_CASE("The hexahedron's fast Jacobian grid agrees with the generic Jacobian"
     const auto nodes = distortedCell(CellType::Hexahedron, rng, 0.3);
     double lo = INFINITY, hi = -INFINITY;
     for (int c = 0; c < 8; ++c) {
-      const double d = glm::determinant(jacobian(CellType::Hexahedron, nodes, {c & 1, (c >> 1) & 1, (c >> 2) & 1}));
+      const double d =
+          glm::determinant(jacobian(CellType::Hexahedron, nodes, {c & 1, (c >> 1) & 1, (c >> 2) & 1}));
       lo = std::min(lo, d);
       hi = std::max(hi, d);
     }
@@ -410,7 +413,8 @@ TEST_CASE("The hexahedron's fast Jacobian grid agrees with the generic Jacobian"
   }
 }
 
-TEST_CASE("jacobianDeterminant equals the determinant of the Jacobian for every cell type", "[cell_geometry]") {
+TEST_CASE("jacobianDeterminant equals the determinant of the Jacobian for every cell type",
+          "[cell_geometry]") {
   std::mt19937_64 rng(29);
   for (CellType type : kAllTypes)
     for (int trial = 0; trial < 50; ++trial) {

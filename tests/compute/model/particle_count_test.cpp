@@ -8,9 +8,9 @@
 #include <glm/glm.hpp>
 
 #include "common/base/counter_rng.h"
-#include "tests/support/box_mesh.h"
 #include "compute/model/cell_geometry.h"
 #include "compute/model/density.h"
+#include "tests/support/box_mesh.h"
 #include "tests/support/test_tf.h"
 
 using namespace tessera;
@@ -175,7 +175,8 @@ double referenceCountAny(CellType type, std::span<const glm::dvec3> x, std::span
 
 }  // namespace
 
-TEST_CASE("wedges and pyramids with non-linear fields are counted like hexahedra, against a fine quadrature") {
+TEST_CASE(
+    "wedges and pyramids with non-linear fields are counted like hexahedra, against a fine quadrature") {
   // Distorted cells, random node values (the wedge's field has u w and v w terms, the pyramid's the
   // collapsed map's), and transfer functions with curvature, a step and a spike about 10 % of the
   // cell's scalar range wide. One fixed tetrahedral split of the linearised field (no refinement) was
@@ -187,9 +188,10 @@ TEST_CASE("wedges and pyramids with non-linear fields are counted like hexahedra
   std::uniform_real_distribution<double> jitter(-0.15, 0.15), value(0.0, 1.0);
   const std::vector<glm::dvec3> wedge = {{0, 0, 0}, {0, 1, 0}, {1, 0, 0}, {0, 0, 1}, {0, 1, 1}, {1, 0, 1}};
   const std::vector<glm::dvec3> pyramid = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0.5, 0.5, 1}};
-  const TransferFunction tfs[] = {test::makeTf({{0.0, 0.0}, {1.0, 0.9}}),
-                                  test::makeTf({{0.0, 0.05}, {0.5, 0.05}, {0.5, 0.6}, {1.0, 0.6}}),
-                                  test::makeTf({{0.0, 0.0}, {0.47, 0.0}, {0.5, 0.8}, {0.53, 0.0}, {1.0, 0.0}})};
+  const TransferFunction tfs[] = {
+      test::makeTf({{0.0, 0.0}, {1.0, 0.9}}),
+      test::makeTf({{0.0, 0.05}, {0.5, 0.05}, {0.5, 0.6}, {1.0, 0.6}}),
+      test::makeTf({{0.0, 0.0}, {0.47, 0.0}, {0.5, 0.8}, {0.53, 0.0}, {1.0, 0.0}})};
   const DensityParams d = params(0.01, 2, 0.1);
   double worst_smooth = 0, worst_spike = 0;
   for (CellType type : {CellType::Wedge, CellType::Pyramid})
@@ -206,7 +208,8 @@ TEST_CASE("wedges and pyramids with non-linear fields are counted like hexahedra
         const double ref = referenceCountAny(type, x, s, tau, d, 100);
         if (ref < 1.0) continue;  // the cell misses the spike
         const double n = expectedParticleCount(type, x, s, volume, tau, d);
-        INFO(cellTypeName(type) << " trial " << trial << " tf " << t << ": count " << n << " reference " << ref);
+        INFO(cellTypeName(type) << " trial " << trial << " tf " << t << ": count " << n << " reference "
+                                << ref);
         const double error = std::abs(n / ref - 1);
         CHECK(error < (t == 2 ? 0.025 : 0.01));
         (t == 2 ? worst_spike : worst_smooth) = std::max(t == 2 ? worst_spike : worst_smooth, error);

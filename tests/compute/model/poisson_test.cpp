@@ -88,7 +88,8 @@ TEST_CASE("the Poisson log-probability matches long double evaluation and sums t
     double sum = 0;
     const int64_t spread = int64_t(10 * std::sqrt(mean));
     const int64_t step = spread / 20000 + 1;
-    for (int64_t off = -spread; off <= spread; off += step) sum += double(step) * std::exp(poissonLogPmf(mean, off));
+    for (int64_t off = -spread; off <= spread; off += step)
+      sum += double(step) * std::exp(poissonLogPmf(mean, off));
     // A Riemann sum with a step of 1e-4 sigma: accurate to about 1e-8.
     CHECK(sum == Approx(1.0).margin(1e-6));
   }

@@ -120,8 +120,11 @@ TEST_CASE("tetMean agrees with a fine reference on random tetrahedra and functio
 }
 
 TEST_CASE("the level density integrates to one and is the derivative of the volume below") {
-  const double cases[][4] = {{0.0, 1.0, 2.0, 4.0}, {0.1, 0.1, 0.8, 0.9}, {0.0, 1e-9, 1.0, 1.0 + 1e-9},
-                             {0.3, 0.3, 0.3, 0.6}, {-2.0, 0.5, 0.5, 0.7}};
+  const double cases[][4] = {{0.0, 1.0, 2.0, 4.0},
+                             {0.1, 0.1, 0.8, 0.9},
+                             {0.0, 1e-9, 1.0, 1.0 + 1e-9},
+                             {0.3, 0.3, 0.3, 0.6},
+                             {-2.0, 0.5, 0.5, 0.7}};
   for (const auto& a : cases) {
     INFO("values " << a[0] << " " << a[1] << " " << a[2] << " " << a[3]);
     // Composite midpoint rule with 200 000 cells: the density is piecewise quadratic, error ~1e-10.
@@ -133,7 +136,8 @@ TEST_CASE("the level density integrates to one and is the derivative of the volu
     // f = -d/dt P(s > t), by central differences away from the vertex values.
     for (double frac : {0.13, 0.37, 0.61, 0.89}) {
       const double t = a[0] + frac * (a[3] - a[0]), d = 1e-6 * (a[3] - a[0]);
-      const double fd = (clipMoments(a, t - d).above_fraction - clipMoments(a, t + d).above_fraction) / (2 * d);
+      const double fd =
+          (clipMoments(a, t - d).above_fraction - clipMoments(a, t + d).above_fraction) / (2 * d);
       CHECK(levelDensity(a, t) == Approx(fd).epsilon(1e-4).margin(1e-3));
     }
   }
@@ -162,8 +166,9 @@ TEST_CASE("levels drawn from the weighted level distribution follow it (chi-squa
     std::vector<double> xs, gs;
     double cap;
   };
-  for (const Tf& tf : {Tf{{0.0, 1.0}, {0.2, 3.0}, 1e9}, Tf{{0.0, 0.5 - 1e-5, 0.5, 0.5 + 1e-5, 1.0}, {0, 0, 5, 0, 0}, 1e9},
-                       Tf{{0.0, 0.3, 0.3, 1.0}, {0.0, 0.0, 2.0, 9.0}, 4.0}}) {
+  for (const Tf& tf :
+       {Tf{{0.0, 1.0}, {0.2, 3.0}, 1e9}, Tf{{0.0, 0.5 - 1e-5, 0.5, 0.5 + 1e-5, 1.0}, {0, 0, 5, 0, 0}, 1e9},
+        Tf{{0.0, 0.3, 0.3, 1.0}, {0.0, 0.0, 2.0, 9.0}, 4.0}}) {
     const PiecewiseLinear g{tf.xs, tf.gs};
     std::vector<LevelPiece> pieces;
     const double total = levelPieces(a, g, tf.cap, pieces);

@@ -314,10 +314,12 @@ TEST_CASE("Invalid cells are left out and counted, as the particle model leaves 
   // still locates points in it, so the reference drew it while PBVR skipped it.
   Partition p = test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {3, 1, 1}, {3, 1, 1},
                               [](const glm::dvec3&) { return 0.5; });
-  for (int i = 0; i < 4; ++i) std::swap(p.connectivity[p.offsets[1] + i], p.connectivity[p.offsets[1] + 4 + i]);
+  for (int i = 0; i < 4; ++i)
+    std::swap(p.connectivity[p.offsets[1] + i], p.connectivity[p.offsets[1] + 4 + i]);
   std::vector<Partition> parts{p};
   const View view(orthoCamera(1.5, 0.5, 1.0), 30, 10, boundsOf(parts));
-  const RadianceImage image = renderReferenceRadiance(parts, constantTf({1, 1, 1}, 0.5), view, {0, 0, 0}, 0.5, {});
+  const RadianceImage image =
+      renderReferenceRadiance(parts, constantTf({1, 1, 1}, 0.5), view, {0, 0, 0}, 0.5, {});
   CHECK(image.cells_invalid == 1);
   // Columns 10-19 look through the middle cell only: background; the outer cells are drawn.
   for (int y = 0; y < 10; ++y) {

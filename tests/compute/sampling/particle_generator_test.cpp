@@ -14,9 +14,9 @@
 #include <glm/glm.hpp>
 
 #include "common/model/subpixel_buffer.h"
-#include "tests/support/box_mesh.h"
-#include "compute/sampling/cell_sampler.h"
 #include "compute/projection/projector.h"
+#include "compute/sampling/cell_sampler.h"
+#include "tests/support/box_mesh.h"
 #include "tests/support/test_tf.h"
 
 using namespace tessera;
@@ -337,23 +337,25 @@ TEST_CASE("perspective counts integrate the product of min(tau, cap) and the per
     double z_near, z_far, half_width;
     bool rising, trilinear;
   };
-  const Case cases[] = {{1.0, 1.5, 0.2, true, false}, {1.0, 1.5, 0.2, false, false}, {1.0, 1.9, 0.2, true, false},
-                        {1.0, 1.9, 0.2, false, false}, {0.5, 1.5, 0.1, true, true},  {0.5, 1.5, 0.1, false, true}};
+  const Case cases[] = {{1.0, 1.5, 0.2, true, false}, {1.0, 1.5, 0.2, false, false},
+                        {1.0, 1.9, 0.2, true, false}, {1.0, 1.9, 0.2, false, false},
+                        {0.5, 1.5, 0.1, true, true},  {0.5, 1.5, 0.1, false, true}};
   const TransferFunction ramp = test::makeTf({{0.0, 0.0}, {1.0, 0.8}});
   // Opacity up to 1 - 1e-4 (tau 9.2): above the cap (about 8 at depth 1.5 here), so the clamp acts
   // in part of the cell and its own variation with depth matters too.
   const TransferFunction opaque = test::makeTf({{0.0, 0.0}, {0.5, 0.3}, {1.0, 0.9999}});
   for (const Case& k : cases)
     for (const TransferFunction* tf : {&ramp, &opaque}) {
-      Partition hex = test::boxMesh(test::BrickSplit::Hexahedron, {-k.half_width, -k.half_width, -k.z_far},
-                                    {k.half_width, k.half_width, -k.z_near}, {1, 1, 1}, [&](const glm::dvec3& p) {
-                                      const double t = (-p.z - k.z_near) / (k.z_far - k.z_near);  // 0 near, 1 far
-                                      const double depth_term = k.rising ? t : 1 - t;
-                                      if (!k.trilinear) return depth_term;
-                                      const double u = (p.x + k.half_width) / (2 * k.half_width);
-                                      const double v = (p.y + k.half_width) / (2 * k.half_width);
-                                      return 0.15 + 0.7 * depth_term * (k.rising ? u * v : 1 - u * v);
-                                    });
+      Partition hex =
+          test::boxMesh(test::BrickSplit::Hexahedron, {-k.half_width, -k.half_width, -k.z_far},
+                        {k.half_width, k.half_width, -k.z_near}, {1, 1, 1}, [&](const glm::dvec3& p) {
+                          const double t = (-p.z - k.z_near) / (k.z_far - k.z_near);  // 0 near, 1 far
+                          const double depth_term = k.rising ? t : 1 - t;
+                          if (!k.trilinear) return depth_term;
+                          const double u = (p.x + k.half_width) / (2 * k.half_width);
+                          const double v = (p.y + k.half_width) / (2 * k.half_width);
+                          return 0.15 + 0.7 * depth_term * (k.rising ? u * v : 1 - u * v);
+                        });
       const Bounds b = hex.bounds();
       const View view(cam, 64, 64, b);
       const OpticalDepthTable tau(*tf);
@@ -376,12 +378,12 @@ TEST_CASE("perspective counts integrate the product of min(tau, cap) and the per
       if (!k.trilinear) {
         // The same box as 6 tetrahedra (the affine field is the same field): their counts add up to
         // the same integral (the tetrahedra's own perspective paths).
-        const Partition tets = test::boxMesh(test::BrickSplit::Tetra, {-k.half_width, -k.half_width, -k.z_far},
-                                             {k.half_width, k.half_width, -k.z_near}, {1, 1, 1},
-                                             [&](const glm::dvec3& p) {
-                                               const double t = (-p.z - k.z_near) / (k.z_far - k.z_near);
-                                               return k.rising ? t : 1 - t;
-                                             });
+        const Partition tets =
+            test::boxMesh(test::BrickSplit::Tetra, {-k.half_width, -k.half_width, -k.z_far},
+                          {k.half_width, k.half_width, -k.z_near}, {1, 1, 1}, [&](const glm::dvec3& p) {
+                            const double t = (-p.z - k.z_near) / (k.z_far - k.z_near);
+                            return k.rising ? t : 1 - t;
+                          });
         GenerationStats tet_stats;
         for (size_t c = 0; c < tets.cellCount(); ++c) {
           CellPlan plan;
@@ -396,7 +398,8 @@ TEST_CASE("perspective counts integrate the product of min(tau, cap) and the per
 namespace {
 
 bool sameParticle(const Particle& a, const Particle& b) {
-  return std::memcmp(&a.position, &b.position, sizeof a.position) == 0 && std::memcmp(&a.scalar, &b.scalar, sizeof a.scalar) == 0;
+  return std::memcmp(&a.position, &b.position, sizeof a.position) == 0 &&
+         std::memcmp(&a.scalar, &b.scalar, sizeof a.scalar) == 0;
 }
 
 }  // namespace
@@ -416,8 +419,9 @@ TEST_CASE("any split of a cell's particles into ranges drawn by any threads give
     const float values[8] = {0.0f, 0.9f, 0.2f, 0.7f, 0.4f, 1.0f, 0.1f, 0.6f};
     hex.scalars.assign(values, values + 8);
     cases.push_back({"rejection", hex, orthoCamera(hex.bounds()), test::makeTf({{0.0, 0.05}, {1.0, 0.6}})});
-    cases.push_back({"exact", hex, orthoCamera(hex.bounds()),
-                     test::makeTf({{0.0, 0.0}, {0.5 - 1e-4, 0.0}, {0.5, 0.9}, {0.5 + 1e-4, 0.0}, {1.0, 0.0}})});
+    cases.push_back(
+        {"exact", hex, orthoCamera(hex.bounds()),
+         test::makeTf({{0.0, 0.0}, {0.5 - 1e-4, 0.0}, {0.5, 0.9}, {0.5 + 1e-4, 0.0}, {1.0, 0.0}})});
     Camera near;
     near.eye = {0.5, 0.5, 2.2};
     near.center = {0.5, 0.5, 0.0};
@@ -483,12 +487,15 @@ TEST_CASE("any split of a cell's particles into ranges drawn by any threads give
     while (first < serial_index.size() && serial_index[first] < cuts[2]) ++first;
     REQUIRE(ranged.size() <= serial.size() - first);
     bool range_same = true;
-    for (size_t i = 0; i < ranged.size(); ++i) range_same = range_same && sameParticle(ranged[i], serial[first + i]);
+    for (size_t i = 0; i < ranged.size(); ++i)
+      range_same = range_same && sameParticle(ranged[i], serial[first + i]);
     CHECK(range_same);
   }
 }
 
-TEST_CASE("an extreme count is planned in 64 bits, reported, and its particles far apart in the range are distinct") {
+TEST_CASE(
+    "an extreme count is planned in 64 bits, reported, and its particles far apart in the range are "
+    "distinct") {
   // A unit cube at alpha near 1 (tau 27.6, below the cap 1600), L = 16 and pixels of 1e-4: about
   // 7e13 particles, far beyond 2^32. Only planned, and a few particles drawn by index (a pipeline
   // would split the range between threads).
