@@ -80,7 +80,8 @@ TEST_CASE("PBVR converges to the reference on spx as L and R grow") {
   // Noise dominates: doubling L halves it (eq. 18), R = 4 halves it again.
   CHECK(rmse[1] < 0.65 * rmse[0]);
   CHECK(rmse[3] < 0.65 * rmse[2]);
-  // Measured 29.4, 14.7, 7.3, 3.7, 1.98 (8-bit units) on 2026-12-12 (docs/BENCHMARKS.md): the bound
+  // Measured 29.9, 15.0, 7.5, 3.80, 2.03 (8-bit units) with Poisson counts on 2026-12-15 (29.4 ... 1.98
+  // with eq. 9 counts on 2026-12-12; docs/BENCHMARKS.md): the bound
   // leaves room for another seed but fails on a systematic bias (the 4/pi cross-section error gives ~9).
   CHECK(rmse.back() < 2.6);
 }
@@ -99,6 +100,6 @@ TEST_CASE("PBVR converges to the reference on the synthetic airflow hexahedra as
     table << "(" << kSweep[i].first << "," << kSweep[i].second << ") " << rmse[i] << "  ";
   INFO("rmse at (L,R): " << table.str());
   for (size_t i = 1; i < rmse.size(); ++i) CHECK(rmse[i] < rmse[i - 1]);
-  // Measured 15.5, 7.7, 3.7, 1.84, 0.96 on 2026-12-12 (examples/tf/pressure.json of that day).
+  // Measured 15.6, 7.8, 3.9, 1.96, 0.98 with Poisson counts on 2026-12-15 (15.5 ... 0.96 with eq. 9).
   CHECK(rmse.back() < 1.3);
 }
