@@ -8,15 +8,19 @@
 add_library(tessera_compute STATIC
   compute_rank.cpp
   model/cell_geometry.cpp
+  model/cell_subdivision.cpp
   model/optical_depth_table.cpp
   model/particle_count.cpp
+  model/poisson.cpp
   model/tet_integral.cpp
+  model/view_density.cpp
   projection/tile_router.cpp
   work/particle_pipeline.cpp
   reference/point_locator.cpp
   reference/reference_raycaster.cpp
   sampling/cell_sampler.cpp
   sampling/particle_generator.cpp
+  sampling/tet_slice_sampler.cpp
   work/work_assignment.cpp
 )
 target_link_libraries(tessera_compute PUBLIC tessera_common tessera_wallconfig Threads::Threads PRIVATE tessera_warnings)

@@ -41,6 +41,7 @@ tessera_test(reference_raycaster_test compute/reference/reference_raycaster_test
 tessera_test(counter_rng_test common/base/counter_rng_test.cpp LIBS tessera_common)
 tessera_test(density_test compute/model/density_test.cpp LIBS tessera_compute)
 tessera_test(tet_integral_test compute/model/tet_integral_test.cpp LIBS tessera_compute)
+tessera_test(poisson_test compute/model/poisson_test.cpp LIBS tessera_compute)
 tessera_test(particle_count_test compute/model/particle_count_test.cpp LIBS tessera_compute)
 tessera_test(particle_generator_test compute/sampling/particle_generator_test.cpp LIBS tessera_compute)
 tessera_test(vtu_writer_test common/io/vtu_writer_test.cpp LIBS tessera_common ZLIB::ZLIB)
@@ -84,6 +85,9 @@ tessera_test(control_messages_test common/protocol/control_messages_test.cpp LIB
 tessera_test(convergence_test properties/convergence_test.cpp LIBS tessera_display TIMEOUT 300)
 tessera_test(determinism_test properties/determinism_test.cpp LIBS tessera_display TIMEOUT 300)
 tessera_test(stiff_cases_test properties/stiff_cases_test.cpp LIBS tessera_display TIMEOUT 300)
+tessera_test(fine_mesh_test properties/fine_mesh_test.cpp LIBS tessera_display TIMEOUT 300)
+tessera_test(narrow_spike_test properties/narrow_spike_test.cpp LIBS tessera_display TIMEOUT 300)
+tessera_test(near_eye_test properties/near_eye_test.cpp LIBS tessera_display TIMEOUT 300)
 
 # Benchmark (not a test, not registered with CTest): generation vs projection throughput, docs/BENCHMARKS.md.
 add_executable(pbvr_bench bench/pbvr_bench.cpp)
