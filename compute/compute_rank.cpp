@@ -85,6 +85,7 @@ void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutp
     settings.level = frame.level;
     settings.dt = frame.dt;
     settings.seed = frame.seed;
+    settings.count_mode = frame.count;
     const ParticleGenerator generator(tau, view, settings);
     ParticlePipeline pipeline(view, frame.level, frame.tf, layout, spec.threads, spec.buffer_budget_bytes);
 
@@ -93,12 +94,34 @@ void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutp
     PipelineStats times;
     for (int rep = frame.first_repetition; rep < frame.first_repetition + frame.repetitions; ++rep) {
       const uint64_t before = generation.particles;
-      pipeline.run(parts, bounds, generator, uint32_t(rep), output, generation, times);
+      GenerationStats rep_stats;
+      PipelineStats rep_times;
+      pipeline.run(parts, bounds, generator, uint32_t(rep), output, rep_stats, rep_times);
+      times.generate += rep_times.generate;
+      times.project += rep_times.project;
+      times.merge += rep_times.merge;
+      // What is known of the cells is the same in every repetition: keep the first's.
+      if (rep == frame.first_repetition) {
+        generation = rep_stats;
+        stats.partitions_culled = rep_times.partitions_culled;
+        stats.cells = rep_times.cells_culled_with_partitions;
+        stats.cells_culled = rep_times.cells_culled_with_partitions;
+      } else {
+        generation.particles += rep_stats.particles;
+      }
       output.endRepetition(uint32_t(rep), generation.particles - before);
     }
     stats.seconds.generate = times.generate;
     stats.seconds.project = times.project + times.merge;
     stats.particles = generation.particles;
+    stats.cells += generation.cells;
+    stats.cells_culled += generation.cells_culled;
+    stats.cells_empty = generation.cells_empty;
+    stats.cells_clamped = generation.cells_clamped;
+    stats.cells_extreme = generation.cells_extreme;
+    stats.level_unclamped = generation.level_unclamped;
+    stats.expected_particles = generation.expected_particles;
+    stats.expected_particles_clamped = generation.expected_particles_clamped;
     output.addStats(stats);
     comm.flushSends();
     stats.bytes_sent = comm.bytesSent() - sent_before;

@@ -5,6 +5,7 @@
 #   live/               the live service's frames (progressive refinement, camera control)
 #   app/                the tessera executable (its own CMakeLists)
 add_library(tessera_display STATIC
+  clamp_warning.cpp
   compositing/direct_send.cpp
   compositing/pixel_accumulator.cpp
   display_rank.cpp

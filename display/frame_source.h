@@ -44,6 +44,10 @@ struct FrameReport {
   // The reference-free RMSE estimate of the image, 8-bit units (NaN: fewer than two repetitions or no
   // noise tracking): sqrt of the display ranks' summed squared standard errors over their samples.
   double error_estimate = 0;
+  // Over the compute ranks: the hard-core clamp (eq. 7) and the smallest L that lifts it (0: none).
+  uint64_t cells_clamped = 0;
+  double expected_particles = 0, expected_particles_clamped = 0;
+  uint32_t level_unclamped = 0;
   double seconds = 0;                  // from sending the frame spec to the last statistics
   double poster_seconds = 0;           // writing the poster
   std::string poster_path, tiles_dir;  // what the frame wrote (empty: nothing)

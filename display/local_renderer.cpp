@@ -35,6 +35,7 @@ PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& 
   gs.level = options.level;
   gs.dt = options.dt;
   gs.seed = options.seed;
+  gs.count_mode = options.count;
   const ParticleGenerator generator(tau, view, gs);
   const wall::TileLayout canvas(view.width(), view.height(),
                                 {wall::PixelRect{0, 0, view.width(), view.height()}});

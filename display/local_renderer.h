@@ -24,12 +24,13 @@ struct PbvrOptions {
   uint64_t seed = 1;
   double dt = 1;
   int threads = 0;  // 0: hardware concurrency
+  CountMode count = CountMode::Poisson;
 };
 
 struct PbvrResult {
   Image image;
   GenerationStats stats;
-  uint64_t active_subpixels = 0;  // summed over repetitions
+  uint64_t active_subpixels = 0;   // summed over repetitions
   uint64_t partitions_culled = 0;  // whole partitions outside the view (their cells not looked at)
   double seconds_generate_project = 0;
   double seconds_resolve = 0;

@@ -148,6 +148,7 @@ WallJobReport runMaster(Communicator& comm, const MasterSpec& spec) {
     frame.first_repetition = request->first_repetition;
     frame.accumulate = request->accumulate;
     frame.seed = scene.seed;
+    frame.count = scene.count;
     frame.dt = scene.dt;
     frame.background = scene.background;
     frame.tiles_dir = request->tiles_dir;
@@ -202,7 +203,13 @@ WallJobReport runMaster(Communicator& comm, const MasterSpec& spec) {
     double noise = 0;
     uint64_t samples = 0;
     for (const FrameStats& s : fr.stats) {
-      if (s.role == RankRole::Compute) fr.particles += s.particles;
+      if (s.role == RankRole::Compute) {
+        fr.particles += s.particles;
+        fr.cells_clamped += s.cells_clamped;
+        fr.expected_particles += s.expected_particles;
+        fr.expected_particles_clamped += s.expected_particles_clamped;
+        fr.level_unclamped = std::max(fr.level_unclamped, s.level_unclamped);
+      }
       if (s.role == RankRole::Display) noise += s.noise_sum_squared, samples += s.noise_samples;
     }
     fr.error_estimate = samples ? std::sqrt(noise / double(samples)) : NAN;

@@ -18,8 +18,10 @@ std::string presentedAt(const FrameStats& s) {
 
 StatsCsv::StatsCsv(const std::string& path) : path_(path), out_(path) {
   if (!out_) throw RuntimeError("cannot write the statistics file " + path);
-  out_ << "frame,rank,role,load_s,generate_s,project_s,encode_s,send_s,composite_s,resolve_s,present_s,"
-          "particles,active_subpixels,bytes_sent,bytes_received,peak_rss_mb,presented_at,error_estimate\n";
+  out_
+      << "frame,rank,role,load_s,generate_s,project_s,encode_s,send_s,composite_s,resolve_s,present_s,"
+         "particles,active_subpixels,bytes_sent,bytes_received,peak_rss_mb,presented_at,error_estimate,cells,"
+         "cells_culled,cells_empty,partitions_culled,cells_clamped,level_unclamped\n";
 }
 
 void StatsCsv::write(std::span<const FrameStats> frame) {
@@ -32,7 +34,8 @@ void StatsCsv::write(std::span<const FrameStats> frame) {
     // The rank's tiles' reference-free RMSE estimate (the master's row: the whole frame's); empty
     // without noise tracking or with fewer than two repetitions.
     if (s.noise_samples) out_ << std::sqrt(s.noise_sum_squared / double(s.noise_samples));
-    out_ << '\n';
+    out_ << ',' << s.cells << ',' << s.cells_culled << ',' << s.cells_empty << ',' << s.partitions_culled
+         << ',' << s.cells_clamped << ',' << s.level_unclamped << '\n';
   }
   if (!out_.flush()) throw RuntimeError("cannot write the statistics file " + path_);
 }

@@ -122,6 +122,11 @@ std::vector<uint8_t> FrameStats::encode() const {
   w.f64(presented_at);
   w.f64(noise_sum_squared);
   w.u64(noise_samples);
+  for (uint64_t v : {cells, cells_culled, cells_empty, partitions_culled, cells_clamped, cells_extreme})
+    w.u64(v);
+  w.u32(level_unclamped);
+  w.f64(expected_particles);
+  w.f64(expected_particles_clamped);
   return w.take();
 }
 
@@ -144,6 +149,12 @@ FrameStats FrameStats::decode(std::span<const uint8_t> message) {
   m.presented_at = r.f64();
   m.noise_sum_squared = r.f64();
   m.noise_samples = r.u64();
+  for (uint64_t* v :
+       {&m.cells, &m.cells_culled, &m.cells_empty, &m.partitions_culled, &m.cells_clamped, &m.cells_extreme})
+    *v = r.u64();
+  m.level_unclamped = r.u32();
+  m.expected_particles = r.f64();
+  m.expected_particles_clamped = r.f64();
   r.expectEnd();
   if (!(m.noise_sum_squared >= 0))
     invalid(MessageKind::FrameStats, "noise sum " + std::to_string(m.noise_sum_squared) + ", expected >= 0");

@@ -92,8 +92,18 @@ struct FrameStats {
   // pixels and channels, and how many pixel channels that is (0: no estimate).
   double noise_sum_squared = 0;
   uint64_t noise_samples = 0;
+  // Compute ranks, the frame's first repetition: what was left out and what the clamp did.
+  uint64_t cells = 0;              // visited
+  uint64_t cells_culled = 0;       // outside the view (cell by cell, or with their partition)
+  uint64_t cells_empty = 0;        // zero opacity over their range
+  uint64_t partitions_culled = 0;  // whole partitions outside the view
+  uint64_t cells_clamped = 0;      // the hard-core clamp (eq. 7) may limit their density
+  uint64_t cells_extreme = 0;      // counts above kExtremeCellParticles
+  uint32_t level_unclamped = 0;    // the smallest L without clamped cells (0: none clamped)
+  double expected_particles = 0;   // eq. 8 summed over the cells
+  double expected_particles_clamped = 0;
 
-  static constexpr size_t kBytes = 1 + 8 + 4 + 1 + 8 * 8 + 5 * 8 + 8 + 8 + 8;
+  static constexpr size_t kBytes = 1 + 8 + 4 + 1 + 8 * 8 + 5 * 8 + 8 + 8 + 8 + 6 * 8 + 4 + 2 * 8;
   std::vector<uint8_t> encode() const;
   static FrameStats decode(std::span<const uint8_t> message);
   bool operator==(const FrameStats&) const = default;

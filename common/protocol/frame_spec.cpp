@@ -107,6 +107,7 @@ std::vector<uint8_t> encodeFrameSpec(const FrameSpec& spec) {
   w.str(spec.tiles_dir);
   w.f64(spec.preview_scale);
   w.u8(spec.track_noise ? 1 : 0);
+  w.u8(spec.count == CountMode::Paper ? 1 : 0);
   return w.take();
 }
 
@@ -166,6 +167,7 @@ FrameSpec decodeFrameSpec(std::span<const uint8_t> bytes) {
                        std::to_string(scale_at) + " is " + std::to_string(spec.preview_scale) +
                        ", expected a number in [0, 1]");
   spec.track_noise = getBool(r, "noise flag");
+  spec.count = getBool(r, "count mode") ? CountMode::Paper : CountMode::Poisson;
   r.expectEnd();
   return spec;
 }

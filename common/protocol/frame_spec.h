@@ -12,6 +12,7 @@
 
 #include "common/comm/communicator.h"
 #include "common/model/camera.h"
+#include "common/model/count_mode.h"
 #include "common/model/transfer_function.h"
 
 namespace tessera {
@@ -30,6 +31,7 @@ struct FrameSpec {
   // that accumulates may have 0 repetitions (present the same image again, and write outputs).
   bool accumulate = false;
   uint64_t seed = 1;
+  CountMode count = CountMode::Poisson;  // how cells' counts are drawn
   double dt = 1;
   glm::dvec3 background{0, 0, 0};
   std::string tiles_dir;  // display ranks write their tile PNGs here (empty: none)

@@ -81,7 +81,11 @@ SceneRequest validateScene(const SceneOptions& o) {
                          "' sets up the framing camera and cannot be combined with '--camera'");
   }
 
+  const std::optional<CountMode> count = countModeFromString(o.count);
+  if (!count) throw InputError("option '--count' must be poisson or paper, found '" + o.count + "'");
+
   SceneRequest r;
+  r.count = *count;
   r.level = o.level;
   r.repetitions = o.repetitions;
   r.seed = o.seed;
@@ -121,6 +125,7 @@ Scene resolveScene(const SceneRequest& request, const DataExtent& extent, int wi
                    const glm::dvec3& default_background, const Framing& framing) {
   if (extent.bounds.empty()) throw InputError("the dataset has no cells to render");
   Scene s;
+  s.count = request.count;
   s.level = request.level;
   s.repetitions = request.repetitions;
   s.seed = request.seed;

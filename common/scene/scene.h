@@ -22,6 +22,7 @@
 
 #include "common/io/dataset.h"
 #include "common/model/camera.h"
+#include "common/model/count_mode.h"
 #include "common/model/mesh.h"
 #include "common/model/transfer_function.h"
 
@@ -47,6 +48,7 @@ struct SceneOptions {
   std::optional<glm::dvec3> background;
   int level = 1, repetitions = 1;
   uint64_t seed = 1;
+  std::string count = "poisson";  // --count: poisson or paper
 };
 
 // Validated options: the dataset's files and field, the loaded transfer function (not yet resolved to
@@ -61,6 +63,7 @@ struct SceneRequest {
   std::optional<glm::dvec3> background;
   int level = 1, repetitions = 1;
   uint64_t seed = 1;
+  CountMode count = CountMode::Poisson;
 };
 
 // Largest sub-pixel level and repetition count accepted, and the largest L^2 R: the pixel accumulator
@@ -89,6 +92,7 @@ struct Scene {
   glm::dvec3 background{0, 0, 0};
   int level = 1, repetitions = 1;
   uint64_t seed = 1;
+  CountMode count = CountMode::Poisson;
 };
 
 // Resolves a request for a canvas of width x height pixels. Precedence: dt from the options, else the

@@ -24,17 +24,12 @@
 #include <glm/vec3.hpp>
 
 #include "common/base/counter_rng.h"
+#include "common/model/count_mode.h"
 #include "common/model/mesh.h"
 #include "compute/model/optical_depth_table.h"
 #include "compute/model/view_density.h"
 
 namespace tessera {
-
-// How a cell's particle count is drawn from its expected count N.
-enum class CountMode {
-  Poisson,  // Poisson(N): the particles form the Poisson process eq. 4 assumes (the default)
-  Paper,    // eq. 9: floor(N) + 1 with probability N - floor(N) (same mean, too opaque on fine meshes)
-};
 
 // The count of one cell, from the cell's own random stream. 64-bit: a big cell at high opacity and
 // L = 16 can need more than 2^32 particles.

@@ -49,8 +49,9 @@ int workerThreads(int threads) {
 }
 
 ParticlePipeline::ParticlePipeline(const View& view, int level, const TransferFunction& tf,
-                                   const wall::TileLayout& layout, int threads, size_t budget_bytes)
-    : view_(view), layout_(layout) {
+                                   const wall::TileLayout& layout, int threads, size_t budget_bytes,
+                                   uint64_t extreme_particles)
+    : view_(view), layout_(layout), extreme_particles_(std::max<uint64_t>(1, extreme_particles)) {
   const int n = workerThreads(threads);
   budget_per_thread_ = budget_bytes == 0 ? SIZE_MAX : std::max<size_t>(1, budget_bytes / size_t(n));
   for (int t = 0; t < n; ++t) routers_.push_back(std::make_unique<TileRouter>(view, level, tf, layout));
@@ -85,40 +86,90 @@ void ParticlePipeline::run(std::span<const Partition> parts, std::span<const Bou
   const int n = threads();
   std::vector<GenerationStats> thread_stats(static_cast<size_t>(n));
   std::vector<PipelineStats> thread_times(static_cast<size_t>(n));
-  std::atomic<size_t> next{0};
   std::atomic<bool> failed{false};
-  onThreads(n, failed, [&](int t) {
-    TileRouter& router = *routers_[size_t(t)];
-    GenerationStats& st = thread_stats[size_t(t)];
-    PipelineStats& tt = thread_times[size_t(t)];
+  // Cells whose count is extreme are not drawn by the worker that plans them: their particles are
+  // cut into pieces that every worker shares once the ordinary cells are done (a cell needing 2^34
+  // particles would otherwise hold one worker, and the rank, for an hour).
+  std::mutex extreme_mutex;
+  std::vector<CellPlan> extreme;
+
+  // One worker's state: its router, statistics and a batch of particles between generation and routing.
+  struct Worker {
+    TileRouter& router;
+    GenerationStats& stats;
+    PipelineStats& times;
     std::vector<Particle> batch;
-    batch.reserve(kBatch);
-    auto route_batch = [&] {
-      const auto t0 = Clock::now();
-      for (const Particle& p : batch) router.route(p);
-      tt.project += secondsSince(t0);
-      batch.clear();
-    };
+  };
+  auto make_worker = [&](int t) {
+    Worker w{*routers_[size_t(t)], thread_stats[size_t(t)], thread_times[size_t(t)], {}};
+    w.batch.reserve(kBatch);
+    return w;
+  };
+  auto route_batch = [](Worker& w) {
+    const auto t0 = Clock::now();
+    for (const Particle& p : w.batch) w.router.route(p);
+    w.times.project += secondsSince(t0);
+    w.batch.clear();
+  };
+  // Runs `draw(Worker&, sink)` with generation and projection timed apart, then lets full buffers go.
+  auto timed = [&](Worker& w, int t, auto&& draw) {
+    const auto t0 = Clock::now();
+    const double projected_before = w.times.project;
+    draw([&](const Particle& p) {
+      w.batch.push_back(p);
+      if (w.batch.size() == kBatch) route_batch(w);
+    });
+    route_batch(w);
+    w.times.generate += secondsSince(t0) - (w.times.project - projected_before);
+    if (w.router.memoryBytes() > budget_per_thread_) {
+      const auto t1 = Clock::now();
+      w.router.drain([&](int tile, const SubpixelBuffer& b) { sink.take(repetition, tile, b); });
+      w.times.sink += secondsSince(t1);
+    }
+    if (t == 0) sink.poll();
+  };
+
+  std::atomic<size_t> next{0};
+  onThreads(n, failed, [&](int t) {
+    Worker w = make_worker(t);
+    CellPlan plan;  // its vectors keep their capacity from cell to cell
     for (size_t i; !failed && (i = next.fetch_add(1)) < chunks.size();) {
       const Chunk& ch = chunks[i];
-      const auto t0 = Clock::now();
-      const double projected_before = tt.project;
-      for (size_t c = ch.begin; c < ch.end; ++c)
-        generator.generate(parts[ch.part], c, repetition, st, [&](const Particle& p) {
-          batch.push_back(p);
-          if (batch.size() == kBatch) route_batch();
-        });
-      route_batch();
-      // generate is timed around the chunk, which includes the batches routed inside it.
-      tt.generate += secondsSince(t0) - (tt.project - projected_before);
-      if (router.memoryBytes() > budget_per_thread_) {
-        const auto t1 = Clock::now();
-        router.drain([&](int tile, const SubpixelBuffer& b) { sink.take(repetition, tile, b); });
-        tt.sink += secondsSince(t1);
-      }
-      if (t == 0) sink.poll();
+      timed(w, t, [&](auto&& emit) {
+        for (size_t c = ch.begin; c < ch.end; ++c) {
+          if (!generator.plan(parts[ch.part], c, repetition, plan, w.stats)) continue;
+          if (plan.count > extreme_particles_) {
+            std::lock_guard lock(extreme_mutex);
+            extreme.push_back(plan);
+            continue;
+          }
+          generator.generateRange(plan, 0, plan.count, w.stats, emit);
+        }
+      });
     }
   });
+  if (!extreme.empty()) {
+    struct Piece {
+      size_t plan;
+      uint64_t first, last;
+    };
+    std::vector<Piece> pieces;
+    const uint64_t piece = std::max<uint64_t>(1, extreme_particles_ / 4);
+    for (size_t e = 0; e < extreme.size(); ++e)
+      for (uint64_t k = 0; k < extreme[e].count; k += piece)
+        pieces.push_back({e, k, std::min(extreme[e].count, k + piece)});
+    times.extreme_pieces += pieces.size();
+    std::atomic<size_t> next_piece{0};
+    onThreads(n, failed, [&](int t) {
+      Worker w = make_worker(t);
+      for (size_t i; !failed && (i = next_piece.fetch_add(1)) < pieces.size();) {
+        const Piece& pc = pieces[i];
+        timed(w, t, [&](auto&& emit) {
+          generator.generateRange(extreme[pc.plan], pc.first, pc.last, w.stats, emit);
+        });
+      }
+    });
+  }
   for (int t = 0; t < n; ++t) {
     stats.add(thread_stats[size_t(t)]);
     times.generate += thread_times[size_t(t)].generate / n;

@@ -44,14 +44,16 @@ struct PipelineStats {
   double generate = 0, project = 0, sink = 0, merge = 0;
   uint64_t partitions_culled = 0;  // whole partitions outside the view frustum
   uint64_t cells_culled_with_partitions = 0;
+  uint64_t extreme_pieces = 0;  // pieces of cells with extreme counts, shared by the workers
 };
 
 class ParticlePipeline {
  public:
   // `threads` workers (0: one per core). Each may hold budget_bytes / threads of tile buffers before
-  // handing them to the sink; budget_bytes = 0: no limit (buffers leave only at the end).
+  // handing them to the sink; budget_bytes = 0: no limit (buffers leave only at the end). A cell with
+  // more than `extreme_particles` particles is drawn in pieces by all workers.
   ParticlePipeline(const View& view, int level, const TransferFunction& tf, const wall::TileLayout& layout,
-                   int threads, size_t budget_bytes);
+                   int threads, size_t budget_bytes, uint64_t extreme_particles = kExtremeCellParticles);
   ~ParticlePipeline();
 
   int threads() const { return int(routers_.size()); }
@@ -69,6 +71,7 @@ class ParticlePipeline {
   const View& view_;
   const wall::TileLayout& layout_;
   size_t budget_per_thread_;
+  uint64_t extreme_particles_;
   std::vector<std::unique_ptr<TileRouter>> routers_;  // one per worker
 };
 

@@ -12,6 +12,7 @@
 #include "display/app/frame_options.h"
 #include "display/app/scene_options.h"
 #include "display/app/wall_render.h"
+#include "display/clamp_warning.h"
 #include "display/frame_source.h"
 #include "display/local_renderer.h"
 
@@ -24,17 +25,25 @@ void printSummary(const std::string& path, int w, int h, const Scene& scene, con
   const GenerationStats& s = r.stats;
   std::printf("wrote %s (%dx%d, L=%d, R=%d)\n", path.c_str(), w, h, scene.level, scene.repetitions);
   if (r.partitions_culled)
-    std::printf("partitions outside the view, left out whole: %llu\n", (unsigned long long)r.partitions_culled);
+    std::printf("partitions outside the view, left out whole: %llu\n",
+                (unsigned long long)r.partitions_culled);
   std::printf("cells %llu: empty %llu, culled %llu, invalid %llu, non-finite %llu\n",
               (unsigned long long)s.cells, (unsigned long long)s.cells_empty,
               (unsigned long long)s.cells_culled, (unsigned long long)s.cells_invalid,
               (unsigned long long)s.cells_nonfinite);
+  if (s.cells_split || s.cells_exact || s.cells_clamped || s.cells_extreme)
+    std::printf("cells split near the eye %llu, sampled exactly %llu, clamped %llu, extreme %llu\n",
+                (unsigned long long)s.cells_split, (unsigned long long)s.cells_exact,
+                (unsigned long long)s.cells_clamped, (unsigned long long)s.cells_extreme);
   std::printf("particles %llu (expected per repetition %.0f), given up %llu\n",
               (unsigned long long)s.particles, s.expected_particles,
               (unsigned long long)s.particles_given_up);
   std::printf("time: load %.3f s, generate+project %.3f s (%.1f M particles/s), resolve %.3f s\n", load_s,
               r.seconds_generate_project,
               double(s.particles) / std::max(1e-9, r.seconds_generate_project) * 1e-6, r.seconds_resolve);
+  const std::string clamp = clampWarning(s.cells_clamped, s.expected_particles_clamped, s.expected_particles,
+                                         scene.level, s.level_unclamped);
+  if (!clamp.empty()) std::fprintf(stderr, "tessera: %s\n", clamp.c_str());
   if (std::isnan(r.error_estimate))
     std::printf("error estimate: needs R >= 2\n");
   else
@@ -91,6 +100,7 @@ int runRender(int argc, char** argv) {
     opt.seed = scene.seed;
     opt.dt = scene.dt;
     opt.threads = int(threads);
+    opt.count = scene.count;
     const PbvrResult r = renderPbvr(parts, scene.tf, view, scene.background, opt);
     const std::string path = framePath(out, uint64_t(k));
     writePng(path, r.image);

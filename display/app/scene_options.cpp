@@ -52,7 +52,11 @@ void addSceneOptions(Args& args, bool quality) {
   if (quality)
     args.option("level", "L", "sub-pixel level: L x L sub-pixels per pixel, particle radius l/(2L)", "1")
         .option("repeat", "R", "repetitions (independent particle sets averaged)", "1")
-        .option("seed", "N", "random seed (the same seed gives the same image, bit for bit)", "1");
+        .option("seed", "N", "random seed (the same seed gives the same image, bit for bit)", "1")
+        .option("count", "poisson|paper",
+                "how a cell's particle count is drawn: Poisson (the opacity law's assumption) or the paper's "
+                "rounding (eq. 9, too opaque where cells cover few sub-pixels)",
+                "poisson");
 }
 
 SceneOptions sceneOptions(const Args& args) {
@@ -74,6 +78,7 @@ SceneOptions sceneOptions(const Args& args) {
     const long long seed = args.getInt("seed");
     if (seed < 0) throw InputError("option '--seed' expects an integer >= 0, found " + args.get("seed"));
     o.seed = uint64_t(seed);
+    o.count = args.get("count");
   }
   return o;
 }

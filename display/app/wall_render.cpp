@@ -14,6 +14,7 @@
 #include "common/mpi/mpi_communicator.h"
 #include "display/app/frame_options.h"
 #include "display/app/scene_options.h"
+#include "display/clamp_warning.h"
 #include "display/frame_source.h"
 #include "display/presenters/window/window_presenter.h"
 #include "display/wall_job.h"
@@ -184,6 +185,14 @@ int runWallJob(const Args& args, int argc, char** argv, bool live, const FramesF
       if (!f.poster_path.empty()) std::printf(", poster %s", f.poster_path.c_str());
       if (!f.tiles_dir.empty()) std::printf(", tiles in %s", f.tiles_dir.c_str());
       std::printf("\n");
+    }
+    for (const FrameReport& f : r.frames) {
+      const std::string clamp = clampWarning(f.cells_clamped, f.expected_particles_clamped,
+                                             f.expected_particles, f.level, f.level_unclamped);
+      if (!clamp.empty()) {
+        std::fprintf(stderr, "tessera: frame %llu: %s\n", (unsigned long long)f.frame_id, clamp.c_str());
+        break;  // once: the frames of a run share their scene
+      }
     }
     std::printf("total %.3f s (load %.3f s)", r.seconds, r.load_seconds);
     if (!spec.stats_path.empty()) std::printf(", stats %s", spec.stats_path.c_str());

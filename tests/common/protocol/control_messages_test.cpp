@@ -37,6 +37,15 @@ FrameStats sampleStats() {
   s.presented_at = 1765766400.123456;
   s.noise_sum_squared = 1234.5;
   s.noise_samples = 3 * 1920 * 1080;
+  s.cells = 10000000;
+  s.cells_culled = 3;
+  s.cells_empty = 4;
+  s.partitions_culled = 5;
+  s.cells_clamped = 6;
+  s.cells_extreme = 7;
+  s.level_unclamped = 9;
+  s.expected_particles = 1.5e9;
+  s.expected_particles_clamped = 2.25e7;
   return s;
 }
 PosterRequest sampleRequest() {
@@ -133,7 +142,7 @@ TEST_CASE("Control messages have the documented sizes and little-endian layout")
   CHECK(sampleDone().encode().size() == TileDone::kBytes);
   CHECK(TileDone::kBytes == 17);
   CHECK(sampleStats().encode().size() == FrameStats::kBytes);
-  CHECK(FrameStats::kBytes == 142);
+  CHECK(FrameStats::kBytes == 210);
   CHECK(sampleRequest().encode().size() == PosterRequest::kBytes);
   CHECK(PosterRequest::kBytes == 17);
   CHECK(sampleRows().encode().size() == PosterRows::kHeaderBytes + 5 * 3 * 3);

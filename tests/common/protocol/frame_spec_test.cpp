@@ -59,6 +59,7 @@ void requireIdentical(const FrameSpec& a, const FrameSpec& b) {
   CHECK(a.accumulate == b.accumulate);
   CHECK(sameBits(a.preview_scale, b.preview_scale));
   CHECK(a.track_noise == b.track_noise);
+  CHECK(a.count == b.count);
 }
 
 // Values whose decimal printing would lose bits: a text format would not round-trip these.
@@ -88,6 +89,7 @@ FrameSpec awkwardSpec() {
   s.accumulate = true;
   s.preview_scale = 1.0 / 3.0;
   s.track_noise = true;
+  s.count = CountMode::Paper;
   return s;
 }
 
@@ -168,7 +170,7 @@ TEST_CASE("A frame spec with impossible values is rejected") {
     CHECK(d.first_repetition == 7);
     CHECK(d.accumulate);
     auto bytes = encodeFrameSpec(s);
-    const size_t at = bytes.size() - (1 + 8 + 8 + 24 + 4 + 8 + 1);  // the accumulate flag
+    const size_t at = bytes.size() - (1 + 8 + 8 + 24 + 4 + 8 + 1 + 1);  // the accumulate flag
     REQUIRE(bytes[at] == 1);
     bytes[at] = 0;
     CHECK_THROWS_WITH(decodeFrameSpec(bytes),
@@ -177,7 +179,7 @@ TEST_CASE("A frame spec with impossible values is rejected") {
   SECTION("a preview scale outside [0, 1]") {
     auto bytes = encodeFrameSpec(FrameSpec{});
     const double two = 2.0;
-    std::memcpy(bytes.data() + bytes.size() - 9, &two, 8);
+    std::memcpy(bytes.data() + bytes.size() - 10, &two, 8);
     CHECK_THROWS_WITH(decodeFrameSpec(bytes), Catch::Contains("preview scale"));
   }
   SECTION("another message kind") {
@@ -190,7 +192,7 @@ TEST_CASE("A frame spec with impossible values is rejected") {
     auto bytes = encodeFrameSpec(s);
     // level i32, repetitions i32, first repetition i32, accumulate u8, seed u64, dt f64, background
     // 3 x f64, the tiles directory (length 4, empty) and the preview scale f64 end the message.
-    const size_t at = bytes.size() - (4 + 4 + 4 + 1 + 8 + 8 + 24 + 4 + 8 + 1);
+    const size_t at = bytes.size() - (4 + 4 + 4 + 1 + 8 + 8 + 24 + 4 + 8 + 1 + 1);
     REQUIRE(bytes[at] == 1);
     bytes[at] = 0;
     CHECK_THROWS_WITH(decodeFrameSpec(bytes),

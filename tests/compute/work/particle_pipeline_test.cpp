@@ -134,3 +134,41 @@ TEST_CASE("partitions outside the view are left out whole, and the sub-pixels st
   CHECK(n > 0);
   CHECK(culled.contents() == every.contents());
 }
+
+TEST_CASE("cells with extreme counts are drawn in pieces by every worker, with the same sub-pixels") {
+  AirflowParams ap;
+  ap.cells = 300;  // big cells, many particles each
+  ap.parts = 2;
+  std::vector<Partition> parts;
+  Bounds all;
+  for (int p = 0; p < ap.parts; ++p)
+    parts.push_back(makeAirflowPartition(ap, p, "pressure")), all.extend(parts.back().bounds());
+  TransferFunction tf = TransferFunction::preset("default");
+  tf.resolveRange(-1, 1);
+  const View view(Camera::framing(all, 1.0, 20, 10), 64, 64, all);
+  const wall::TileLayout layout(64, 64, {{0, 0, 32, 64}, {32, 0, 32, 64}});
+  const OpticalDepthTable tau(tf);
+  GeneratorSettings gs;
+  gs.level = 2;
+  gs.dt = all.diagonal() / 50;
+  const ParticleGenerator generator(tau, view, gs);
+  auto run = [&](int threads, uint64_t extreme, CollectSink& sink, PipelineStats& times) {
+    ParticlePipeline pipeline(view, 2, tf, layout, threads, 0, extreme);
+    GenerationStats stats;
+    pipeline.run(parts, {}, generator, 2, sink, stats, times);
+    return stats.particles;
+  };
+  CollectSink whole(layout, 2);
+  PipelineStats t_whole;
+  const uint64_t n = run(1, UINT64_MAX, whole, t_whole);
+  REQUIRE(n > 10000);
+  CHECK(t_whole.extreme_pieces == 0);
+  for (int threads : {1, 3}) {
+    INFO(threads << " threads");
+    CollectSink pieces(layout, 2);
+    PipelineStats t;
+    CHECK(run(threads, 200, pieces, t) == n);  // cells above 200 particles go in pieces of 50
+    CHECK(t.extreme_pieces > 10);
+    CHECK(pieces.contents() == whole.contents());
+  }
+}
