@@ -90,6 +90,10 @@ tessera_test(narrow_spike_test properties/narrow_spike_test.cpp LIBS tessera_dis
 tessera_test(near_eye_test properties/near_eye_test.cpp LIBS tessera_display TIMEOUT 300)
 
 # Benchmark (not a test, not registered with CTest): generation vs projection throughput, docs/BENCHMARKS.md.
+add_executable(projection_probe bench/projection_probe.cpp)
+target_link_libraries(projection_probe PRIVATE tessera_compute tessera_warnings)
+target_compile_definitions(projection_probe PRIVATE TESSERA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(projection_probe PRIVATE -g)  # instruction counts by source line
 add_executable(pbvr_bench bench/pbvr_bench.cpp)
 target_link_libraries(pbvr_bench PRIVATE tessera_cli tessera_warnings)
 tessera_test(wall_job_test display/wall_job_test.cpp LIBS tessera_display TIMEOUT 300)

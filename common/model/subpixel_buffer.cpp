@@ -1,5 +1,7 @@
 #include "common/model/subpixel_buffer.h"
 
+#include <cstring>
+
 #include "common/base/error.h"
 
 namespace tessera {
@@ -38,7 +40,11 @@ SubpixelBuffer::SubpixelBuffer(SubpixelBuffer&& o) noexcept
       groups_(std::move(o.groups_)),
       allocated_(o.allocated_),
       allocated_groups_(o.allocated_groups_),
-      allocated_bytes_(o.allocated_bytes_) {
+      allocated_bytes_(o.allocated_bytes_),
+      last_key_(o.last_key_),
+      last_block_(o.last_block_) {
+  o.last_key_ = -1;
+  o.last_block_ = nullptr;
   o.groups_ = std::vector<std::unique_ptr<Group>>(groups_.size());
   o.allocated_ = o.allocated_groups_ = 0;
 }
@@ -50,8 +56,10 @@ void SubpixelBuffer::allocateGroup(std::unique_ptr<Group>& g) {
 }
 
 void SubpixelBuffer::allocate(std::unique_ptr<Subpixel[]>& b) {
-  b = std::make_unique_for_overwrite<Subpixel[]>(kBlock * kBlock);  // no zeroing: filled just below
-  for (int i = 0; i < kBlock * kBlock; ++i) b[i] = Subpixel{kEmpty, 0};
+  // A new block is a copy of an empty one: one memcpy instead of a loop of stores.
+  static const std::vector<Subpixel> empty(kBlock * kBlock, Subpixel{kEmpty, 0});
+  b = std::make_unique_for_overwrite<Subpixel[]>(kBlock * kBlock);
+  std::memcpy(b.get(), empty.data(), kBlockBytes);
   ++allocated_;
   if (allocated_bytes_) *allocated_bytes_ += kBlockBytes;
 }
@@ -75,6 +83,8 @@ void SubpixelBuffer::mergeFrom(const SubpixelBuffer& other) {
 }
 
 void SubpixelBuffer::clear() {
+  last_key_ = -1;
+  last_block_ = nullptr;
   if (allocated_groups_ == 0) return;
   for (auto& g : groups_) g.reset();
   if (allocated_bytes_) *allocated_bytes_ -= allocated_ * kBlockBytes + allocated_groups_ * sizeof(Group);

@@ -68,10 +68,11 @@ class SubpixelBuffer {
   void splat(int64_t sx, int64_t sy, float depth, uint32_t rgb) {
     const int64_t x = sx - x0_, y = sy - y0_;
     if (x < 0 || y < 0 || x >= width_ || y >= height_) return;
-    Subpixel* block = blockFor(x, y);
-    Subpixel& s = block[((y & (kBlock - 1)) << kBlockShift) | (x & (kBlock - 1))];
-    const Subpixel candidate{depth, rgb};
-    if (closer(candidate, s)) s = candidate;
+    splatLocal(x, y, depth, rgb);
+  }
+  // The same for a sub-pixel the caller knows is inside the rectangle (the projection checked it).
+  void splatInside(int64_t sx, int64_t sy, float depth, uint32_t rgb) {
+    splatLocal(sx - x0_, sy - y0_, depth, rgb);
   }
 
   // Depth-tests the n sub-pixels src[0, n) against local coordinates (x, y) .. (x + n - 1, y), which the
@@ -163,6 +164,17 @@ class SubpixelBuffer {
   struct Group {
     std::unique_ptr<Subpixel[]> blocks[kGroup * kGroup];
   };
+  void splatLocal(int64_t x, int64_t y, float depth, uint32_t rgb) {
+    // Particles come cell by cell, so most land in the block of the one before: try it first.
+    const int64_t key = ((y >> kBlockShift) << 32) | (x >> kBlockShift);
+    Subpixel* block = key == last_key_ ? last_block_ : blockFor(x, y);
+    last_key_ = key;
+    last_block_ = block;
+    Subpixel& s = block[((y & (kBlock - 1)) << kBlockShift) | (x & (kBlock - 1))];
+    const Subpixel candidate{depth, rgb};
+    if (closer(candidate, s)) s = candidate;
+  }
+
   const Subpixel* block(int64_t bx, int64_t by) const {
     const Group* g = groups_[size_t((by >> kGroupShift) * groups_x_ + (bx >> kGroupShift))].get();
     return g ? g->blocks[((by & (kGroup - 1)) << kGroupShift) | (bx & (kGroup - 1))].get() : nullptr;
@@ -182,6 +194,8 @@ class SubpixelBuffer {
   std::vector<std::unique_ptr<Group>> groups_;
   size_t allocated_ = 0, allocated_groups_ = 0;
   size_t* allocated_bytes_ = nullptr;
+  int64_t last_key_ = -1;  // the block splatLocal used last (reset when blocks are released)
+  Subpixel* last_block_ = nullptr;
 };
 
 }  // namespace tessera

@@ -8,8 +8,9 @@ TileRouter::TileRouter(const View& view, int level, const TransferFunction& tf,
       level_(level),
       layout_(layout),
       overlaps_(layout.hasOverlaps()),
-      canvas_w_(int64_t(layout.canvasWidth()) * level),
-      canvas_h_(int64_t(layout.canvasHeight()) * level),
+      canvas_(Projector::boundsOf(0, 0, int64_t(layout.canvasWidth()) * level,
+                                  int64_t(layout.canvasHeight()) * level)),
+      reciprocal_(((uint64_t(1) << 40) + uint64_t(level) - 1) / uint64_t(level)),
       buffers_(size_t(layout.tileCount())) {}
 
 std::unique_ptr<SubpixelBuffer> TileRouter::makeBuffer(int tile) {

@@ -27,16 +27,16 @@ class TileRouter {
 
   void route(const Particle& p) {
     ProjectedParticle q;
-    if (!projector_.locate(p, 0, 0, canvas_w_, canvas_h_, q)) return;
-    const int px = int(q.sx / level_), py = int(q.sy / level_);
+    if (!projector_.locate(p, canvas_, q)) return;
+    const int px = pixelOf(q.sx), py = pixelOf(q.sy);
     if (!overlaps_) {
       const int owner = layout_.ownerIndex(px, py);
-      if (owner >= 0) bufferFor(owner).splat(q.sx, q.sy, q.depth, q.rgb);
+      if (owner >= 0) bufferFor(owner).splatInside(q.sx, q.sy, q.depth, q.rgb);
       return;
     }
     // Overlapping tiles (projector blend zones): every tile covering the pixel shows the particle.
     for (wall::TileId t : layout_.tilesCoveringPixel(px, py))
-      bufferFor(t.value).splat(q.sx, q.sy, q.depth, q.rgb);
+      bufferFor(t.value).splatInside(q.sx, q.sy, q.depth, q.rgb);
   }
 
   // Bytes the tile buffers hold now (a running total, no scan).
@@ -56,6 +56,10 @@ class TileRouter {
   int level() const { return level_; }
 
  private:
+  // sub-pixel / L without a division: multiplied by ceil(2^40 / L), which is exact for the
+  // coordinates of any canvas (below 2^27 sub-pixels: the error sx (2^40 mod L) / 2^40 stays below 1/L).
+  int pixelOf(int64_t s) const { return int((uint64_t(s) * reciprocal_) >> 40); }
+
   SubpixelBuffer& bufferFor(int tile) {
     auto& b = buffers_[size_t(tile)];
     if (!b) b = makeBuffer(tile);
@@ -67,7 +71,8 @@ class TileRouter {
   int level_;
   const wall::TileLayout& layout_;
   bool overlaps_;
-  int64_t canvas_w_, canvas_h_;
+  Projector::Bounds2 canvas_;
+  uint64_t reciprocal_;
   size_t bytes_ = 0;  // declared before buffers_: the buffers subtract from it when destroyed
   std::vector<std::unique_ptr<SubpixelBuffer>> buffers_;
 };
