@@ -15,7 +15,9 @@ namespace tessera {
 namespace {
 
 std::vector<std::vector<WorkUnit>> workTable(const WallJobSpec& spec, int compute_count) {
-  if (spec.partition_map.empty()) return assignWork(spec.partition_cells, compute_count);
+  if (spec.partition_map.empty())
+    return spec.balance == WallJobSpec::Balance::Spread ? spreadWork(spec.partition_cells, compute_count)
+                                                        : assignWork(spec.partition_cells, compute_count);
   if (int(spec.partition_map.size()) != compute_count)
     throw InputError("the partition map lists " + std::to_string(spec.partition_map.size()) +
                      " compute ranks, but the job has " + std::to_string(compute_count));

@@ -33,9 +33,11 @@ struct WallJobSpec {
   std::function<Partition(uint32_t partition, uint64_t first_cell, uint64_t cell_count,
                           const std::string& field)>
       load_partition;
-  // Explicit mapping table (per compute rank, its whole partitions); empty: balanced by cell count,
-  // splitting partitions into cell ranges when there are fewer than compute ranks.
+  // Explicit mapping table (per compute rank, its whole partitions); empty: `balance` decides.
   std::vector<std::vector<uint32_t>> partition_map;
+  // spread: pieces of every partition dealt to all ranks in turn (compute/work/work_assignment.h);
+  // cells: whole partitions balanced by cell count (split only when fewer than the ranks).
+  enum class Balance { Spread, Cells } balance = Balance::Spread;
 
   // The scene (validated; its TF is resolved by the master over the loaded field's range) and the
   // master's frames (only rank 0 uses them).
@@ -48,7 +50,7 @@ struct WallJobSpec {
   double hold_s = 0;  // display ranks keep their windows up this long after the last frame
 
   bool live = false;                        // a service: ranks wait for the next frame without a time limit
-  bool progress_bar = true;  // the master's progress bar on the terminal
+  bool progress_bar = true;                 // the master's progress bar on the terminal
   int threads = 0;                          // worker threads per compute rank (0: one per core)
   double timeout_s = 300;                   // longest wait for any message before the job gives up
   size_t compute_buffer_bytes = 64u << 20;  // a compute rank sends its tile buffers beyond this

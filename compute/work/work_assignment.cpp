@@ -66,6 +66,25 @@ std::vector<std::vector<WorkUnit>> assignWork(const std::vector<uint64_t>& cell_
   return out;
 }
 
+std::vector<std::vector<WorkUnit>> spreadWork(const std::vector<uint64_t>& cell_counts, int compute_ranks,
+                                              int pieces_per_rank) {
+  TESSERA_CHECK(compute_ranks >= 1 && pieces_per_rank >= 1);
+  const uint64_t total = std::accumulate(cell_counts.begin(), cell_counts.end(), uint64_t(0));
+  const uint64_t piece = std::max<uint64_t>(1, total / (uint64_t(compute_ranks) * uint64_t(pieces_per_rank)));
+  std::vector<std::vector<WorkUnit>> out(static_cast<size_t>(compute_ranks));
+  size_t next = 0;
+  for (uint32_t p = 0; p < cell_counts.size(); ++p) {
+    const uint64_t n = cell_counts[p];
+    const uint64_t pieces = std::max<uint64_t>(1, (n + piece / 2) / piece);
+    for (uint64_t k = 0; k < pieces && n > 0; ++k) {
+      const uint64_t first = n * k / pieces, last = n * (k + 1) / pieces;
+      out[next].push_back({p, first, last - first});
+      next = (next + 1) % out.size();
+    }
+  }
+  return out;
+}
+
 std::vector<std::vector<WorkUnit>> wholePartitions(const std::vector<std::vector<uint32_t>>& map) {
   std::vector<std::vector<WorkUnit>> out;
   for (const auto& list : map) {

@@ -28,6 +28,16 @@ std::vector<std::vector<uint32_t>> balancePartitions(const std::vector<uint64_t>
 // ranges first. Per compute rank, its units in (partition, first cell) order.
 std::vector<std::vector<WorkUnit>> assignWork(const std::vector<uint64_t>& cell_counts, int compute_ranks);
 
+// The default table: work spread evenly. Partitions are cut into pieces of about total / (ranks x
+// pieces_per_rank) consecutive cells, and the pieces, in dataset order, are dealt to the ranks in turn:
+// every rank gets the same number of cells (within one piece) from all over the dataset, so whatever
+// the view and the transfer function light up, its particles and plan work are shared about evenly.
+// (Balancing whole partitions by cell count left one rank 7 times the particles of another on the
+// synthetic airflow set: where particles are depends on the view, not on cell counts.) Each piece is
+// still a run of consecutive cells, so it stays compact in space and in the file.
+std::vector<std::vector<WorkUnit>> spreadWork(const std::vector<uint64_t>& cell_counts, int compute_ranks,
+                                              int pieces_per_rank = 4);
+
 // An explicit table of whole partitions as work units (cell_count UINT64_MAX: to the end of the file).
 std::vector<std::vector<WorkUnit>> wholePartitions(const std::vector<std::vector<uint32_t>>& map);
 

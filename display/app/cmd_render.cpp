@@ -73,7 +73,8 @@ int runRender(int argc, char** argv) {
   addWallOptions(args);
   if (!args.parse(argc, argv, 2)) return 0;
   if (args.has("wall")) return runWallRender(args, argc, argv);
-  for (const char* wall_only : {"poster", "tiles-dir", "stats", "map", "ranks", "windows", "hold", "timeout"})
+  for (const char* wall_only :
+       {"poster", "tiles-dir", "stats", "map", "balance", "ranks", "windows", "hold", "timeout"})
     if (args.has(wall_only))
       throw InputError(std::string("option '--") + wall_only + "' needs '--wall' (a wall configuration)");
 

@@ -83,6 +83,11 @@ void addWallOptions(Args& args) {
               "with --wall in one process: compute ranks (threads of the process; 0: one per core)", "0")
       .option("map", "FILE",
               "with --wall: explicit partition-to-compute-rank table {\"ranks\": [[0, 3], [1, 2]]}")
+      .option(
+          "balance", "spread|cells",
+          "with --wall: pieces of every partition dealt to all compute ranks (spread), or whole partitions "
+          "balanced by cell count (cells)",
+          "spread")
       .option("windows", "auto|on|off",
               "with --wall: open the config's tile windows (auto: when a display is present and the config "
               "has windows)",
@@ -126,6 +131,10 @@ int runWallJob(const Args& args, int argc, char** argv, bool live, const FramesF
       throw InputError("option '--threads' expects an integer >= 0, found " + args.get("threads"));
     if (ranks < 0) throw InputError("option '--ranks' expects an integer >= 0, found " + args.get("ranks"));
     if (args.has("map")) spec.partition_map = loadPartitionMap(args.get("map"), spec.scene.sources.size());
+    const std::string balance = args.get("balance");
+    if (balance != "spread" && balance != "cells")
+      throw InputError("option '--balance' must be spread or cells, found '" + balance + "'");
+    spec.balance = balance == "spread" ? WallJobSpec::Balance::Spread : WallJobSpec::Balance::Cells;
     const std::string windows = args.get("windows");
     if (windows != "auto" && windows != "on" && windows != "off")
       throw InputError("option '--windows' must be auto, on or off, found '" + windows + "'");

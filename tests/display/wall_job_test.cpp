@@ -301,17 +301,24 @@ TEST_CASE(
   spec.scene.camera.reset();  // the framing camera
   spec.scene.framing = Framing{10, 20, 1.0, false};
   int loads = 0;
+  uint64_t cells_loaded = 0;
   std::mutex mutex;
   const auto load = spec.load_partition;
   spec.load_partition = [&](uint32_t i, uint64_t first, uint64_t count, const std::string& field) {
+    Partition p = load(i, first, count, field);
     std::lock_guard lock(mutex);
     ++loads;
-    return load(i, first, count, field);
+    cells_loaded += p.cellCount();
+    return p;
   };
   const std::string dir = tempDir("wall-orbit");
   spec.frames = std::make_shared<OrbitFrames>(spec.scene.framing, 3, 90.0, dir + "/p%d.png", "");
   const WallJobReport report = runInProcess(spec, 1 + 2 + 2);
-  CHECK(loads == int(airflow().parts.size()));  // every partition once, for all three frames
+  // Every cell loaded once, for all three frames.
+  uint64_t cells = 0;
+  for (const Partition& p : airflow().parts) cells += p.cellCount();
+  CHECK(cells_loaded == cells);
+  CHECK(loads >= int(airflow().parts.size()));
   REQUIRE(report.frames.size() == 3);
   for (int k = 0; k < 3; ++k) {
     INFO("frame " << k);

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <map>
+#include <set>
 
 using namespace tessera;
 
@@ -62,4 +63,29 @@ TEST_CASE("one large file is split by cell range over all compute ranks") {
   for (const auto& rank : table) CHECK(!rank.empty());
   // Deterministic.
   CHECK(assignWork(cells, 6) == table);
+}
+
+TEST_CASE("spread work gives every rank the same cells, within a piece, from all over the dataset") {
+  const std::vector<uint64_t> cells = {400000, 90000, 80000, 700000, 6000, 1};
+  uint64_t total = 0;
+  for (uint64_t c : cells) total += c;
+  for (int ranks : {1, 2, 3, 7}) {
+    INFO(ranks << " ranks");
+    const auto table = spreadWork(cells, ranks, 16);
+    REQUIRE(int(table.size()) == ranks);
+    checkCoversExactly(table, cells);
+    const uint64_t piece = total / (uint64_t(ranks) * 16);
+    uint64_t lo = UINT64_MAX, hi = 0;
+    for (const auto& rank : table) {
+      uint64_t load = 0;
+      std::set<uint32_t> partitions;
+      for (const WorkUnit& u : rank) load += u.cell_count, partitions.insert(u.partition);
+      lo = std::min(lo, load), hi = std::max(hi, load);
+      // The two big partitions are spread over every rank.
+      if (ranks > 1) CHECK(partitions.count(0) + partitions.count(3) == 2);
+    }
+    // Pieces are within a factor of ~1.5 of the nominal size, dealt in turn: loads differ by about one.
+    CHECK(hi - lo <= 2 * piece + 1);
+  }
+  CHECK(spreadWork(cells, 3) == spreadWork(cells, 3));  // deterministic
 }
