@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "common/base/error.h"
+#include "common/base/parallel.h"
 #include "common/base/timing.h"
 #include "common/protocol/message_kind.h"
 #include "compute/model/optical_depth_table.h"
@@ -16,13 +17,14 @@ namespace {
 // resolves a relative transfer function.
 std::vector<Partition> loadShare(const ComputeRankSpec& spec, const std::string& field,
                                  DataSummary& summary) {
-  std::vector<Partition> parts;
+  // The units are read in parallel (reading and decompressing is CPU work too), kept in their order.
+  std::vector<Partition> parts(spec.work.size());
+  forEachOnThreads(spec.work.size(), std::min<int>(workerThreads(spec.threads), int(spec.work.size())),
+                   [&](size_t i) { parts[i] = spec.load(spec.work[i], field); });
   Bounds bounds;
   summary.smin = INFINITY;
   summary.smax = -INFINITY;
-  for (const WorkUnit& unit : spec.work) {
-    parts.push_back(spec.load(unit, field));
-    const Partition& p = parts.back();
+  for (const Partition& p : parts) {
     bounds.extend(p.bounds());
     summary.cells += p.cellCount();
     summary.memory_bytes += p.memoryBytes();

@@ -5,8 +5,10 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <thread>
 
 #include "common/base/error.h"
+#include "common/base/parallel.h"
 #include "common/io/reader_support.h"
 
 namespace tessera {
@@ -152,9 +154,11 @@ Scene resolveScene(const SceneRequest& request, const DataExtent& extent, int wi
 }
 
 std::vector<Partition> loadPartitions(const SceneRequest& request) {
-  std::vector<Partition> parts;
-  parts.reserve(request.sources.size());
-  for (const PartitionSource& source : request.sources) parts.push_back(readPartition(source, request.read));
+  // In parallel: reading and decompressing the pieces is CPU work.
+  std::vector<Partition> parts(request.sources.size());
+  const int threads = std::max(1, int(std::thread::hardware_concurrency()));
+  forEachOnThreads(parts.size(), std::min(threads, int(parts.size())),
+                   [&](size_t i) { parts[i] = readPartition(request.sources[i], request.read); });
   return parts;
 }
 

@@ -107,7 +107,7 @@ inline Scene resolveScene(const SceneRequest& request, const DataExtent& extent,
   return resolveScene(request, extent, width, height, default_background, request.framing);
 }
 
-// Loads every partition of the request in this process (the single-process paths).
+// Loads every partition of the request in this process (the single-process paths), on all cores.
 std::vector<Partition> loadPartitions(const SceneRequest& request);
 
 }  // namespace tessera

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "common/base/error.h"
+#include "common/base/parallel.h"
 #include "common/base/timing.h"
 
 namespace tessera {
@@ -19,28 +20,6 @@ constexpr size_t kChunkCells = 512;
 // Particles generated before they are projected in one go: the two stages are timed apart without a
 // clock read per particle, and the batch bounds the memory.
 constexpr size_t kBatch = 8192;
-
-// Calls body(t) on `threads` threads (t = 0 on the calling thread). The first exception stops the
-// others at their next check of `failed` and is rethrown here.
-template <class Body>
-void onThreads(int threads, std::atomic<bool>& failed, Body&& body) {
-  std::exception_ptr failure;
-  std::mutex mutex;
-  auto guarded = [&](int t) {
-    try {
-      body(t);
-    } catch (...) {
-      std::lock_guard lock(mutex);
-      if (!failure) failure = std::current_exception();
-      failed = true;
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(guarded, t);
-  guarded(0);
-  for (auto& th : pool) th.join();
-  if (failure) std::rethrow_exception(failure);
-}
 
 }  // namespace
 
