@@ -1,0 +1,91 @@
+#!/usr/bin/python3
+"""Tessera against VTK's CPU ray caster for unstructured grids, at the same error.
+
+Finds the cheapest sub-pixel level L and repetitions R whose RMSE against `tessera reference` is at most
+2 % of full scale (5.1 in 8-bit units), then times, side by side and alternating, a frame of Tessera at
+that (L, R) (`tessera render`, one process, all cores; the second frame of a two-frame run, data loaded)
+and VTK's vtkUnstructuredGridVolumeRayCastMapper (../shared/tools/vtk_peer.py under xvfb-run, its second
+frame), and prints both medians and their ratio. A benchmark, not a test.
+
+Usage: vtk_compare.py <tessera binary> <data .vtk/.vtu> <field> [--size WxH] [--runs N] [--peer PATH]
+"""
+import argparse
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+
+ap = argparse.ArgumentParser()
+ap.add_argument("tessera")
+ap.add_argument("data")
+ap.add_argument("field")
+ap.add_argument("--size", default="512x512")
+ap.add_argument("--runs", type=int, default=5)
+ap.add_argument("--azimuth", type=float, default=30)
+ap.add_argument("--elevation", type=float, default=20)
+ap.add_argument("--peer", default=os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                                               "../../../shared/tools/vtk_peer.py"))
+a = ap.parse_args()
+work = tempfile.mkdtemp(prefix="vtk-compare-")
+scene = ["--data", a.data, "--field", a.field, "--size", a.size, "--azimuth", str(a.azimuth), "--elevation",
+         str(a.elevation)]
+limit = 0.02 * 255
+
+
+def run(cmd):
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        sys.exit("failed: " + " ".join(cmd) + "\n" + r.stderr)
+    return r.stdout
+
+
+ref = os.path.join(work, "ref.png")
+run([a.tessera, "reference"] + scene + ["--supersample", "2", "--out", ref, "--quiet"])
+
+
+def rmse(level, reps):
+    out = os.path.join(work, "pbvr-%d-%d.png" % (level, reps))
+    run([a.tessera, "render"] + scene + ["--level", str(level), "--repeat", str(reps), "--out", out, "--quiet"])
+    return float(re.search(r"rmse (\S+)", run([a.tessera, "compare", out, ref])).group(1))
+
+
+# Candidates by cost (about L^2 R particles), cheapest first.
+candidates = sorted({(l, r) for l in range(1, 9) for r in (1, 2, 4, 8, 16, 32, 64)}, key=lambda c: (c[0] ** 2 * c[1], c))
+chosen = None
+for level, reps in candidates:
+    e = rmse(level, reps)
+    print("L=%d R=%d: RMSE %.2f" % (level, reps, e), flush=True)
+    if e <= limit:
+        chosen = (level, reps, e)
+        break
+if not chosen:
+    sys.exit("no (L, R) up to L = 8, R = 64 reaches RMSE <= %.1f" % limit)
+level, reps, err = chosen
+
+
+def tessera_frame():
+    # Two frames of one run: the second is a frame of loaded data (the first frame's time includes
+    # nothing else either, but this is the same convention as the peer's second frame).
+    out = run([a.tessera, "render"] + scene + ["--level", str(level), "--repeat", str(reps), "--frames", "2",
+                                                "--orbit", "2", "--out", os.path.join(work, "t%02d.png")])
+    times = re.findall(r"generate\+project (\S+) s .*resolve (\S+) s", out)
+    return float(times[-1][0]) + float(times[-1][1])
+
+
+def vtk_frame():
+    out = run(["xvfb-run", "-a", "/usr/bin/python3", a.peer, a.data, a.field, os.path.join(work, "vtk.png"), "--size",
+               a.size, "--azimuth", str(a.azimuth), "--elevation", str(a.elevation)])
+    return float(re.search(r"second_frame_s=(\S+)", out).group(1))
+
+
+t_tessera, t_vtk = [], []
+for _ in range(a.runs):
+    t_tessera.append(tessera_frame())
+    t_vtk.append(vtk_frame())
+mt, mv = statistics.median(t_tessera), statistics.median(t_vtk)
+print("data %s, %s, cheapest L=%d R=%d with RMSE %.2f <= %.1f" % (a.data, a.size, level, reps, err, limit))
+print("tessera frame: median %.3f s (%s)" % (mt, " ".join("%.3f" % t for t in t_tessera)))
+print("vtk ray cast second frame: median %.3f s (%s)" % (mv, " ".join("%.3f" % t for t in t_vtk)))
+print("speed-up over VTK: %.2fx" % (mv / mt))
