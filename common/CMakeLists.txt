@@ -18,6 +18,7 @@ add_library(tessera_common STATIC
   io/dataset.cpp
   io/detail/array_cursor.cpp
   io/detail/compressor.cpp
+  io/png_stream.cpp
   io/png_strip_writer.cpp
   io/reader_support.cpp
   io/vtk_legacy_reader.cpp

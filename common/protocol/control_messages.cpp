@@ -295,4 +295,54 @@ KeyPress KeyPress::decode(std::span<const uint8_t> message) {
   return KeyPress{UiKey(key)};
 }
 
+std::vector<uint8_t> PosterSegments::encode() const {
+  TESSERA_CHECK(x >= 0 && y0 >= 0 && width >= 1 && rows >= 1);
+  TESSERA_CHECK(sizes.size() == size_t(rows) && adlers.size() == size_t(rows));
+  uint64_t total = 0;
+  for (uint32_t n : sizes) total += n;
+  TESSERA_CHECK_EQ(total, uint64_t(data.size()));
+  WireWriter w = start(MessageKind::PosterSegments, kHeaderBytes + 8 * size_t(rows) + data.size());
+  w.u64(frame_id);
+  w.u32(tile);
+  w.i32(x);
+  w.i32(y0);
+  w.i32(width);
+  w.i32(rows);
+  for (int i = 0; i < rows; ++i) w.u32(sizes[size_t(i)]), w.u32(adlers[size_t(i)]);
+  w.raw(data.data(), data.size());
+  return w.take();
+}
+
+PosterSegments PosterSegments::decode(std::span<const uint8_t> message) {
+  constexpr MessageKind kind = MessageKind::PosterSegments;
+  WireReader r = open(message, kind);
+  PosterSegments m;
+  m.frame_id = r.u64();
+  m.tile = r.u32();
+  m.x = r.i32();
+  m.y0 = r.i32();
+  m.width = r.i32();
+  m.rows = r.i32();
+  if (m.x < 0 || m.y0 < 0 || m.width < 1 || m.rows < 1)
+    invalid(kind, "rectangle at (" + std::to_string(m.x) + ", " + std::to_string(m.y0) + ") of " +
+                      std::to_string(m.width) + " x " + std::to_string(m.rows) +
+                      " pixels, expected x, y0 >= 0 and width, rows >= 1");
+  if (uint64_t(m.rows) * 8 > r.remaining())
+    invalid(kind, std::to_string(m.rows) + " rows need " + std::to_string(uint64_t(m.rows) * 8) +
+                      " bytes of sizes, the message has " + std::to_string(r.remaining()));
+  uint64_t total = 0;
+  for (int i = 0; i < m.rows; ++i) {
+    m.sizes.push_back(r.u32());
+    m.adlers.push_back(r.u32());
+    total += m.sizes.back();
+  }
+  if (total != r.remaining())
+    invalid(kind, "the rows' segments add up to " + std::to_string(total) + " bytes, the message has " +
+                      std::to_string(r.remaining()));
+  const uint8_t* p = r.raw(size_t(total));
+  m.data.assign(p, p + total);
+  r.expectEnd();
+  return m;
+}
+
 }  // namespace tessera

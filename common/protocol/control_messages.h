@@ -172,6 +172,28 @@ struct KeyPress {
   bool operator==(const KeyPress&) const = default;
 };
 
+// A display rank's answer to a PosterRequest for one tile, compressed where the pixels are (the master
+// only joins the pieces, common/io/png_stream.h): `rows` rows of `width` pixels starting at canvas
+// pixel (x, y0), each row PNG-filtered (the filter the poster layout gives that row) and deflated on its
+// own as a joinable segment; per row the segment's size in `data` and the Adler-32 of its
+// width * 3 uncompressed bytes.
+struct PosterSegments {
+  uint64_t frame_id = 0;
+  uint32_t tile = 0;
+  int32_t x = 0;
+  int32_t y0 = 0;
+  int32_t width = 0;             // >= 1
+  int32_t rows = 0;              // >= 1
+  std::vector<uint32_t> sizes;   // rows
+  std::vector<uint32_t> adlers;  // rows
+  std::vector<uint8_t> data;     // sum of sizes
+
+  static constexpr size_t kHeaderBytes = 1 + 8 + 4 + 4 * 4;
+  std::vector<uint8_t> encode() const;
+  static PosterSegments decode(std::span<const uint8_t> message);
+  bool operator==(const PosterSegments&) const = default;
+};
+
 // Sent by the master to every compute rank between frames: load your share again with this field
 // (the live service switches fields); each answers with a new DataSummary.
 struct DataRequest {

@@ -27,6 +27,7 @@ enum class MessageKind : uint8_t {
   DataRequest = 10,     // master -> compute, kTagFrame: load the share again with another field
   PreviewRows = 11,     // display -> master, kTagToMaster: a scaled copy of a tile (the control window)
   KeyPress = 12,        // display -> master, kTagKeys: a key pressed in a tile window
+  PosterSegments = 13,  // display -> master, kTagToMaster: a tile's poster rows, compressed
 };
 
 // kTagKeys has its own tag because key presses come at any time, also between frames.
@@ -59,12 +60,14 @@ constexpr const char* messageKindName(MessageKind kind) {
       return "preview-rows";
     case MessageKind::KeyPress:
       return "key-press";
+    case MessageKind::PosterSegments:
+      return "poster-segments";
   }
   return "unknown";
 }
 
 constexpr bool isMessageKind(uint8_t byte) {
-  return byte >= uint8_t(MessageKind::TileRuns) && byte <= uint8_t(MessageKind::KeyPress);
+  return byte >= uint8_t(MessageKind::TileRuns) && byte <= uint8_t(MessageKind::PosterSegments);
 }
 
 // The kind of a received message, for dispatching on a tag that carries several kinds. Throws
@@ -73,7 +76,7 @@ inline MessageKind peekMessageKind(std::span<const uint8_t> message) {
   if (message.empty()) throw RuntimeError("malformed message: empty, expected at least the kind byte");
   if (!isMessageKind(message[0]))
     throw RuntimeError("malformed message: unknown kind byte " + std::to_string(message[0]) +
-                       ", expected 1 to 12");
+                       ", expected 1 to 13");
   return MessageKind(message[0]);
 }
 

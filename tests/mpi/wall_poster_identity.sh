@@ -15,7 +15,8 @@ common=(--data "$work/air/airflow.pvtu" --field velocity --tf default --level 2 
         --azimuth 25 --elevation 15 --background 0.1,0.1,0.15 --quiet)
 fail=0
 check() {  # check <what> <expected png> <actual png>
-  if cmp -s "$2" "$3"; then echo "ok: $1"; else echo "FAILED: $1 differs from the single-process render"; fail=1; fi
+  # Pixels, not files: a poster's PNG is compressed by the display ranks, a single render's by itself.
+  if "$bin" compare "$2" "$3" --max-rmse 0 >/dev/null; then echo "ok: $1"; else echo "FAILED: $1 differs from the single-process render"; fail=1; fi
 }
 
 wall() {  # wall <file> <cols> <rows> <w> <h> <displays>

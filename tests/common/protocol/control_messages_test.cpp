@@ -125,6 +125,22 @@ TEST_CASE("Every control message round-trips and rejects truncated, padded and r
     CHECK_THROWS_WITH(PosterRows::decode(sampleRows().encode(), MessageKind::PreviewRows),
                       Catch::Contains("kind byte is 6 (poster-rows)"));
   }
+  SECTION("poster segments") {
+    PosterSegments s;
+    s.frame_id = 4;
+    s.tile = 7;
+    s.x = 40;
+    s.y0 = 12;
+    s.width = 9;
+    s.rows = 3;
+    s.sizes = {2, 0, 3};
+    s.adlers = {0xdeadbeef, 1, 0x01020304};
+    s.data = {1, 2, 3, 4, 5};
+    checkWireContract(s, MessageKind::PosterSegments);
+    auto bytes = s.encode();
+    bytes.push_back(9);  // a byte the sizes do not account for
+    CHECK_THROWS_WITH(PosterSegments::decode(bytes), Catch::Contains("add up to 5 bytes"));
+  }
   SECTION("key press") {
     for (uint8_t k = 0; k < kUiKeyCount; ++k) checkWireContract(KeyPress{UiKey(k)}, MessageKind::KeyPress);
     CHECK_THROWS_WITH(KeyPress::decode(std::vector<uint8_t>{12, kUiKeyCount}), Catch::Contains("key 9"));
@@ -200,10 +216,10 @@ TEST_CASE("The poster end marker is an empty strip and round-trips") {
 TEST_CASE("The kind of a message is read from its first byte") {
   CHECK(peekMessageKind(sampleRows().encode()) == MessageKind::PosterRows);
   CHECK(peekMessageKind(encodeFrameSpec(FrameSpec{})) == MessageKind::FrameSpec);
-  const std::vector<uint8_t> empty, zero{0}, ten{13};
+  const std::vector<uint8_t> empty, zero{0}, ten{14};
   CHECK_THROWS_WITH(peekMessageKind(empty), Catch::Contains("empty"));
   CHECK_THROWS_WITH(peekMessageKind(zero), Catch::Contains("unknown kind byte 0"));
-  CHECK_THROWS_WITH(peekMessageKind(ten), Catch::Contains("unknown kind byte 13"));
+  CHECK_THROWS_WITH(peekMessageKind(ten), Catch::Contains("unknown kind byte 14"));
 }
 
 TEST_CASE("A data summary round-trips and rejects a wrong size") {
