@@ -125,7 +125,7 @@ tessera_test(frame_source_test display/frame_source_test.cpp LIBS tessera_displa
 
 # The command line's exit codes and messages.
 add_test(NAME cli_exit_codes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/exit_codes.sh $<TARGET_FILE:tessera>
-                                     ${CMAKE_BINARY_DIR}/test-output/cli_exit_codes ${PROJECT_SOURCE_DIR}/../shared/data)
+                                     ${CMAKE_BINARY_DIR}/test-output/cli_exit_codes ${PROJECT_SOURCE_DIR}/tests/data)
 set_tests_properties(cli_exit_codes PROPERTIES TIMEOUT 120)
 # Every invalid scene option and dataset: the same status and message on every path (one process, the
 # wall in one process, the wall under mpirun).

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The command line's contract: bad input exits with status 2 and one message naming the file and the
-# place; success exits 0. Usage: exit_codes.sh <tessera binary> <work dir> <shared data dir>
+# place; success exits 0. Usage: exit_codes.sh <tessera binary> <work dir> <data dir (tests/data)>
 set -uo pipefail
 bin=$1
 work=$2

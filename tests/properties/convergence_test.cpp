@@ -67,7 +67,7 @@ const std::vector<std::pair<int, int>> kSweep = {{1, 1}, {2, 1}, {4, 1}, {4, 4},
 
 TEST_CASE("PBVR converges to the reference on spx as L and R grow") {
   Scene s;
-  s.parts.push_back(readPartition({test::sharedData("spx.vtk"), 0}, {"scalars", false}));
+  s.parts.push_back(readPartition({test::testData("spx.vtk"), 0}, {"scalars", false}));
   s = finish(std::move(s), "default");
   const Camera cam = Camera::framing(s.bounds, 1.0, 0, 0, 1.2);
   const std::vector<double> rmse = sweep(s, cam, 192, 192, kSweep, "convergence-spx");

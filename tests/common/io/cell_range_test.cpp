@@ -315,7 +315,7 @@ TEST_CASE("the spx and squareBend files split in 3 ranges equal their whole read
                                          {"squareBend/processor0_156.vtk", "p"},
                                          {"squareBend/processor1_156.vtk", "U"},
                                          {"squareBend/processor3_156.vtk", "T"}}) {
-    const std::string path = test::sharedData(c.file);
+    const std::string path = test::testData(c.file);
     ReadOptions o;
     o.field = c.field;
     const Partition whole = readPartition(PartitionSource{path, 2}, o);

@@ -208,7 +208,7 @@ TEST_CASE("reading a partition sets its index and dispatches on the extension") 
 }
 
 TEST_CASE("the spx dataset reads as 12936 tetrahedra over 2896 nodes with scalars from 0 to 2.254") {
-  const auto sources = resolveDataset({test::sharedData("spx.vtk")});
+  const auto sources = resolveDataset({test::testData("spx.vtk")});
   REQUIRE(sources.size() == 1);
   ReadOptions o;
   o.field = "scalars";
@@ -232,7 +232,7 @@ TEST_CASE("the spx dataset reads as 12936 tetrahedra over 2896 nodes with scalar
 }
 
 TEST_CASE("the squareBend partitions read as 4 x 28000 hexahedra with p, |U| and cell T") {
-  const auto sources = resolveDataset({test::sharedData("squareBend")});
+  const auto sources = resolveDataset({test::testData("squareBend")});
   REQUIRE(sources.size() == 4);
   for (uint32_t i = 0; i < 4; ++i) {
     INFO(sources[i].path);

@@ -15,7 +15,7 @@ namespace {
 
 SceneOptions spx() {
   SceneOptions o;
-  o.data = {test::sharedData("spx.vtk")};
+  o.data = {test::testData("spx.vtk")};
   return o;
 }
 
