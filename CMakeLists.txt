@@ -11,6 +11,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(TESSERA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(TESSERA_FUZZ "Build the libFuzzer targets in tests/fuzz (clang, with TESSERA_SANITIZE)" OFF)
 option(TESSERA_BUILD_TESTS "Build the test suite" ON)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -28,8 +29,14 @@ add_library(tessera_warnings INTERFACE)
 target_compile_options(tessera_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                                                   -Wno-sign-conversion -Wnon-virtual-dtor)
 if(TESSERA_SANITIZE)
-  target_compile_options(tessera_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
-  target_link_options(tessera_warnings INTERFACE -fsanitize=address,undefined)
+  # Every finding aborts (UBSan would otherwise print and go on, and the test would pass).
+  target_compile_options(tessera_warnings INTERFACE -fsanitize=address,undefined -fno-sanitize-recover=all
+                                                    -fno-omit-frame-pointer)
+  target_link_options(tessera_warnings INTERFACE -fsanitize=address,undefined -fno-sanitize-recover=all)
+endif()
+if(TESSERA_FUZZ)
+  # Coverage instrumentation of all our code, for the fuzz targets (tests/fuzz/) to steer by.
+  target_compile_options(tessera_warnings INTERFACE -fsanitize=fuzzer-no-link)
 endif()
 
 add_subdirectory(common)

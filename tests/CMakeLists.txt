@@ -1,13 +1,33 @@
 # Unit and integration tests. Each test file is one executable and one CTest test with a timeout.
-find_package(Catch2 2 REQUIRED)
-add_library(tessera_catch_main OBJECT support/catch_main.cpp)
-target_link_libraries(tessera_catch_main PUBLIC Catch2::Catch2)
+# Catch2 v3 (Debian 13, Ubuntu 24.04) or v2 (Debian 12); tests include it through support/catch.h.
+# tessera_catch is what a test links: the framework and a main().
+find_package(Catch2 3 QUIET)
+if(Catch2_FOUND)
+  set(TESSERA_CATCH2_MAJOR 3)
+else()
+  find_package(Catch2 2 REQUIRED)
+  set(TESSERA_CATCH2_MAJOR 2)
+endif()
+message(STATUS "Tessera tests: Catch2 ${Catch2_VERSION}")
+add_library(tessera_catch INTERFACE)
+target_compile_definitions(tessera_catch INTERFACE TESSERA_CATCH2_MAJOR=${TESSERA_CATCH2_MAJOR})
+target_include_directories(tessera_catch INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+if(TESSERA_CATCH2_MAJOR EQUAL 3)
+  target_link_libraries(tessera_catch INTERFACE Catch2::Catch2WithMain)
+else()
+  # v2 has no main library: ours, as a static library (the linker takes main() from it).
+  add_library(tessera_catch_main STATIC support/catch_main.cpp)
+  target_link_libraries(tessera_catch_main PUBLIC Catch2::Catch2 PRIVATE tessera_warnings)
+  target_compile_definitions(tessera_catch_main PRIVATE TESSERA_CATCH2_MAJOR=2)
+  target_include_directories(tessera_catch_main PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(tessera_catch INTERFACE tessera_catch_main)
+endif()
 
 # tessera_test(<name> <source>... [LIBS <lib>...] [TIMEOUT <s>] [LABELS <l>...])
 function(tessera_test name)
   cmake_parse_arguments(T "" "TIMEOUT" "LIBS;LABELS" ${ARGN})
-  add_executable(${name} ${T_UNPARSED_ARGUMENTS} $<TARGET_OBJECTS:tessera_catch_main>)
-  target_link_libraries(${name} PRIVATE Catch2::Catch2 tessera_warnings ${T_LIBS})
+  add_executable(${name} ${T_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE tessera_catch tessera_warnings ${T_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE TESSERA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              TESSERA_BINARY_DIR="${PROJECT_BINARY_DIR}")
@@ -93,8 +113,8 @@ tessera_test(wall_job_test display/wall_job_test.cpp LIBS tessera_display TIMEOU
 # window positions are exact); the test reads the root window back with XGetImage (libX11). -noreset:
 # Xvfb otherwise resets whenever its last client disconnects, refusing the next test case's connection.
 find_package(X11 REQUIRED)
-add_executable(tile_window_test display/presenters/window/tile_window_test.cpp $<TARGET_OBJECTS:tessera_catch_main>)
-target_link_libraries(tile_window_test PRIVATE Catch2::Catch2 tessera_warnings tessera_window SDL2::SDL2 X11::X11)
+add_executable(tile_window_test display/presenters/window/tile_window_test.cpp)
+target_link_libraries(tile_window_test PRIVATE tessera_catch tessera_warnings tessera_window SDL2::SDL2 X11::X11)
 target_include_directories(tile_window_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(tile_window_test PRIVATE TESSERA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                     TESSERA_BINARY_DIR="${PROJECT_BINARY_DIR}")
@@ -103,8 +123,8 @@ add_test(NAME tile_window_test
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(tile_window_test PROPERTIES TIMEOUT 60 LABELS window ENVIRONMENT "SDL_VIDEODRIVER=x11")
 
-add_executable(wall_windows_test display/wall_windows_test.cpp $<TARGET_OBJECTS:tessera_catch_main>)
-target_link_libraries(wall_windows_test PRIVATE Catch2::Catch2 tessera_warnings tessera_window X11::X11)
+add_executable(wall_windows_test display/wall_windows_test.cpp)
+target_link_libraries(wall_windows_test PRIVATE tessera_catch tessera_warnings tessera_window X11::X11)
 target_include_directories(wall_windows_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
 target_compile_definitions(wall_windows_test PRIVATE TESSERA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                      TESSERA_BINARY_DIR="${PROJECT_BINARY_DIR}")
@@ -133,3 +153,13 @@ add_test(NAME scene_parity COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/scene_pa
                                    ${CMAKE_BINARY_DIR}/test-output/scene_parity)
 set_tests_properties(scene_parity PROPERTIES TIMEOUT 300 LABELS mpi RUN_SERIAL TRUE)
 tessera_test(work_assignment_test compute/work/work_assignment_test.cpp LIBS tessera_display)
+
+# The libFuzzer targets (clang, with the sanitizers): docs/ROBUSTNESS.md.
+if(TESSERA_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+
+# The launcher: usage text, and the packages it picks for each release (fake os-release files).
+add_test(NAME launcher COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/launcher_test.sh ${PROJECT_SOURCE_DIR}
+                               ${CMAKE_BINARY_DIR}/test-output/launcher)
+set_tests_properties(launcher PROPERTIES TIMEOUT 60)

@@ -1,7 +1,7 @@
 // Frame sequences: the orbit's azimuths and the frame-numbered output paths.
 #include "display/frame_source.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include "common/base/error.h"
 

@@ -10,7 +10,7 @@
 #include <mutex>
 #include <vector>
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include "common/comm/local_job.h"
 #include "common/datasets/airflow.h"

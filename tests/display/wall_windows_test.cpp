@@ -1,6 +1,6 @@
 // The wall pipeline with windows on a real X screen (Xvfb in CTest): every tile's window, placed by the
 // wall configuration, shows exactly that tile's PNG, and together they show one seamless image.
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <cmath>
 #include <exception>

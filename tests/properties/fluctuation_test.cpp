@@ -4,7 +4,7 @@
 #include <cmath>
 #include <vector>
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include "common/model/camera.h"
 #include "compute/model/optical_depth_table.h"

@@ -2,7 +2,7 @@
 #include <cmath>
 #include <vector>
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include "common/model/camera.h"
 #include "compute/reference/reference_raycaster.h"

@@ -2,7 +2,7 @@
 // would see. Reads the root window back with XGetImage.
 #pragma once
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <X11/Xlib.h>
 #include <X11/Xutil.h>

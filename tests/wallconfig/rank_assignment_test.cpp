@@ -4,7 +4,7 @@
 #include <set>
 #include <vector>
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include "common/base/error.h"
 #include "tests/support/test_paths.h"

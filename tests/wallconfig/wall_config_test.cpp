@@ -6,7 +6,7 @@
 #include <initializer_list>
 #include <string>
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 #include <nlohmann/json.hpp>
 
 #include "common/base/error.h"

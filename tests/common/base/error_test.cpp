@@ -1,6 +1,6 @@
 #include "common/base/error.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 using namespace tessera;
 

@@ -8,7 +8,7 @@
 #include <string>
 #include <thread>
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include "common/base/error.h"
 #include "common/comm/communicator.h"

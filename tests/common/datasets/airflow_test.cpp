@@ -3,7 +3,7 @@
 // partitions and the files written.
 #include "common/datasets/airflow.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <algorithm>
 #include <array>

@@ -2,7 +2,7 @@
 // poster whose peak memory stays at the size of one strip.
 #include "common/io/png_strip_writer.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <sys/resource.h>
 #include <unistd.h>

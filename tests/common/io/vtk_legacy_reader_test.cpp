@@ -1,6 +1,6 @@
 #include "common/io/vtk_legacy_reader.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <cmath>
 #include <cstdio>

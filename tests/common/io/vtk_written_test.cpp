@@ -5,7 +5,7 @@
 //
 // This test writes that grid in the project's own format to build/test-output/vtk_written/source/,
 // which is what regenerate.py converts: change the grid, run this test, run the script, commit.
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <algorithm>
 #include <array>

@@ -1,6 +1,6 @@
 #include "common/io/vtu_reader.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <cmath>
 #include <cstdio>

@@ -4,7 +4,7 @@
 
 #include <zlib.h>
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <cctype>
 #include <cmath>

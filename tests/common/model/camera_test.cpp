@@ -2,7 +2,7 @@
 // a wide canvas across (not only top to bottom).
 #include "common/model/camera.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,7 +1,7 @@
 // PNG input/output and image comparison.
 #include "common/model/image.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <cmath>
 #include <filesystem>

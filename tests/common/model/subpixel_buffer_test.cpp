@@ -2,7 +2,7 @@
 // count of several buffers, and the depth test's order independence.
 #include "common/model/subpixel_buffer.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <random>
 #include <vector>

@@ -2,7 +2,7 @@
 // every validation message.
 #include "common/model/transfer_function.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <algorithm>
 #include <cmath>

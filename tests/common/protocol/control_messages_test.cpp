@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <limits>
 #include <string>

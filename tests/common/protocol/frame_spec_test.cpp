@@ -2,7 +2,7 @@
 // (common/frame_spec.cpp).
 #include "common/protocol/frame_spec.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <bit>
 #include <cmath>

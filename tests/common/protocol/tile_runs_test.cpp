@@ -2,7 +2,7 @@
 // merging, splitting, and rejection of malformed messages (common/tile_runs.cpp).
 #include "common/protocol/tile_runs.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <cmath>
 #include <limits>

@@ -1,7 +1,7 @@
 // The scene rules: validation before any data is loaded, resolution once the data's extent is known.
 #include "common/scene/scene.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <fstream>
 

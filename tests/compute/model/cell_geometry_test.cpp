@@ -5,7 +5,7 @@
 #include <random>
 #include <vector>
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 #include <glm/geometric.hpp>
 #include <glm/matrix.hpp>
 

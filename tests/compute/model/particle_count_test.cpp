@@ -3,7 +3,7 @@
 #include <cmath>
 #include <vector>
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 #include <glm/glm.hpp>
 
 #include "common/base/counter_rng.h"

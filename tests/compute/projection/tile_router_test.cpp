@@ -1,6 +1,6 @@
 #include "compute/projection/tile_router.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include "wallconfig/wall_config.h"
 

@@ -4,7 +4,7 @@
 #include <random>
 #include <vector>
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include "compute/model/cell_geometry.h"
 #include "tests/support/box_mesh.h"

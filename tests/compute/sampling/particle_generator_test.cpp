@@ -8,7 +8,7 @@
 #include <random>
 #include <vector>
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 #include <glm/glm.hpp>
 
 #include "common/model/subpixel_buffer.h"

@@ -2,7 +2,7 @@
 // (counter-based random numbers per cell and an order-independent depth test).
 #include "compute/work/particle_pipeline.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <map>
 #include <mutex>

@@ -1,6 +1,6 @@
 #include "compute/work/work_assignment.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <map>
 

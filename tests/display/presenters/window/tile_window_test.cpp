@@ -4,7 +4,7 @@
 // manager, so windows sit exactly where they were asked to.
 #include "display/presenters/window/tile_window.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <algorithm>
 #include <chrono>
