@@ -134,7 +134,9 @@ add_test(NAME wall_windows_test
 set_tests_properties(wall_windows_test PROPERTIES TIMEOUT 120 LABELS window ENVIRONMENT "SDL_VIDEODRIVER=x11")
 
 # Whole-program MPI tests of the wall pipeline (scripts driving mpirun).
-foreach(script wall_poster_identity wall_failures wall_orbit)
+# wall_tcp: the job as between hosts (TCP only, hostfile, rankfile, appfile with a DISPLAY per display
+# rank; docs/DEPLOY.md).
+foreach(script wall_poster_identity wall_failures wall_orbit wall_tcp)
   add_test(NAME ${script} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/${script}.sh $<TARGET_FILE:tessera>
                                   ${CMAKE_BINARY_DIR}/test-output/${script})
   set_tests_properties(${script} PROPERTIES TIMEOUT 300 LABELS mpi RUN_SERIAL TRUE)
