@@ -24,6 +24,8 @@ else()
 endif()
 
 # tessera_test(<name> <source>... [LIBS <lib>...] [TIMEOUT <s>] [LABELS <l>...])
+# Every such test is labelled `unit`: the sanitizer build runs `ctest -L unit -LE slow` (./tessera
+# sanitize), so a test too slow under ASan + UBSan for CI's budget says so with the label `slow`.
 function(tessera_test name)
   cmake_parse_arguments(T "" "TIMEOUT" "LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_UNPARSED_ARGUMENTS})
@@ -36,9 +38,7 @@ function(tessera_test name)
     set(T_TIMEOUT 120)
   endif()
   set_tests_properties(${name} PROPERTIES TIMEOUT ${T_TIMEOUT})
-  if(T_LABELS)
-    set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}")
-  endif()
+  set_tests_properties(${name} PROPERTIES LABELS "unit;${T_LABELS}")
 endfunction()
 
 tessera_test(error_test common/base/error_test.cpp LIBS tessera_common)
@@ -53,7 +53,7 @@ tessera_test(image_test common/model/image_test.cpp LIBS tessera_common PNG::PNG
 tessera_test(camera_test common/model/camera_test.cpp LIBS tessera_common)
 tessera_test(subpixel_buffer_test common/model/subpixel_buffer_test.cpp LIBS tessera_common)
 tessera_test(scene_test common/scene/scene_test.cpp LIBS tessera_common)
-tessera_test(png_strip_writer_test common/io/png_strip_writer_test.cpp LIBS tessera_common TIMEOUT 180)
+tessera_test(png_strip_writer_test common/io/png_strip_writer_test.cpp LIBS tessera_common TIMEOUT 180 LABELS slow)
 tessera_test(cell_geometry_test compute/model/cell_geometry_test.cpp LIBS tessera_compute)
 tessera_test(point_locator_test compute/reference/point_locator_test.cpp LIBS tessera_compute)
 tessera_test(reference_raycaster_test compute/reference/reference_raycaster_test.cpp LIBS tessera_compute)
@@ -61,7 +61,7 @@ tessera_test(counter_rng_test common/base/counter_rng_test.cpp LIBS tessera_comm
 tessera_test(density_test compute/model/density_test.cpp LIBS tessera_compute)
 tessera_test(tet_integral_test compute/model/tet_integral_test.cpp LIBS tessera_compute)
 tessera_test(particle_count_test compute/model/particle_count_test.cpp LIBS tessera_compute)
-tessera_test(particle_generator_test compute/sampling/particle_generator_test.cpp LIBS tessera_compute)
+tessera_test(particle_generator_test compute/sampling/particle_generator_test.cpp LIBS tessera_compute LABELS slow)
 tessera_test(vtu_writer_test common/io/vtu_writer_test.cpp LIBS tessera_common ZLIB::ZLIB)
 tessera_test(airflow_test common/datasets/airflow_test.cpp LIBS tessera_common tessera_compute)
 tessera_test(fluctuation_test properties/fluctuation_test.cpp LIBS tessera_display TIMEOUT 300)
@@ -100,9 +100,9 @@ endforeach()
 tessera_test(frame_spec_test common/protocol/frame_spec_test.cpp LIBS tessera_common)
 tessera_test(tile_runs_test common/protocol/tile_runs_test.cpp LIBS tessera_common)
 tessera_test(control_messages_test common/protocol/control_messages_test.cpp LIBS tessera_common)
-tessera_test(convergence_test properties/convergence_test.cpp LIBS tessera_display TIMEOUT 300)
-tessera_test(determinism_test properties/determinism_test.cpp LIBS tessera_display TIMEOUT 300)
-tessera_test(stiff_cases_test properties/stiff_cases_test.cpp LIBS tessera_display TIMEOUT 300)
+tessera_test(convergence_test properties/convergence_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
+tessera_test(determinism_test properties/determinism_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
+tessera_test(stiff_cases_test properties/stiff_cases_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
 
 # Benchmark (not a test, not registered with CTest): generation vs projection throughput, docs/BENCHMARKS.md.
 add_executable(pbvr_bench bench/pbvr_bench.cpp)
@@ -148,7 +148,7 @@ tessera_test(frame_source_test display/frame_source_test.cpp LIBS tessera_displa
 # The command line's exit codes and messages.
 add_test(NAME cli_exit_codes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/exit_codes.sh $<TARGET_FILE:tessera>
                                      ${CMAKE_BINARY_DIR}/test-output/cli_exit_codes ${PROJECT_SOURCE_DIR}/tests/data)
-set_tests_properties(cli_exit_codes PROPERTIES TIMEOUT 120)
+set_tests_properties(cli_exit_codes PROPERTIES TIMEOUT 120 LABELS unit)
 # Every invalid scene option and dataset: the same status and message on every path (one process, the
 # wall in one process, the wall under mpirun).
 add_test(NAME scene_parity COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/scene_parity.sh $<TARGET_FILE:tessera>

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <set>
+#include <map>
 #include <system_error>
 
 #include "common/base/error.h"
@@ -120,7 +120,9 @@ void addDirectory(const std::string& dir, std::vector<std::string>& out) {
 std::vector<PartitionSource> resolveDataset(const std::vector<std::string>& args) {
   if (args.empty()) throw InputError("no dataset given (--data FILE|DIR, repeatable)");
   std::vector<std::string> paths;
-  for (const auto& arg : args) {
+  std::vector<size_t> listed_by;  // per path: the argument that gave it (a file, an index or a directory)
+  for (size_t a = 0; a < args.size(); listed_by.resize(paths.size(), a), ++a) {
+    const std::string& arg = args[a];
     std::error_code ec;
     const auto status = fs::status(arg, ec);
     if (!fs::exists(status)) throw InputError(reader::fileLoc(arg), "no such file or directory");
@@ -139,12 +141,18 @@ std::vector<PartitionSource> resolveDataset(const std::vector<std::string>& args
                            "'; expected .vtk, .vtu, .pvtu, .vtm or a directory of them");
   }
   // The same file twice would render its cells twice with the same random numbers' keys shifted.
-  std::set<std::string> seen;
-  for (const auto& p : paths) {
+  // The message names the index files or directories that listed it, if they did.
+  std::map<std::string, size_t> seen;  // canonical path -> its first position
+  for (size_t i = 0; i < paths.size(); ++i) {
     std::error_code ec;
-    const std::string key = fs::weakly_canonical(p, ec).string();
-    if (!seen.insert(ec ? p : key).second)
-      throw InputError(reader::fileLoc(p), "this partition file is listed twice");
+    const std::string key = fs::weakly_canonical(paths[i], ec).string();
+    const auto [first, fresh] = seen.emplace(ec ? paths[i] : key, i);
+    if (fresh) continue;
+    const std::string &by_first = args[listed_by[first->second]], &by_second = args[listed_by[i]];
+    std::string by;
+    if (by_first != paths[first->second] || by_second != paths[i])
+      by = by_first == by_second ? " (by " + by_first + ")" : " (by " + by_first + " and by " + by_second + ")";
+    throw InputError(reader::fileLoc(paths[i]), "this partition file is listed twice" + by);
   }
   constexpr size_t kMaxPartitions = size_t(1) << 24;  // the partition half of GlobalCellId
   if (paths.size() > kMaxPartitions)

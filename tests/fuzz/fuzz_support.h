@@ -32,7 +32,10 @@ inline const std::filesystem::path& scratchDir() {
     std::filesystem::path base = std::filesystem::exists("/dev/shm") ? "/dev/shm" : (tmp ? tmp : "/tmp");
     std::filesystem::path d = base / ("tessera-fuzz-" + std::to_string(getpid()));
     std::filesystem::create_directories(d);
-    std::atexit([] { std::error_code ec; std::filesystem::remove_all(scratchDir(), ec); });
+    std::atexit([] {
+      std::error_code ec;
+      std::filesystem::remove_all(scratchDir(), ec);
+    });
     return d;
   }();
   return dir;
@@ -78,7 +81,8 @@ bool expectMalformed(F&& f) {
     return true;
   } catch (const RuntimeError& e) {
     const std::string_view what = e.what();
-    if (what.find("malformed") == std::string_view::npos || what.find("internal error") != std::string_view::npos)
+    if (what.find("malformed") == std::string_view::npos ||
+        what.find("internal error") != std::string_view::npos)
       finding(std::string("a decoder's RuntimeError is not a 'malformed ...' message: ") + e.what());
   } catch (const std::exception& e) {
     finding(std::string("expected a RuntimeError, got ") + typeid(e).name() + ": " + e.what());

@@ -19,7 +19,8 @@ namespace {
 using Content = std::vector<std::tuple<int64_t, int64_t, float, uint32_t>>;
 Content content(const SubpixelBuffer& b) {
   Content c;
-  b.forEachActiveRowMajor([&](int64_t x, int64_t y, const Subpixel& s) { c.emplace_back(x, y, s.depth, s.rgb); });
+  b.forEachActiveRowMajor(
+      [&](int64_t x, int64_t y, const Subpixel& s) { c.emplace_back(x, y, s.depth, s.rgb); });
   return c;
 }
 }  // namespace

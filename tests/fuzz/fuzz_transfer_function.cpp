@@ -15,7 +15,8 @@ void checkUsable(TransferFunction tf, double smin, double smax) {
   tf.resolveRange(smin, smax);
   if (tf.color.empty() || tf.opacity.empty()) fuzz::finding("a transfer function without points");
   for (size_t i = 1; i < tf.opacity.size(); ++i)
-    if (!(tf.opacity[i - 1].s <= tf.opacity[i].s)) fuzz::finding("opacity points not sorted after resolveRange");
+    if (!(tf.opacity[i - 1].s <= tf.opacity[i].s))
+      fuzz::finding("opacity points not sorted after resolveRange");
   for (double s : {smin, smax, 0.5 * (smin + smax), smin - 1, smax + 1}) {
     const double a = tf.alphaAt(s);
     const glm::dvec3 c = tf.colorAt(s);
@@ -32,7 +33,8 @@ void checkUsable(TransferFunction tf, double smin, double smax) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string source = "fuzz-tf.json";
   TransferFunction tf;
-  if (!fuzz::expectInputError(source, [&] { tf = TransferFunction::fromJson(std::string(fuzz::text(data, size)), source); }))
+  if (!fuzz::expectInputError(
+          source, [&] { tf = TransferFunction::fromJson(std::string(fuzz::text(data, size)), source); }))
     return 0;
   checkUsable(tf, 0.0, 1.0);
   checkUsable(tf, -3.5, 1e6);

@@ -63,9 +63,11 @@ int main(int argc, char** argv) {
   for (int y = 10; y < 20; ++y)
     for (int x = 30; x < 40; ++x) buffer.splat(x, y, 0.75f, 0x00ff00);
   int n = 0;
-  for (const auto& m : encodeTileRuns(buffer, 3, 19, 39)) save(corpus / "fuzz_tile_runs", "runs" + std::to_string(n++), m);
+  for (const auto& m : encodeTileRuns(buffer, 3, 19, 39))
+    save(corpus / "fuzz_tile_runs", "runs" + std::to_string(n++), m);
   n = 0;
-  for (const auto& m : encodeTileRuns(buffer, 3, 19, 39, 16)) save(corpus / "fuzz_tile_runs", "split" + std::to_string(n++), m);
+  for (const auto& m : encodeTileRuns(buffer, 3, 19, 39, 16))
+    save(corpus / "fuzz_tile_runs", "split" + std::to_string(n++), m);
 
   const fs::path control = corpus / "fuzz_control_messages";
   save(control, "end_of_repetition", EndOfRepetition{5, 1, 3, 123456}.encode());

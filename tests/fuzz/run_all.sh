@@ -25,6 +25,16 @@ seeds() {
   esac
 }
 
+# The keywords each target's mutations may insert (tests/fuzz/dict/).
+dictionary() {
+  case "$1" in
+    fuzz_vtk_legacy) echo vtk_legacy.dict ;;
+    fuzz_vtu | fuzz_pvtu | fuzz_vtm) echo vtk_xml.dict ;;
+    fuzz_tf_json | fuzz_paraview_colormap | fuzz_camera | fuzz_wall_config) echo json.dict ;;
+    *) ;;
+  esac
+}
+
 all=(fuzz_vtk_legacy fuzz_vtu fuzz_pvtu fuzz_vtm fuzz_tf_json fuzz_paraview_colormap fuzz_camera
      fuzz_wall_config fuzz_png fuzz_frame_spec fuzz_tile_runs fuzz_control_messages)
 (($#)) && all=("$@")
@@ -38,6 +48,8 @@ for target in "${all[@]}"; do
   # -timeout: an input taking 10 s is a hang; -rss_limit_mb / -malloc_limit_mb: an input that makes a
   # parser allocate 2 GiB is a finding, not an out-of-memory kill of the machine.
   opts=(-timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=2048 -artifact_prefix="$dir/" -print_final_stats=1)
+  dict=$(dictionary "$target")
+  [ -n "$dict" ] && opts+=(-dict="$repo/tests/fuzz/dict/$dict")
   if [ "$seconds" = 0 ]; then
     "$bin/$target" "${opts[@]}" -runs=0 "$dir/new" "$dir/seeds" >"$dir/log.txt" 2>&1
   else

@@ -16,5 +16,7 @@ inline std::string testData(const std::string& rel) {
 }
 // The former name of testData(), from when the data lay in ../shared/data beside the checkout; kept so
 // that tests written on other branches still build. Use testData().
-inline std::string sharedData(const std::string& rel) { return testData(rel); }
+inline std::string sharedData(const std::string& rel) {
+  return testData(rel);
+}
 }  // namespace tessera::test

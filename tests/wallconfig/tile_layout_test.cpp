@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "support/catch.h"
 #include <nlohmann/json.hpp>
+#include "support/catch.h"
 
 #include "tests/support/test_paths.h"
 #include "wallconfig/wall_config.h"

@@ -6,8 +6,8 @@
 #include <initializer_list>
 #include <string>
 
-#include "support/catch.h"
 #include <nlohmann/json.hpp>
+#include "support/catch.h"
 
 #include "common/base/error.h"
 #include "tests/support/test_paths.h"

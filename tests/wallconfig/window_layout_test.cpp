@@ -3,8 +3,8 @@
 
 #include <string>
 
-#include "support/catch.h"
 #include <nlohmann/json.hpp>
+#include "support/catch.h"
 
 #include "tests/support/test_paths.h"
 #include "wallconfig/tile_layout.h"

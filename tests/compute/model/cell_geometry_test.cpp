@@ -5,9 +5,9 @@
 #include <random>
 #include <vector>
 
-#include "support/catch.h"
 #include <glm/geometric.hpp>
 #include <glm/matrix.hpp>
+#include "support/catch.h"
 
 using namespace tessera;
 using namespace tessera::geom;

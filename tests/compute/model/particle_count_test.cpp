@@ -3,8 +3,8 @@
 #include <cmath>
 #include <vector>
 
-#include "support/catch.h"
 #include <glm/glm.hpp>
+#include "support/catch.h"
 
 #include "common/base/counter_rng.h"
 #include "compute/model/cell_geometry.h"

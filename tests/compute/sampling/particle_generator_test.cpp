@@ -8,8 +8,8 @@
 #include <random>
 #include <vector>
 
-#include "support/catch.h"
 #include <glm/glm.hpp>
+#include "support/catch.h"
 
 #include "common/model/subpixel_buffer.h"
 #include "compute/projection/projector.h"
