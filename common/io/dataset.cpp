@@ -151,7 +151,8 @@ std::vector<PartitionSource> resolveDataset(const std::vector<std::string>& args
     const std::string &by_first = args[listed_by[first->second]], &by_second = args[listed_by[i]];
     std::string by;
     if (by_first != paths[first->second] || by_second != paths[i])
-      by = by_first == by_second ? " (by " + by_first + ")" : " (by " + by_first + " and by " + by_second + ")";
+      by = by_first == by_second ? " (by " + by_first + ")"
+                                 : " (by " + by_first + " and by " + by_second + ")";
     throw InputError(reader::fileLoc(paths[i]), "this partition file is listed twice" + by);
   }
   constexpr size_t kMaxPartitions = size_t(1) << 24;  // the partition half of GlobalCellId

@@ -129,6 +129,13 @@ Camera Camera::load(const std::string& path) {
   if (glm::length(c.center - c.eye) <= 0) throw InputError(where, "eye and center must differ");
   if (glm::length(glm::cross(c.center - c.eye, c.up)) <= 0)
     throw InputError(FileLoc{path, -1, -1, "up"}, "up must not be parallel to the view direction");
+  // Finite coordinates can still overflow the view basis View builds (squared lengths beyond 1.8e308).
+  const glm::dvec3 w = glm::normalize(c.center - c.eye), u = glm::normalize(glm::cross(w, c.up));
+  const auto unit = [](const glm::dvec3& v) { return std::isfinite(glm::length(v)) && glm::length(v) > 0.5; };
+  if (!unit(w) || !unit(u))
+    throw InputError(where,
+                     "eye, center and up are too large for a view (their differences squared overflow "
+                     "double precision; keep coordinates below 1e150)");
   return c;
 }
 

@@ -12,7 +12,9 @@
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <limits>
+#include <system_error>
 
 #include <png.h>
 
@@ -187,6 +189,15 @@ Image readPng(const std::string& path) {
     throw InputError(loc,
                      "unsupported PNG size " + std::to_string(job.width) + "x" + std::to_string(job.height));
   TESSERA_CHECK_EQ(job.rowbytes, size_t(job.width) * 3);
+  // The header's size is allocated before any pixel is decoded, so a lying header in a small file must
+  // not ask for gigabytes: deflate expands at most 1032:1, and a 1-bit pixel becomes 24 bits of RGB.
+  std::error_code size_error;
+  const uint64_t file_bytes = std::filesystem::file_size(path, size_error);
+  const uint64_t rgb_bytes = uint64_t(job.width) * uint64_t(job.height) * 3;
+  if (!size_error && rgb_bytes > 24 * 1032 * file_bytes + (uint64_t(1) << 20))
+    throw InputError(loc, "invalid PNG: the header's " + std::to_string(job.width) + "x" +
+                              std::to_string(job.height) + " pixels cannot be stored in a file of " +
+                              std::to_string(file_bytes) + " bytes");
 
   Image image(static_cast<int>(job.width), static_cast<int>(job.height));
   std::vector<png_bytep> rows(job.height);

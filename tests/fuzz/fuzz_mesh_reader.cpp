@@ -3,6 +3,7 @@
 // give an InputError naming the file or a partition the renderer can index safely, and a range read
 // that succeeds must equal that range of the whole read.
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <string>
 
@@ -17,7 +18,7 @@ namespace {
 const char* const kName = "input" TESSERA_FUZZ_EXT;
 
 // The invariants every consumer of a Partition relies on.
-void checkPartition(const Partition& p, bool field_asked, const char* what) {
+void checkPartition(const Partition& p, bool field_asked, bool allow_nonfinite, const char* what) {
   const auto bad = [&](const std::string& why) { fuzz::finding(std::string(what) + ": " + why); };
   if (p.offsets.size() != p.types.size() + 1) bad("offsets.size() != cells + 1");
   if (p.offsets.front() != 0) bad("offsets[0] != 0");
@@ -30,6 +31,12 @@ void checkPartition(const Partition& p, bool field_asked, const char* what) {
   }
   for (uint32_t node : p.connectivity)
     if (node >= p.points.size()) bad("node index " + std::to_string(node) + " >= points");
+  // FORMATS.md: non-finite coordinates are always refused, non-finite field values unless allowed.
+  for (const glm::dvec3& x : p.points)
+    if (!std::isfinite(x.x) || !std::isfinite(x.y) || !std::isfinite(x.z)) bad("a non-finite point");
+  if (!allow_nonfinite)
+    for (float v : p.scalars)
+      if (!std::isfinite(v)) bad("a non-finite field value although they were not allowed");
   if (field_asked ? p.scalars.size() != p.points.size() : !p.scalars.empty())
     bad("scalars.size() " + std::to_string(p.scalars.size()) + " for " + std::to_string(p.points.size()) +
         " points");
@@ -48,7 +55,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string path = fuzz::writeInput(data, size, kName);
   const PartitionSource source{path, 0};
 
-  fuzz::expectInputError(path, [&] { countCells(source); });
+  uint64_t counted = 0;
+  const bool have_count = fuzz::expectInputError(path, [&] { counted = countCells(source); });
   PartitionInfo info;
   const bool described = fuzz::expectInputError(path, [&] { info = describePartition(source); });
 
@@ -61,14 +69,22 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
 
   Partition whole;
   const bool read = fuzz::expectInputError(path, [&] { whole = readPartition(source, options); });
-  if (read) checkPartition(whole, field_asked, "whole read");
+  if (read) {
+    checkPartition(whole, field_asked, options.allow_nonfinite, "whole read");
+    // The header counts the other entry points report agree with what was read.
+    if (have_count && counted != whole.cellCount())
+      fuzz::finding("countCells says " + std::to_string(counted) + " cells, the read has " +
+                    std::to_string(whole.cellCount()));
+    if (described && (info.cells != whole.cellCount() || info.points != whole.points.size()))
+      fuzz::finding("describePartition's counts differ from the read's");
+  }
 
   ReadOptions range = options;
   range.first_cell = 1;
   range.cell_count = 2;
   Partition part;
   if (fuzz::expectInputError(path, [&] { part = readPartition(source, range); })) {
-    checkPartition(part, field_asked, "range read");
+    checkPartition(part, field_asked, options.allow_nonfinite, "range read");
     if (read && !samePartition(part, extractCells(whole, 1, 2)))
       fuzz::finding("the range read of cells [1, 3) differs from those cells of the whole read");
   }

@@ -196,12 +196,14 @@ TEST_CASE("dataset resolution errors name the path and the problem") {
 TEST_CASE("a piece listed twice names the index files that list it") {
   test::ScratchDir dir;
   const auto piece = dir.write("p.vtu", "x");
-  const auto twice = dir.write("twice.pvtu",
-                               "<VTKFile type=\"PUnstructuredGrid\"><PUnstructuredGrid><Piece Source=\"p.vtu\"/>"
-                               "<Piece Source=\"p.vtu\"/></PUnstructuredGrid></VTKFile>");
-  const auto once = dir.write("once.pvtu",
-                              "<VTKFile type=\"PUnstructuredGrid\"><PUnstructuredGrid><Piece Source=\"p.vtu\"/>"
-                              "</PUnstructuredGrid></VTKFile>");
+  const auto twice =
+      dir.write("twice.pvtu",
+                "<VTKFile type=\"PUnstructuredGrid\"><PUnstructuredGrid><Piece Source=\"p.vtu\"/>"
+                "<Piece Source=\"p.vtu\"/></PUnstructuredGrid></VTKFile>");
+  const auto once =
+      dir.write("once.pvtu",
+                "<VTKFile type=\"PUnstructuredGrid\"><PUnstructuredGrid><Piece Source=\"p.vtu\"/>"
+                "</PUnstructuredGrid></VTKFile>");
   CHECK(contains(resolveError({twice}), piece + ": this partition file is listed twice (by " + twice + ")"));
   CHECK(contains(resolveError({once, piece}),
                  piece + ": this partition file is listed twice (by " + once + " and by " + piece + ")"));

@@ -9,6 +9,8 @@
 
 #include <glm/glm.hpp>
 
+#include "tests/support/vtk_test_files.h"
+
 using namespace tessera;
 
 namespace {
@@ -67,4 +69,24 @@ TEST_CASE("the framing distance does not change along an orbit, so frame k equal
   // Zoom moves closer by exactly its factor.
   const Camera z = Camera::framing(box, 1.7, 0, 20, 2.0);
   CHECK(glm::length(z.eye - z.center) == Approx(glm::length(a.eye - a.center) / 2).epsilon(1e-12));
+}
+
+// Found by fuzzing camera files (tests/fuzz/fuzz_camera.cpp, docs/ROBUSTNESS.md): finite coordinates
+// whose differences squared overflow gave a NaN view, and a render of nothing with status 0.
+TEST_CASE("a camera file too large for double precision is refused, naming the file") {
+  test::ScratchDir dir;
+  const auto good = dir.write("good.json", R"({"eye": [1e100, 0, 0], "center": [0, 0, 0], "fovy": 20})");
+  const Camera c = Camera::load(good);
+  const View view(c, 64, 48, Bounds{});
+  double px = 0, py = 0, depth = 0;
+  REQUIRE(view.project(glm::dvec3(0, 0, 0), px, py, depth));
+  CHECK(px == Approx(32));
+  CHECK(py == Approx(24));
+  for (const char* text : {R"({"eye": [1e308, 0, 0], "center": [-1e308, 0, 0]})",
+                           R"({"eye": [1e200, 0, 0], "center": [0, 0, 0]})",
+                           R"({"eye": [0, 0, 5], "center": [0, 0, 0], "up": [1e300, 1e300, 0]})"}) {
+    const auto path = dir.write("huge.json", text);
+    CHECK_THROWS_WITH(Camera::load(path),
+                      Catch::Contains(path + ": eye, center and up are too large for a view"));
+  }
 }

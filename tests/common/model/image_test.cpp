@@ -214,3 +214,37 @@ TEST_CASE("The difference image is |a - b| times the gain, clamped to 255", "[im
   const Image d1 = tessera::differenceImage(a, b, 1.0);
   CHECK(d1.pixel(1, 0)[2] == 200);
 }
+
+// Found by fuzzing PNG input (tests/fuzz/fuzz_png.cpp, docs/ROBUSTNESS.md): the header's size was
+// allocated before any pixel was read, so a few hundred bytes claiming 100000 x 100000 pixels made
+// `tessera compare` ask for 30 GB.
+TEST_CASE("A PNG header claiming more pixels than its file can hold is an InputError", "[image][png]") {
+  const std::string good = outPath("for_header.png");
+  tessera::writePng(good, pattern(8, 8));
+  std::vector<char> bytes = readBytes(good);
+  // IHDR: length at 8, type at 12, width and height (big-endian) at 16 and 20, CRC of type + data at 29.
+  REQUIRE(std::string(bytes.data() + 12, 4) == "IHDR");
+  for (int at : {16, 20}) {
+    const uint32_t v = 100000;
+    for (int i = 0; i < 4; ++i) bytes[size_t(at + i)] = char((v >> (24 - 8 * i)) & 0xff);
+  }
+  uint32_t crc = 0xffffffffu;
+  for (int i = 12; i < 29; ++i) {
+    crc ^= uint8_t(bytes[size_t(i)]);
+    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
+  }
+  crc ^= 0xffffffffu;
+  for (int i = 0; i < 4; ++i) bytes[size_t(29 + i)] = char((crc >> (24 - 8 * i)) & 0xff);
+  const std::string path = outPath("lying_header.png");
+  writeBytes(path, bytes.data(), bytes.size());
+  CHECK_THROWS_WITH(tessera::readPng(path),
+                    Contains(path) && Contains("100000x100000 pixels cannot be stored"));
+
+  // An honest image that deflate shrinks a thousandfold still reads.
+  const std::string flat = outPath("flat.png");
+  writeForeignPng(flat, 3000, 3000, PNG_FORMAT_GRAY, std::vector<uint8_t>(size_t(3000) * 3000, 7));
+  REQUIRE(std::filesystem::file_size(flat) < 20000);
+  const Image image = tessera::readPng(flat);
+  CHECK(image.width == 3000);
+  CHECK(image.rgb[size_t(3000) * 3000 * 3 - 1] == 7);
+}
