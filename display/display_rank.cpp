@@ -13,6 +13,7 @@
 #include "display/compositing/direct_send.h"
 #include "display/compositing/pixel_accumulator.h"
 #include "display/presenters/poster.h"
+#include "display/presenters/preview.h"
 #include "wallconfig/tile_layout.h"
 
 namespace tessera {
@@ -29,6 +30,23 @@ void writeTilePngs(const std::string& dir, std::span<const wall::TileId> tiles,
   }
 }
 
+// The next frame spec. With windows, their events are handled meanwhile (so they stay responsive
+// between frames) and the keys pressed go to the master.
+FrameSpec nextFrame(Communicator& comm, TilePresenter* presenter, double wait_s) {
+  if (!presenter) return receiveFrameSpec(comm, wait_s);
+  const auto t0 = Clock::now();
+  Message m;
+  while (!comm.receive(kTagFrame, m, 0.02)) {
+    for (const UiKey key : presenter->pollKeys()) comm.send(0, kTagKeys, KeyPress{key}.encode());
+    if (secondsSince(t0) > wait_s)
+      throw RuntimeError(
+          "rank " + std::to_string(comm.rank()) + " waited " + std::to_string(int(wait_s)) +
+          " s for the next frame spec from the master; a rank has stopped or is far too slow (see "
+          "--timeout)");
+  }
+  return decodeFrameSpec(m.payload);
+}
+
 }  // namespace
 
 void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
@@ -42,7 +60,7 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
   std::vector<PixelAccumulator> accumulators;  // kept from frame to frame for progressive refinement
   int level = 0;
   for (;;) {
-    const FrameSpec frame = receiveFrameSpec(comm, spec.timeout_s);
+    const FrameSpec frame = nextFrame(comm, presenter.get(), spec.frame_wait_s);
     if (frame.quit) break;
     FrameStats stats;
     stats.frame_id = frame.frame_id;
@@ -52,14 +70,17 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
 
     // A frame that accumulates adds to the previous frame's sums (the same view and level, refined).
     if (frame.accumulate && (accumulators.empty() || frame.level != level))
-      throw RuntimeError("display rank " + std::to_string(comm.rank()) + ": frame " + std::to_string(frame.frame_id) +
+      throw RuntimeError("display rank " + std::to_string(comm.rank()) + ": frame " +
+                         std::to_string(frame.frame_id) +
                          " accumulates at L = " + std::to_string(frame.level) + " onto " +
                          (accumulators.empty() ? "nothing" : "L = " + std::to_string(level)));
     if (!frame.accumulate) {
       accumulators.clear();
+      const std::optional<uint32_t> noise =
+          frame.track_noise ? std::optional(packRgb(frame.background)) : std::nullopt;
       for (const wall::TileId tile : tiles) {
         const wall::PixelRect& r = layout.tileRect(tile);
-        accumulators.emplace_back(r.x, r.y, r.width, r.height, frame.level);
+        accumulators.emplace_back(r.x, r.y, r.width, r.height, frame.level, noise);
       }
       level = frame.level;
     }
@@ -69,10 +90,21 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
     auto t0 = Clock::now();
     const uint32_t background = packRgb(frame.background);
     std::vector<Image> images;
-    for (const PixelAccumulator& a : accumulators) images.push_back(a.resolve(background));
+    for (const PixelAccumulator& a : accumulators) {
+      images.push_back(a.resolve(background));
+      if (const auto noise = a.noise()) {
+        stats.noise_sum_squared += noise->sum_squared_error;
+        stats.noise_samples += noise->samples;
+      }
+    }
     stats.seconds.resolve += secondsSince(t0);
     if (presenter)
       for (size_t i = 0; i < tiles.size(); ++i) presenter->upload(tiles[i].value, images[i]);
+    // The control window's preview goes before the tile-done (same tag: it arrives first).
+    if (frame.preview_scale > 0)
+      for (size_t i = 0; i < tiles.size(); ++i)
+        if (auto rows = tilePreview(layout, tiles[i].value, images[i], frame.preview_scale, frame.frame_id))
+          comm.send(0, kTagToMaster, rows->encode());
 
     TileDone done;
     done.frame_id = frame.frame_id;
@@ -90,7 +122,8 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
     }
     t0 = Clock::now();
     if (presenter) presenter->present();
-    stats.presented_at = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+    stats.presented_at =
+        std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
     if (!frame.tiles_dir.empty()) writeTilePngs(frame.tiles_dir, tiles, images);
     stats.seconds.present = secondsSince(t0);
     comm.flushSends();

@@ -1,5 +1,7 @@
 #include "display/local_renderer.h"
 
+#include <cmath>
+
 #include "common/base/error.h"
 #include "common/base/timing.h"
 #include "compute/model/optical_depth_table.h"
@@ -33,20 +35,26 @@ PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& 
   gs.level = options.level;
   gs.dt = options.dt;
   gs.seed = options.seed;
+  gs.count_mode = options.count;
   const ParticleGenerator generator(tau, view, gs);
   const wall::TileLayout canvas(view.width(), view.height(),
                                 {wall::PixelRect{0, 0, view.width(), view.height()}});
   ParticlePipeline pipeline(view, options.level, tf, canvas, options.threads, 0);
-  PixelAccumulator acc(0, 0, view.width(), view.height(), options.level);
+  const std::optional<uint32_t> noise =
+      options.repetitions >= 2 ? std::optional(packRgb(background)) : std::nullopt;
+  PixelAccumulator acc(0, 0, view.width(), view.height(), options.level, noise);
   AccumulateSink sink(acc);
 
+  std::vector<Bounds> bounds;
+  for (const Partition& p : parts) bounds.push_back(p.bounds());
   PbvrResult result;
   for (int rep = 0; rep < options.repetitions; ++rep) {
     const auto t0 = Clock::now();
     GenerationStats stats;
-    PipelineTimes times;
+    PipelineStats times;
     sink.taken = 0;
-    pipeline.run(parts, generator, uint32_t(rep), sink, stats, times);
+    pipeline.run(parts, bounds, generator, uint32_t(rep), sink, stats, times);
+    if (rep == 0) result.partitions_culled = times.partitions_culled;
     if (sink.taken == 0) acc.addEmpty();
     // What is known of the cells is the same in every repetition; the particles drawn are not.
     if (rep == 0)
@@ -59,6 +67,8 @@ PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& 
   result.active_subpixels = sink.active;
   const auto t1 = Clock::now();
   result.image = acc.resolve(packRgb(background));
+  const auto n = acc.noise();
+  result.error_estimate = n ? std::sqrt(n->sum_squared_error / double(n->samples)) : NAN;
   result.seconds_resolve += secondsSince(t1);
   return result;
 }

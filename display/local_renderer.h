@@ -24,14 +24,19 @@ struct PbvrOptions {
   uint64_t seed = 1;
   double dt = 1;
   int threads = 0;  // 0: hardware concurrency
+  CountMode count = CountMode::Poisson;
 };
 
 struct PbvrResult {
   Image image;
   GenerationStats stats;
-  uint64_t active_subpixels = 0;  // summed over repetitions
+  uint64_t active_subpixels = 0;   // summed over repetitions
+  uint64_t partitions_culled = 0;  // whole partitions outside the view (their cells not looked at)
   double seconds_generate_project = 0;
   double seconds_resolve = 0;
+  // The reference-free RMSE estimate of the image in 8-bit units, from the spread of the repetitions
+  // (NaN for R = 1): what noise remains; it cannot see bias.
+  double error_estimate = 0;
 };
 
 PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& tf, const View& view,

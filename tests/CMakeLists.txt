@@ -51,6 +51,7 @@ tessera_test(vtk_written_test common/io/vtk_written_test.cpp LIBS tessera_displa
 tessera_test(transfer_function_test common/model/transfer_function_test.cpp LIBS tessera_common)
 tessera_test(image_test common/model/image_test.cpp LIBS tessera_common PNG::PNG)
 tessera_test(camera_test common/model/camera_test.cpp LIBS tessera_common)
+tessera_test(camera_path_test common/model/camera_path_test.cpp LIBS tessera_common)
 tessera_test(subpixel_buffer_test common/model/subpixel_buffer_test.cpp LIBS tessera_common)
 tessera_test(scene_test common/scene/scene_test.cpp LIBS tessera_common)
 tessera_test(png_strip_writer_test common/io/png_strip_writer_test.cpp LIBS tessera_common TIMEOUT 180 LABELS slow)
@@ -60,6 +61,7 @@ tessera_test(reference_raycaster_test compute/reference/reference_raycaster_test
 tessera_test(counter_rng_test common/base/counter_rng_test.cpp LIBS tessera_common)
 tessera_test(density_test compute/model/density_test.cpp LIBS tessera_compute)
 tessera_test(tet_integral_test compute/model/tet_integral_test.cpp LIBS tessera_compute)
+tessera_test(poisson_test compute/model/poisson_test.cpp LIBS tessera_compute)
 tessera_test(particle_count_test compute/model/particle_count_test.cpp LIBS tessera_compute)
 tessera_test(particle_generator_test compute/sampling/particle_generator_test.cpp LIBS tessera_compute LABELS slow)
 tessera_test(vtu_writer_test common/io/vtu_writer_test.cpp LIBS tessera_common ZLIB::ZLIB)
@@ -103,8 +105,15 @@ tessera_test(control_messages_test common/protocol/control_messages_test.cpp LIB
 tessera_test(convergence_test properties/convergence_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
 tessera_test(determinism_test properties/determinism_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
 tessera_test(stiff_cases_test properties/stiff_cases_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
+tessera_test(fine_mesh_test properties/fine_mesh_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
+tessera_test(narrow_spike_test properties/narrow_spike_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
+tessera_test(near_eye_test properties/near_eye_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
 
 # Benchmark (not a test, not registered with CTest): generation vs projection throughput, docs/BENCHMARKS.md.
+add_executable(projection_probe bench/projection_probe.cpp)
+target_link_libraries(projection_probe PRIVATE tessera_compute tessera_warnings)
+target_compile_definitions(projection_probe PRIVATE TESSERA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(projection_probe PRIVATE -g)  # instruction counts by source line
 add_executable(pbvr_bench bench/pbvr_bench.cpp)
 target_link_libraries(pbvr_bench PRIVATE tessera_cli tessera_warnings)
 tessera_test(wall_job_test display/wall_job_test.cpp LIBS tessera_display TIMEOUT 300)
@@ -122,6 +131,14 @@ add_test(NAME tile_window_test
          COMMAND xvfb-run -a -s "-screen 0 1280x1024x24 -noreset" $<TARGET_FILE:tile_window_test>
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(tile_window_test PROPERTIES TIMEOUT 60 LABELS window ENVIRONMENT "SDL_VIDEODRIVER=x11")
+
+add_executable(control_window_test display/presenters/window/control_window_test.cpp)
+target_link_libraries(control_window_test PRIVATE tessera_catch tessera_warnings tessera_window SDL2::SDL2 X11::X11)
+target_include_directories(control_window_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_test(NAME control_window_test
+         COMMAND xvfb-run -a -s "-screen 0 1280x1024x24 -noreset" $<TARGET_FILE:control_window_test>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(control_window_test PROPERTIES TIMEOUT 60 LABELS window ENVIRONMENT "SDL_VIDEODRIVER=x11")
 
 add_executable(wall_windows_test display/wall_windows_test.cpp)
 target_link_libraries(wall_windows_test PRIVATE tessera_catch tessera_warnings tessera_window X11::X11)
@@ -144,6 +161,12 @@ endforeach()
 tessera_test(tile_router_test compute/projection/tile_router_test.cpp LIBS tessera_compute)
 tessera_test(particle_pipeline_test compute/work/particle_pipeline_test.cpp LIBS tessera_compute)
 tessera_test(frame_source_test display/frame_source_test.cpp LIBS tessera_display)
+tessera_test(pixel_accumulator_test display/compositing/pixel_accumulator_test.cpp LIBS tessera_display)
+
+# Frame lock, measured: a camera path played on the 2x2 wall with windows under Xvfb and mpirun.
+add_test(NAME wall_play_windows COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/wall_play_windows.sh $<TARGET_FILE:tessera>
+                                        ${CMAKE_BINARY_DIR}/test-output/wall_play_windows ${PROJECT_SOURCE_DIR})
+set_tests_properties(wall_play_windows PROPERTIES TIMEOUT 300 LABELS "mpi;window" RUN_SERIAL TRUE)
 
 # The command line's exit codes and messages.
 add_test(NAME cli_exit_codes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/exit_codes.sh $<TARGET_FILE:tessera>
@@ -154,7 +177,16 @@ set_tests_properties(cli_exit_codes PROPERTIES TIMEOUT 120 LABELS unit)
 add_test(NAME scene_parity COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/scene_parity.sh $<TARGET_FILE:tessera>
                                    ${CMAKE_BINARY_DIR}/test-output/scene_parity)
 set_tests_properties(scene_parity PROPERTIES TIMEOUT 300 LABELS mpi RUN_SERIAL TRUE)
+# The live service: every command against `tessera serve`, in one process and under mpirun.
+find_program(TESSERA_PYTHON3 python3 REQUIRED)
+add_test(NAME serve_commands COMMAND ${TESSERA_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/app/serve_commands.py
+                                     $<TARGET_FILE:tessera> ${CMAKE_BINARY_DIR}/test-output/serve_commands
+                                     ${PROJECT_SOURCE_DIR})
+set_tests_properties(serve_commands PROPERTIES TIMEOUT 300 LABELS mpi RUN_SERIAL TRUE)
 tessera_test(work_assignment_test compute/work/work_assignment_test.cpp LIBS tessera_display)
+tessera_test(command_test display/control/command_test.cpp LIBS tessera_control)
+tessera_test(command_server_test display/control/command_server_test.cpp LIBS tessera_control TIMEOUT 60)
+tessera_test(control_options_test display/control/control_options_test.cpp LIBS tessera_control)
 
 # The libFuzzer targets (clang, with the sanitizers): docs/ROBUSTNESS.md.
 if(TESSERA_FUZZ)

@@ -88,8 +88,22 @@ struct FrameStats {
   // Display ranks: when the frame was presented, in seconds of the host's real-time clock (the
   // frame-lock measurement compares display ranks of one host); 0 for other roles.
   double presented_at = 0;
+  // Display ranks tracking noise: the squared standard errors of their pixels' means, summed over
+  // pixels and channels, and how many pixel channels that is (0: no estimate).
+  double noise_sum_squared = 0;
+  uint64_t noise_samples = 0;
+  // Compute ranks, the frame's first repetition: what was left out and what the clamp did.
+  uint64_t cells = 0;              // visited
+  uint64_t cells_culled = 0;       // outside the view (cell by cell, or with their partition)
+  uint64_t cells_empty = 0;        // zero opacity over their range
+  uint64_t partitions_culled = 0;  // whole partitions outside the view
+  uint64_t cells_clamped = 0;      // the hard-core clamp (eq. 7) may limit their density
+  uint64_t cells_extreme = 0;      // counts above kExtremeCellParticles
+  uint32_t level_unclamped = 0;    // the smallest L without clamped cells (0: none clamped)
+  double expected_particles = 0;   // eq. 8 summed over the cells
+  double expected_particles_clamped = 0;
 
-  static constexpr size_t kBytes = 1 + 8 + 4 + 1 + 8 * 8 + 5 * 8 + 8;
+  static constexpr size_t kBytes = 1 + 8 + 4 + 1 + 8 * 8 + 5 * 8 + 8 + 8 + 8 + 6 * 8 + 4 + 2 * 8;
   std::vector<uint8_t> encode() const;
   static FrameStats decode(std::span<const uint8_t> message);
   bool operator==(const FrameStats&) const = default;
@@ -114,8 +128,11 @@ struct PosterRequest {
 };
 
 // A display rank's answer to a PosterRequest for one tile: `rows` rows of `width` pixels starting at
-// canvas pixel (x, y0), as 8-bit RGB, row by row, top to bottom.
+// canvas pixel (x, y0), as 8-bit RGB, row by row, top to bottom. With `preview` set (kind
+// PreviewRows) the same layout carries a scaled copy of a tile, in preview pixels, sent before the
+// tile-done when the frame spec asks for a preview.
 struct PosterRows {
+  bool preview = false;
   uint64_t frame_id = 0;
   uint32_t tile = 0;
   int32_t x = 0;
@@ -126,8 +143,33 @@ struct PosterRows {
 
   static constexpr size_t kHeaderBytes = 1 + 8 + 4 + 4 * 4;
   std::vector<uint8_t> encode() const;
-  static PosterRows decode(std::span<const uint8_t> message);
+  // `kind` is what the receiver expects: PosterRows, or PreviewRows for a preview.
+  static PosterRows decode(std::span<const uint8_t> message, MessageKind kind = MessageKind::PosterRows);
   bool operator==(const PosterRows&) const = default;
+};
+
+// The keys of the live service (docs/CONTROL.md), the same in the control window and in tile windows.
+enum class UiKey : uint8_t {
+  Quit = 0,         // Escape, q, or closing a window
+  NextField = 1,    // f
+  NextTf = 2,       // t
+  LevelUp = 3,      // up arrow
+  LevelDown = 4,    // down arrow
+  RepeatUp = 5,     // right arrow (R doubles)
+  RepeatDown = 6,   // left arrow (R halves)
+  ResetCamera = 7,  // r
+  SavePoster = 8,   // p
+};
+inline constexpr uint8_t kUiKeyCount = 9;
+
+// Sent by a display rank to the master when a key is pressed in one of its tile windows.
+struct KeyPress {
+  UiKey key = UiKey::Quit;
+
+  static constexpr size_t kBytes = 1 + 1;
+  std::vector<uint8_t> encode() const;
+  static KeyPress decode(std::span<const uint8_t> message);
+  bool operator==(const KeyPress&) const = default;
 };
 
 // Sent by the master to every compute rank between frames: load your share again with this field
@@ -140,8 +182,8 @@ struct DataRequest {
   bool operator==(const DataRequest&) const = default;
 };
 
-// What a compute rank loaded (sent once, before the first frame, and after every DataRequest): the master needs the bounds to
-// frame the camera and the field's range to resolve a relative transfer function.
+// What a compute rank loaded (sent once, before the first frame, and after every DataRequest): the master
+// needs the bounds to frame the camera and the field's range to resolve a relative transfer function.
 struct DataSummary {
   int32_t rank = 0;
   uint64_t cells = 0;

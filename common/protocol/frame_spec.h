@@ -12,6 +12,7 @@
 
 #include "common/comm/communicator.h"
 #include "common/model/camera.h"
+#include "common/model/count_mode.h"
 #include "common/model/transfer_function.h"
 
 namespace tessera {
@@ -20,8 +21,8 @@ struct FrameSpec {
   uint64_t frame_id = 0;
   bool quit = false;  // the last message of a run: ranks leave their frame loop
   Camera camera;
-  TransferFunction tf;  // resolved (data units)
-  std::string field;    // the field the compute ranks must have loaded
+  TransferFunction tf;       // resolved (data units)
+  std::string field;         // the field the compute ranks must have loaded
   int level = 1;             // L
   int repetitions = 1;       // repetitions rendered in this frame: [first_repetition, + repetitions)
   int first_repetition = 0;  // the repetitions' indices (their random numbers) start here
@@ -30,12 +31,16 @@ struct FrameSpec {
   // that accumulates may have 0 repetitions (present the same image again, and write outputs).
   bool accumulate = false;
   uint64_t seed = 1;
+  CountMode count = CountMode::Poisson;  // how cells' counts are drawn
   double dt = 1;
   glm::dvec3 background{0, 0, 0};
   std::string tiles_dir;  // display ranks write their tile PNGs here (empty: none)
   // Display ranks send the master a copy of their tiles scaled by this factor (0 < s <= 1) for the
   // control window's preview; 0: none.
   double preview_scale = 0;
+  // Display ranks track the noise of their pixels across repetitions (the reference-free error
+  // estimate; 12 bytes per pixel more); set by a fresh frame, kept by the frames accumulating onto it.
+  bool track_noise = false;
 };
 
 std::vector<uint8_t> encodeFrameSpec(const FrameSpec& spec);

@@ -39,30 +39,39 @@ class TileSink {
 };
 
 // Seconds per stage of one run, summed over the workers and divided by their number (so a stage's
-// figure is comparable with wall time).
-struct PipelineTimes {
+// figure is comparable with wall time), and what was left out before any cell was looked at.
+struct PipelineStats {
   double generate = 0, project = 0, sink = 0, merge = 0;
+  uint64_t partitions_culled = 0;  // whole partitions outside the view frustum
+  uint64_t cells_culled_with_partitions = 0;
+  uint64_t extreme_pieces = 0;  // pieces of cells with extreme counts, shared by the workers
 };
 
 class ParticlePipeline {
  public:
   // `threads` workers (0: one per core). Each may hold budget_bytes / threads of tile buffers before
-  // handing them to the sink; budget_bytes = 0: no limit (buffers leave only at the end).
+  // handing them to the sink; budget_bytes = 0: no limit (buffers leave only at the end). A cell with
+  // more than `extreme_particles` particles is drawn in pieces by all workers.
   ParticlePipeline(const View& view, int level, const TransferFunction& tf, const wall::TileLayout& layout,
-                   int threads, size_t budget_bytes);
+                   int threads, size_t budget_bytes, uint64_t extreme_particles = kExtremeCellParticles);
   ~ParticlePipeline();
 
   int threads() const { return int(routers_.size()); }
 
-  // Generates repetition `repetition` of every cell of `parts`; adds to `stats` and `times`.
-  void run(std::span<const Partition> parts, const ParticleGenerator& generator, uint32_t repetition,
-           TileSink& sink, GenerationStats& stats, PipelineTimes& times);
+  // Generates repetition `repetition` of every cell of `parts`; adds to `stats` and `times`. With
+  // `bounds` (one per partition), a partition whose box is outside the view frustum is left out without
+  // looking at its cells (each of them would be culled: the image is the same).
+  void run(std::span<const Partition> parts, std::span<const Bounds> bounds,
+           const ParticleGenerator& generator, uint32_t repetition, TileSink& sink, GenerationStats& stats,
+           PipelineStats& times);
 
  private:
-  void mergeAndDrain(uint32_t repetition, TileSink& sink, PipelineTimes& times);
+  void mergeAndDrain(uint32_t repetition, TileSink& sink, PipelineStats& times);
 
+  const View& view_;
   const wall::TileLayout& layout_;
   size_t budget_per_thread_;
+  uint64_t extreme_particles_;
   std::vector<std::unique_ptr<TileRouter>> routers_;  // one per worker
 };
 

@@ -1,5 +1,6 @@
 #include "display/app/wall_render.h"
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <thread>
@@ -13,6 +14,7 @@
 #include "common/mpi/mpi_communicator.h"
 #include "display/app/frame_options.h"
 #include "display/app/scene_options.h"
+#include "display/clamp_warning.h"
 #include "display/frame_source.h"
 #include "display/presenters/window/window_presenter.h"
 #include "display/wall_job.h"
@@ -91,6 +93,15 @@ void addWallOptions(Args& args) {
 }
 
 int runWallRender(const Args& args, int argc, char** argv) {
+  return runWallJob(args, argc, argv, false, [&](WallJobContext& job) -> std::shared_ptr<FrameSource> {
+    const FrameOptions frames = frameOptions(args, job.spec.scene);
+    return std::make_shared<OrbitFrames>(job.spec.scene.framing, frames.frames, frames.orbit_deg,
+                                         outputPattern(args, "poster", frames.frames, false),
+                                         outputPattern(args, "tiles-dir", frames.frames, true));
+  });
+}
+
+int runWallJob(const Args& args, int argc, char** argv, bool live, const FramesFactory& make_frames) {
   std::unique_ptr<MpiSession> session;
   if (underMpiLauncher()) session = std::make_unique<MpiSession>(argc, argv);
   const int rank = session ? session->worldRank() : 0;
@@ -105,10 +116,8 @@ int runWallRender(const Args& args, int argc, char** argv) {
     spec.wall = wall::loadWallConfig(args.get("wall"));
     if (world > 1) wall::checkRankCount(spec.wall, world);
     spec.scene = validateScene(sceneOptions(args));
-    const FrameOptions frames = frameOptions(args, spec.scene);
-    spec.frames = std::make_shared<OrbitFrames>(spec.scene.framing, frames.frames, frames.orbit_deg,
-                                                outputPattern(args, "poster", frames.frames, false),
-                                                outputPattern(args, "tiles-dir", frames.frames, true));
+    spec.live = live;
+    spec.progress_bar = !args.has("quiet");
     spec.stats_path = args.get("stats");
     spec.timeout_s = args.getDouble("timeout");
     if (!(spec.timeout_s > 0)) throw InputError("option '--timeout' expects a positive number of seconds");
@@ -138,13 +147,18 @@ int runWallRender(const Args& args, int argc, char** argv) {
     computes = session ? world - 1 - spec.wall.displayCount() : ranks > 0 ? int(ranks) : cores;
     // In one process the compute ranks share the cores: by default each gets its part of them.
     spec.threads = threads > 0 ? int(threads) : session ? 0 : std::max(1, cores / computes);
+    // Every rank checks the frames' options alike; only the master keeps its source.
+    WallJobContext job{spec, rank == 0, !session, open_windows};
+    std::shared_ptr<FrameSource> frames = make_frames(job);
+    if (rank == 0) spec.frames = std::move(frames);
   } catch (const InputError& e) {
     if (rank == 0) std::fprintf(stderr, "tessera: error: %s\n", e.what());
     return kExitInputError;
   }
   const std::vector<PartitionSource>& sources = spec.scene.sources;
   const ReadOptions read = spec.scene.read;
-  spec.load_partition = [&sources, read](uint32_t i, uint64_t first, uint64_t count, const std::string& field) {
+  spec.load_partition = [&sources, read](uint32_t i, uint64_t first, uint64_t count,
+                                         const std::string& field) {
     ReadOptions range = read;
     range.field = field;
     range.first_cell = first;
@@ -167,11 +181,18 @@ int runWallRender(const Args& args, int argc, char** argv) {
     for (const FrameReport& f : r.frames) {
       std::printf("frame %llu: %llu particles, %zu ranks, %.3f s", (unsigned long long)f.frame_id,
                   (unsigned long long)f.particles, f.stats.size(), f.seconds);
-      if (const auto req = spec.frames->next(f.frame_id)) {
-        if (!req->poster_path.empty()) std::printf(", poster %s", req->poster_path.c_str());
-        if (!req->tiles_dir.empty()) std::printf(", tiles in %s", req->tiles_dir.c_str());
-      }
+      if (!std::isnan(f.error_estimate)) std::printf(", error estimate %.3f", f.error_estimate);
+      if (!f.poster_path.empty()) std::printf(", poster %s", f.poster_path.c_str());
+      if (!f.tiles_dir.empty()) std::printf(", tiles in %s", f.tiles_dir.c_str());
       std::printf("\n");
+    }
+    for (const FrameReport& f : r.frames) {
+      const std::string clamp = clampWarning(f.cells_clamped, f.expected_particles_clamped,
+                                             f.expected_particles, f.level, f.level_unclamped);
+      if (!clamp.empty()) {
+        std::fprintf(stderr, "tessera: frame %llu: %s\n", (unsigned long long)f.frame_id, clamp.c_str());
+        break;  // once: the frames of a run share their scene
+      }
     }
     std::printf("total %.3f s (load %.3f s)", r.seconds, r.load_seconds);
     if (!spec.stats_path.empty()) std::printf(", stats %s", spec.stats_path.c_str());

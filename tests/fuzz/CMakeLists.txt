@@ -39,6 +39,8 @@ tessera_fuzz(fuzz_png fuzz_png.cpp LIBS tessera_common)
 tessera_fuzz(fuzz_frame_spec fuzz_frame_spec.cpp LIBS tessera_common)
 tessera_fuzz(fuzz_tile_runs fuzz_tile_runs.cpp LIBS tessera_common)
 tessera_fuzz(fuzz_control_messages fuzz_control_messages.cpp LIBS tessera_common)
+tessera_fuzz(fuzz_camera_path fuzz_camera_path.cpp LIBS tessera_common)
+tessera_fuzz(fuzz_command_line fuzz_command_line.cpp LIBS tessera_control)
 
 # Writes the wire-message seeds (corpus/fuzz_frame_spec/, fuzz_tile_runs/, fuzz_control_messages/) from
 # the encoders; run by hand when a message changes: build/bin/make_wire_seeds tests/fuzz/corpus

@@ -1,4 +1,6 @@
-// Fuzz target for the control messages of the frame protocol (control_messages.h), dispatched on the
+// Fuzz target for the control messages of the frame protocol (control_messages.h: end-of-repetition,
+// tile-done, swap, frame-stats, poster-request, poster-rows, preview-rows, key-press, data-request,
+// data-summary), dispatched on the
 // kind byte as receivers do (peekMessageKind): every decoder either throws a RuntimeError saying
 // "malformed" or returns a message that encodes back to exactly the received bytes. Every decoder also
 // sees every input, so each must refuse the others' kind bytes.
@@ -13,10 +15,10 @@
 using namespace tessera;
 
 namespace {
-template <class M>
-void roundTrip(std::span<const uint8_t> bytes, const char* name) {
+template <class M, class Decode>
+void roundTrip(std::span<const uint8_t> bytes, const char* name, Decode decode) {
   M m;
-  if (!fuzz::expectMalformed([&] { m = M::decode(bytes); })) return;
+  if (!fuzz::expectMalformed([&] { m = decode(bytes); })) return;
   if (bytes.empty() || bytes[0] != uint8_t(peekMessageKind(bytes)))
     fuzz::finding(std::string(name) + " accepted a message without a valid kind byte");
   std::vector<uint8_t> again;
@@ -33,13 +35,17 @@ void roundTrip(std::span<const uint8_t> bytes, const char* name) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::span<const uint8_t> bytes(data, size);
   fuzz::expectMalformed([&] { peekMessageKind(bytes); });
-  roundTrip<EndOfRepetition>(bytes, "end-of-repetition");
-  roundTrip<TileDone>(bytes, "tile-done");
-  roundTrip<Swap>(bytes, "swap");
-  roundTrip<FrameStats>(bytes, "frame-stats");
-  roundTrip<PosterRequest>(bytes, "poster-request");
-  roundTrip<PosterRows>(bytes, "poster-rows");
-  roundTrip<DataRequest>(bytes, "data-request");
-  roundTrip<DataSummary>(bytes, "data-summary");
+  const auto plain = [](auto tag) { return [](std::span<const uint8_t> b) { return decltype(tag)::decode(b); }; };
+  roundTrip<EndOfRepetition>(bytes, "end-of-repetition", plain(EndOfRepetition{}));
+  roundTrip<TileDone>(bytes, "tile-done", plain(TileDone{}));
+  roundTrip<Swap>(bytes, "swap", plain(Swap{}));
+  roundTrip<FrameStats>(bytes, "frame-stats", plain(FrameStats{}));
+  roundTrip<PosterRequest>(bytes, "poster-request", plain(PosterRequest{}));
+  roundTrip<PosterRows>(bytes, "poster-rows", plain(PosterRows{}));
+  roundTrip<PosterRows>(bytes, "preview-rows",
+                        [](std::span<const uint8_t> b) { return PosterRows::decode(b, MessageKind::PreviewRows); });
+  roundTrip<KeyPress>(bytes, "key-press", plain(KeyPress{}));
+  roundTrip<DataRequest>(bytes, "data-request", plain(DataRequest{}));
+  roundTrip<DataSummary>(bytes, "data-summary", plain(DataSummary{}));
   return 0;
 }

@@ -91,6 +91,9 @@ int main(int argc, char** argv) {
   rows.rows = 2;
   rows.rgb.assign(4 * 2 * 3, 200);
   save(control, "poster_rows", rows.encode());
+  rows.preview = true;
+  save(control, "preview_rows", rows.encode());
+  save(control, "key_press", KeyPress{UiKey::NextTf}.encode());
   save(control, "data_request", DataRequest{"velocity"}.encode());
   DataSummary summary;
   summary.rank = 3;

@@ -21,6 +21,7 @@ seeds() {
     fuzz_tf_json) ls "$repo"/examples/tf/*.json | grep -v paraview ;;
     fuzz_paraview_colormap) ls "$repo"/examples/tf/paraview-*.json ;;
     fuzz_wall_config) ls "$repo"/wallconfig/examples/*.json ;;
+    fuzz_camera_path) ls "$repo"/examples/paths/*.json ;;
     *) ;;
   esac
 }
@@ -30,13 +31,14 @@ dictionary() {
   case "$1" in
     fuzz_vtk_legacy) echo vtk_legacy.dict ;;
     fuzz_vtu | fuzz_pvtu | fuzz_vtm) echo vtk_xml.dict ;;
-    fuzz_tf_json | fuzz_paraview_colormap | fuzz_camera | fuzz_wall_config) echo json.dict ;;
+    fuzz_tf_json | fuzz_paraview_colormap | fuzz_camera | fuzz_wall_config | fuzz_camera_path) echo json.dict ;;
     *) ;;
   esac
 }
 
 all=(fuzz_vtk_legacy fuzz_vtu fuzz_pvtu fuzz_vtm fuzz_tf_json fuzz_paraview_colormap fuzz_camera
-     fuzz_wall_config fuzz_png fuzz_frame_spec fuzz_tile_runs fuzz_control_messages)
+     fuzz_wall_config fuzz_png fuzz_frame_spec fuzz_tile_runs fuzz_control_messages fuzz_camera_path
+     fuzz_command_line)
 (($#)) && all=("$@")
 
 failed=()

@@ -1,6 +1,7 @@
 // PBVR converges to the reference ray caster as L and R grow (DESIGN.md section 7), on the real spx
 // mesh (tetrahedra) and on the synthetic airflow set (curvilinear hexahedra).
 #include <cmath>
+#include <sstream>
 #include <vector>
 
 #include "support/catch.h"
@@ -71,13 +72,16 @@ TEST_CASE("PBVR converges to the reference on spx as L and R grow") {
   s = finish(std::move(s), "default");
   const Camera cam = Camera::framing(s.bounds, 1.0, 0, 0, 1.2);
   const std::vector<double> rmse = sweep(s, cam, 192, 192, kSweep, "convergence-spx");
+  std::ostringstream table;
   for (size_t i = 0; i < rmse.size(); ++i)
-    INFO("L,R = " << kSweep[i].first << "," << kSweep[i].second << " rmse " << rmse[i]);
+    table << "(" << kSweep[i].first << "," << kSweep[i].second << ") " << rmse[i] << "  ";
+  INFO("rmse at (L,R): " << table.str());
   for (size_t i = 1; i < rmse.size(); ++i) CHECK(rmse[i] < rmse[i - 1]);
   // Noise dominates: doubling L halves it (eq. 18), R = 4 halves it again.
   CHECK(rmse[1] < 0.65 * rmse[0]);
   CHECK(rmse[3] < 0.65 * rmse[2]);
-  // Measured 29.4, 14.7, 7.3, 3.7, 1.98 (8-bit units) on 2026-12-12 (docs/BENCHMARKS.md): the bound
+  // Measured 29.9, 15.0, 7.5, 3.80, 2.03 (8-bit units) with Poisson counts on 2026-12-15 (29.4 ... 1.98
+  // with eq. 9 counts on 2026-12-12; docs/BENCHMARKS.md): the bound
   // leaves room for another seed but fails on a systematic bias (the 4/pi cross-section error gives ~9).
   CHECK(rmse.back() < 2.6);
 }
@@ -91,9 +95,11 @@ TEST_CASE("PBVR converges to the reference on the synthetic airflow hexahedra as
   s = finish(std::move(s), test::sourcePath("examples/tf/pressure.json"));
   const Camera cam = Camera::framing(s.bounds, 2.0, 30, 20);
   const std::vector<double> rmse = sweep(s, cam, 256, 128, kSweep, "convergence-airflow");
+  std::ostringstream table;
   for (size_t i = 0; i < rmse.size(); ++i)
-    INFO("L,R = " << kSweep[i].first << "," << kSweep[i].second << " rmse " << rmse[i]);
+    table << "(" << kSweep[i].first << "," << kSweep[i].second << ") " << rmse[i] << "  ";
+  INFO("rmse at (L,R): " << table.str());
   for (size_t i = 1; i < rmse.size(); ++i) CHECK(rmse[i] < rmse[i - 1]);
-  // Measured 15.5, 7.7, 3.7, 1.84, 0.96 on 2026-12-12 (examples/tf/pressure.json of that day).
+  // Measured 15.6, 7.8, 3.9, 1.96, 0.98 with Poisson counts on 2026-12-15 (15.5 ... 0.96 with eq. 9).
   CHECK(rmse.back() < 1.3);
 }

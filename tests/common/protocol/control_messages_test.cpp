@@ -35,6 +35,17 @@ FrameStats sampleStats() {
   s.bytes_received = std::numeric_limits<uint64_t>::max();
   s.peak_rss_bytes = 123456789012ull;
   s.presented_at = 1765766400.123456;
+  s.noise_sum_squared = 1234.5;
+  s.noise_samples = 3 * 1920 * 1080;
+  s.cells = 10000000;
+  s.cells_culled = 3;
+  s.cells_empty = 4;
+  s.partitions_culled = 5;
+  s.cells_clamped = 6;
+  s.cells_extreme = 7;
+  s.level_unclamped = 9;
+  s.expected_particles = 1.5e9;
+  s.expected_particles_clamped = 2.25e7;
   return s;
 }
 PosterRequest sampleRequest() {
@@ -99,9 +110,29 @@ TEST_CASE("Every control message round-trips and rejects truncated, padded and r
   SECTION("poster rows") {
     checkWireContract(sampleRows(), MessageKind::PosterRows);
   }
+  SECTION("preview rows") {
+    PosterRows p = sampleRows();
+    p.preview = true;
+    const auto bytes = p.encode();
+    CHECK(peekMessageKind(bytes) == MessageKind::PreviewRows);
+    CHECK(PosterRows::decode(bytes, MessageKind::PreviewRows) == p);
+    for (size_t n = 0; n < bytes.size(); ++n)
+      CHECK_THROWS_WITH(
+          PosterRows::decode(std::span<const uint8_t>(bytes.data(), n), MessageKind::PreviewRows),
+          Catch::Contains("malformed preview-rows message"));
+    // A preview is not a poster strip, and the other way round.
+    CHECK_THROWS_WITH(PosterRows::decode(bytes), Catch::Contains("kind byte is 11 (preview-rows)"));
+    CHECK_THROWS_WITH(PosterRows::decode(sampleRows().encode(), MessageKind::PreviewRows),
+                      Catch::Contains("kind byte is 6 (poster-rows)"));
+  }
+  SECTION("key press") {
+    for (uint8_t k = 0; k < kUiKeyCount; ++k) checkWireContract(KeyPress{UiKey(k)}, MessageKind::KeyPress);
+    CHECK_THROWS_WITH(KeyPress::decode(std::vector<uint8_t>{12, kUiKeyCount}), Catch::Contains("key 9"));
+  }
   SECTION("data request") {
     checkWireContract(DataRequest{"velocity"}, MessageKind::DataRequest);
-    CHECK_THROWS_WITH(DataRequest::decode(std::vector<uint8_t>{10, 0, 0, 0, 0}), Catch::Contains("empty field"));
+    CHECK_THROWS_WITH(DataRequest::decode(std::vector<uint8_t>{10, 0, 0, 0, 0}),
+                      Catch::Contains("empty field"));
   }
 }
 
@@ -111,7 +142,7 @@ TEST_CASE("Control messages have the documented sizes and little-endian layout")
   CHECK(sampleDone().encode().size() == TileDone::kBytes);
   CHECK(TileDone::kBytes == 17);
   CHECK(sampleStats().encode().size() == FrameStats::kBytes);
-  CHECK(FrameStats::kBytes == 126);
+  CHECK(FrameStats::kBytes == 210);
   CHECK(sampleRequest().encode().size() == PosterRequest::kBytes);
   CHECK(PosterRequest::kBytes == 17);
   CHECK(sampleRows().encode().size() == PosterRows::kHeaderBytes + 5 * 3 * 3);
@@ -169,10 +200,10 @@ TEST_CASE("The poster end marker is an empty strip and round-trips") {
 TEST_CASE("The kind of a message is read from its first byte") {
   CHECK(peekMessageKind(sampleRows().encode()) == MessageKind::PosterRows);
   CHECK(peekMessageKind(encodeFrameSpec(FrameSpec{})) == MessageKind::FrameSpec);
-  const std::vector<uint8_t> empty, zero{0}, ten{11};
+  const std::vector<uint8_t> empty, zero{0}, ten{13};
   CHECK_THROWS_WITH(peekMessageKind(empty), Catch::Contains("empty"));
   CHECK_THROWS_WITH(peekMessageKind(zero), Catch::Contains("unknown kind byte 0"));
-  CHECK_THROWS_WITH(peekMessageKind(ten), Catch::Contains("unknown kind byte 11"));
+  CHECK_THROWS_WITH(peekMessageKind(ten), Catch::Contains("unknown kind byte 13"));
 }
 
 TEST_CASE("A data summary round-trips and rejects a wrong size") {
