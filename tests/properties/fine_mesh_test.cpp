@@ -11,7 +11,7 @@
 #include <cmath>
 #include <vector>
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 #include <glm/geometric.hpp>
 
 #include "common/model/camera.h"

@@ -2,7 +2,7 @@
 // writer, read back by libpng as the very image.
 #include "common/io/png_stream.h"
 
-#include <catch2/catch.hpp>
+#include "tests/support/catch.h"
 
 #include <fstream>
 #include <random>

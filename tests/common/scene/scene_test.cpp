@@ -1,7 +1,7 @@
 // The scene rules: validation before any data is loaded, resolution once the data's extent is known.
 #include "common/scene/scene.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <fstream>
 
@@ -15,7 +15,7 @@ namespace {
 
 SceneOptions spx() {
   SceneOptions o;
-  o.data = {test::sharedData("spx.vtk")};
+  o.data = {test::testData("spx.vtk")};
   return o;
 }
 

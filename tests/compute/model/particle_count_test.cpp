@@ -4,8 +4,8 @@
 #include <random>
 #include <vector>
 
-#include <catch2/catch.hpp>
 #include <glm/glm.hpp>
+#include "support/catch.h"
 
 #include "common/base/counter_rng.h"
 #include "compute/model/cell_geometry.h"
