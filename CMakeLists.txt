@@ -34,6 +34,8 @@ if(TESSERA_SANITIZE)
   target_compile_options(tessera_warnings INTERFACE -fsanitize=address,undefined -fno-sanitize-recover=all
                                                     -fno-omit-frame-pointer)
   target_link_options(tessera_warnings INTERFACE -fsanitize=address,undefined -fno-sanitize-recover=all)
+  # Tests that measure resident memory read this: ASan's shadow memory and quarantine change the figures.
+  target_compile_definitions(tessera_warnings INTERFACE TESSERA_SANITIZED=1)
 endif()
 if(TESSERA_FUZZ)
   # Coverage instrumentation of all our code, for the fuzz targets (tests/fuzz/) to steer by.

@@ -406,6 +406,10 @@ TEST_CASE("an eighth of a 2-million-cell compressed vtu is read in a fraction of
                 << eighth_kib / 1024 << " MiB");
   REQUIRE(whole_kib > 0);
   REQUIRE(eighth_kib > 0);
+#ifdef TESSERA_SANITIZED
+  WARN("the ratio is not checked under ASan: its shadow memory and quarantine dominate the growth");
+#else
   // The range's own arrays are 1/8 of the whole read's; allow for the decoding buffers and the bitmap.
   CHECK(double(eighth_kib) < 0.25 * double(whole_kib));
+#endif
 }
