@@ -2,13 +2,17 @@
 # commands share, so tests can link it.
 add_library(tessera_cli STATIC
   args.cpp
+  bench.cpp
+  bench_model.cpp
   frame_options.cpp
+  gnuplot.cpp
   scene_options.cpp
   wall_render.cpp
 )
 target_link_libraries(tessera_cli PUBLIC tessera_display tessera_window tessera_mpi PRIVATE tessera_warnings)
 
 add_executable(tessera
+  cmd_bench.cpp
   cmd_compare.cpp
   cmd_generate.cpp
   cmd_info.cpp

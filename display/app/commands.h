@@ -11,5 +11,6 @@ int runReference(int argc, char** argv);  // cmd_reference.cpp
 int runCompare(int argc, char** argv);    // cmd_compare.cpp
 int runServe(int argc, char** argv);      // cmd_serve.cpp
 int runPlay(int argc, char** argv);       // cmd_play.cpp
+int runBench(int argc, char** argv);      // cmd_bench.cpp
 
 }  // namespace tessera::cli

@@ -33,6 +33,8 @@ const Command kCommands[] = {
     {"serve", tessera::cli::runServe,
      "the live wall: command channel, control window, progressive refinement"},
     {"play", tessera::cli::runPlay, "play a camera path on the wall, frame-locked; record it for a movie"},
+    {"bench", tessera::cli::runBench,
+     "error against run time over L and R (CSV, gnuplot plots); --model: the performance model"},
 };
 
 void printUsage(FILE* out) {
