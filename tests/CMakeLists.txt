@@ -157,3 +157,7 @@ tessera_test(work_assignment_test compute/work/work_assignment_test.cpp LIBS tes
 tessera_test(command_test display/control/command_test.cpp LIBS tessera_control)
 tessera_test(command_server_test display/control/command_server_test.cpp LIBS tessera_control TIMEOUT 60)
 tessera_test(control_options_test display/control/control_options_test.cpp LIBS tessera_control)
+# `tessera bench` end to end: the sweep's CSV and plots, the cached reference, the error estimate against
+# the measured error, the wall sweep, bad options (runs the binary, so it depends on it).
+tessera_test(bench_test app/bench_test.cpp LIBS tessera_common PNG::PNG TIMEOUT 180)
+add_dependencies(bench_test tessera)

@@ -562,7 +562,7 @@ class BenchFrames final : public FrameSource {
     r.framing = framing_;
     r.level = it.level;
     r.repetitions = it.repetitions;
-    r.poster_path = posterPath(it);
+    if (it.run >= 0) r.poster_path = posterPath(it);
     label(it, frame_id);
     return r;
   }
@@ -616,7 +616,8 @@ int runWallSweep(const Args& args, int argc, char** argv, const SweepSetup& s) {
   for (std::string& w : words) job_argv.push_back(w.data());
   job_args.parse(int(job_argv.size()), job_argv.data(), 2);
 
-  std::vector<BenchFrames::Item> items;
+  // Frame 0 warms up (its load and first-touch costs are not the first row's); the rows are the rest.
+  std::vector<BenchFrames::Item> items = {{s.levels.front(), 1, -1}};
   for (const int level : s.levels)
     for (const int reps : s.repeats)
       for (int run = 0; run < s.runs; ++run) items.push_back({level, reps, run});
@@ -666,7 +667,10 @@ int runWallSweep(const Args& args, int argc, char** argv, const SweepSetup& s) {
                 ref.seconds);
 
   std::vector<BenchRow> rows;
-  for (size_t i = 0; i < items.size(); i += size_t(s.runs)) {
+  double load_s = 0;
+  for (const FrameStats& st : frames->reports.front().stats)
+    if (st.role == RankRole::Compute) load_s = std::max(load_s, st.seconds.load);
+  for (size_t i = 1; i < items.size(); i += size_t(s.runs)) {
     BenchRow row;
     row.mode = "wall";
     row.level = items[i].level, row.repetitions = items[i].repetitions, row.runs = s.runs;
@@ -709,14 +713,15 @@ int runWallSweep(const Args& args, int argc, char** argv, const SweepSetup& s) {
     row.send_s = median(send), row.composite_s = median(comp), row.resolve_s = median(res),
     row.present_s = median(pres);
     row.generate_project_s = row.generate_s + row.project_s;
-    row.load_s = 0;
-    row.threads = threads;
+    row.load_s = load_s;
+    row.threads = threads > 0 ? threads : std::max(1, int(std::thread::hardware_concurrency()));
     const Image poster = readPng(frames->posterPath(items[i]));
     const ImageDifference d = compareOnTiles(poster, ref.image, wall);
     row.rmse = d.rmse, row.psnr_db = d.psnr;
     rows.push_back(row);
   }
   compute_ranks = rows.front().compute_ranks;
+  threads = rows.front().threads;
   PlotLabels labels;
   labels.title = s.title.empty() ? datasetName(args) + ", field " + request.read.field : s.title;
   char sub[320];

@@ -1,0 +1,261 @@
+// `tessera bench` end to end (the command, run as a user runs it): a small sweep writes the CSV with its
+// columns, the RMSE falls as L and R grow, the plots are PNGs of the documented size, a second run
+// reuses the cached reference; the reference-free error estimate agrees with the RMSE measured against
+// the reference wherever the bias floor is below half the error; bad options exit with status 2.
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "common/model/image.h"
+#include "tests/support/test_paths.h"
+
+using namespace tessera;
+namespace fs = std::filesystem;
+
+namespace {
+
+// The CSV's documented columns, in order (docs/USER_GUIDE.md, `tessera bench`).
+const std::vector<std::string> kColumns = {
+    "mode", "level", "repetitions", "samples_per_pixel", "runs", "frame_s", "frame_s_min", "frame_s_max",
+    "load_s", "generate_s", "project_s", "generate_project_s", "encode_s", "send_s", "composite_s",
+    "resolve_s", "present_s", "particles", "active_subpixels", "bytes_sent", "peak_rss_mb_process",
+    "peak_rss_mb_master", "peak_rss_mb_display", "peak_rss_mb_compute", "rmse", "psnr_db",
+    "error_estimate", "bias_floor", "compute_ranks", "display_ranks", "threads"};
+// The plots' size (display/app/bench.h kPlotWidth, kPlotHeight).
+constexpr int kPlotWidth = 1000, kPlotHeight = 680;
+
+std::string tessera() { return test::binaryPath("bin/tessera"); }
+
+std::string fresh(const std::string& name) {
+  const std::string dir = test::binaryPath("test-output/bench/" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// Runs `tessera <args>` with stdout and stderr to files in `dir`; returns the exit status.
+int run(const std::string& args, const std::string& dir, const std::string& tag) {
+  const std::string cmd = tessera() + " " + args + " > " + dir + "/" + tag + ".out 2> " + dir + "/" + tag + ".err";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+struct Csv {
+  std::vector<std::string> header;
+  std::vector<std::map<std::string, std::string>> rows;
+  double num(size_t row, const std::string& col) const {
+    const std::string& v = rows.at(row).at(col);
+    return v.empty() ? NAN : std::stod(v);
+  }
+  // The row of (L, R).
+  size_t at(int level, int reps) const {
+    for (size_t i = 0; i < rows.size(); ++i)
+      if (num(i, "level") == level && num(i, "repetitions") == reps) return i;
+    FAIL("no row for L = " << level << ", R = " << reps);
+    return 0;
+  }
+};
+
+Csv readCsv(const std::string& path) {
+  std::ifstream f(path);
+  REQUIRE(f);
+  Csv csv;
+  std::string line;
+  auto split = [](const std::string& l) {
+    std::vector<std::string> out;
+    std::stringstream ss(l);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) out.push_back(cell);
+    if (!l.empty() && l.back() == ',') out.push_back("");
+    return out;
+  };
+  std::getline(f, line);
+  csv.header = split(line);
+  while (std::getline(f, line)) {
+    const auto cells = split(line);
+    REQUIRE(cells.size() == csv.header.size());
+    std::map<std::string, std::string> row;
+    for (size_t i = 0; i < cells.size(); ++i) row[csv.header[i]] = cells[i];
+    csv.rows.push_back(row);
+  }
+  return csv;
+}
+
+std::string sweepArgs(const std::string& data, const std::string& field, const std::string& tf,
+                      const std::string& size, const std::string& levels, const std::string& repeats,
+                      const std::string& out) {
+  return "bench --data " + data + " --field " + field + " --tf " + tf + " --size " + size + " --levels " + levels +
+         " --repeats " + repeats + " --threads 2 --out " + out;
+}
+
+// The estimate against the RMSE on the rows where the bias floor is below half the error. The RMSE
+// against the reference is sqrt(noise^2 + bias^2) (noise and bias are uncorrelated); the estimate sees
+// the noise only, so where bias < RMSE / 2 it should be between sqrt(1 - 1/4) = 0.87 and 1 times the
+// RMSE, and the issue's criterion, a factor of 1.5 either way, leaves room for the estimate's own
+// sampling error (about 1 % here: a sample variance over R repetitions, averaged over >= 10^4 pixels).
+// The sharper check: estimate^2 + floor^2 = RMSE^2, i.e. the estimate's variance equals the noise
+// variance c / R the reference measurements fit, within 15 % (the floor is fitted from three R values
+// per level, so the decomposition is itself a two-parameter fit of three points).
+int checkEstimate(const Csv& csv, const std::string& scene) {
+  int checked = 0;
+  for (size_t i = 0; i < csv.rows.size(); ++i) {
+    const double reps = csv.num(i, "repetitions"), rmse = csv.num(i, "rmse"), est = csv.num(i, "error_estimate"),
+                 floor = csv.num(i, "bias_floor");
+    INFO(scene << ": L = " << csv.num(i, "level") << ", R = " << reps << ": rmse " << rmse << ", estimate " << est
+               << ", bias floor " << floor);
+    if (reps < 2) {
+      CHECK(std::isnan(est));  // no estimate from one repetition
+      continue;
+    }
+    REQUIRE(std::isfinite(est));
+    REQUIRE(std::isfinite(floor));
+    if (!(floor < rmse / 2)) continue;
+    ++checked;
+    CHECK(est <= 1.5 * rmse);
+    CHECK(est >= rmse / 1.5);
+    CHECK(std::abs(est * est + floor * floor - rmse * rmse) <= 0.15 * rmse * rmse);
+  }
+  return checked;
+}
+
+}  // namespace
+
+TEST_CASE("a small sweep writes every column, its error falls as L and R grow, and the plots") {
+  const std::string dir = fresh("spx-sweep");
+  const std::string args =
+      sweepArgs(test::sharedData("spx.vtk"), "scalars", "default", "96x96", "1,2,4", "1,4,16", dir);
+  REQUIRE(run(args, dir, "first") == 0);
+  const std::string out = slurp(dir + "/first.out");
+  CHECK(out.find("reference: computed") != std::string::npos);
+
+  const Csv csv = readCsv(dir + "/bench.csv");
+  CHECK(csv.header == kColumns);
+  REQUIRE(csv.rows.size() == 9);
+  for (size_t i = 0; i < csv.rows.size(); ++i) {
+    CHECK(csv.rows[i].at("mode") == "local");
+    CHECK(csv.num(i, "runs") == 1);
+    CHECK(csv.num(i, "frame_s") > 0);
+    CHECK(csv.num(i, "particles") > 0);
+    CHECK(csv.num(i, "samples_per_pixel") == csv.num(i, "level") * csv.num(i, "level") * csv.num(i, "repetitions"));
+    CHECK(csv.num(i, "psnr_db") == Approx(20 * std::log10(255 / csv.num(i, "rmse"))).epsilon(1e-4));
+  }
+  // The error falls with each step of L (at R = 1) and of R (at every L). Each step at least doubles the
+  // samples per pixel (4x for L 1 -> 2, 2 -> 4, R 1 -> 4, 4 -> 16), so the noise falls by >= 2x, and these
+  // rows are far above the floor (the bias floor on spx is below 2.5, the smallest RMSE about 3.5): the
+  // expected RMSE falls by more than 30 % per step; requiring only that it falls cannot fail by chance.
+  for (const int level : {1, 2, 4}) {
+    CHECK(csv.num(csv.at(level, 4), "rmse") < csv.num(csv.at(level, 1), "rmse"));
+    CHECK(csv.num(csv.at(level, 16), "rmse") < csv.num(csv.at(level, 4), "rmse"));
+  }
+  CHECK(csv.num(csv.at(2, 1), "rmse") < csv.num(csv.at(1, 1), "rmse"));
+  CHECK(csv.num(csv.at(4, 1), "rmse") < csv.num(csv.at(2, 1), "rmse"));
+  // Particles grow as L^2 R (eq. 6), within the Poisson noise of the counts (tens of thousands: < 2 %).
+  const double p11 = csv.num(csv.at(1, 1), "particles");
+  CHECK(csv.num(csv.at(4, 16), "particles") == Approx(256 * p11).epsilon(0.02));
+
+  for (const char* png : {"error_vs_time.png", "error_vs_samples.png"}) {
+    INFO(png);
+    REQUIRE(fs::exists(dir + "/" + png));
+    const Image img = readPng(dir + "/" + png);
+    CHECK(img.width == kPlotWidth);
+    CHECK(img.height == kPlotHeight);
+  }
+  CHECK(fs::exists(dir + "/error_vs_time.gp"));
+
+  SECTION("a second run reuses the cached reference and measures the same errors") {
+    REQUIRE(run(args, dir, "second") == 0);
+    CHECK(slurp(dir + "/second.out").find("reference: reused") != std::string::npos);
+    const Csv again = readCsv(dir + "/bench.csv");
+    REQUIRE(again.rows.size() == csv.rows.size());
+    for (size_t i = 0; i < csv.rows.size(); ++i) CHECK(again.rows[i].at("rmse") == csv.rows[i].at("rmse"));
+  }
+}
+
+TEST_CASE("the error estimate agrees with the measured RMSE where the bias floor is below half the error") {
+  struct BenchScene {
+    std::string name, data, field, tf, size, levels;
+  };
+  const std::string air = fresh("airflow-data");
+  REQUIRE(run("generate --cells 20000 --parts 4 --out " + air, air, "generate") == 0);
+  const std::vector<BenchScene> scenes = {
+      {"spx", test::sharedData("spx.vtk"), "scalars", "default", "128x128", "1,2,4"},
+      {"squareBend", test::sharedData("squareBend"), "p", "default", "128x96", "1,2"},
+      {"airflow", air + "/airflow.pvtu", "pressure", test::sourcePath("examples/tf/pressure.json"), "128x64", "1,2"},
+  };
+  for (const BenchScene& s : scenes) {
+    INFO(s.name);
+    const std::string dir = fresh("estimate-" + s.name);
+    REQUIRE(run(sweepArgs(s.data, s.field, s.tf, s.size, s.levels, "1,4,16", dir) + " --no-plot", dir, "bench") == 0);
+    const Csv csv = readCsv(dir + "/bench.csv");
+    // Every row with R >= 2 of these sweeps is noise-dominated; at least the R = 4 rows must be checked.
+    CHECK(checkEstimate(csv, s.name) >= int(csv.rows.size()) / 3);
+  }
+}
+
+TEST_CASE("the wall sweep in one process measures the poster against the reference on the tiles") {
+  const std::string dir = fresh("wall");
+  const std::string wall = dir + "/wall.json";
+  std::ofstream(wall) << R"({"grid": {"columns": 2, "rows": 1, "tile_width": 64, "tile_height": 64, "bezel_x": 6,
+    "bezel_y": 0}, "windows": {"mode": "none"}, "display_ranks": {"count": 2}, "poster": {"bezels": "keep"}})";
+  REQUIRE(run("bench --data " + test::sharedData("spx.vtk") +
+                  " --field scalars --levels 1,2 --repeats 1,4 --ranks 2 --threads 1 --no-plot --wall " + wall +
+                  " --out " + dir,
+              dir, "bench") == 0);
+  const Csv csv = readCsv(dir + "/bench.csv");
+  REQUIRE(csv.rows.size() == 4);
+  for (size_t i = 0; i < csv.rows.size(); ++i) {
+    CHECK(csv.rows[i].at("mode") == "wall");
+    CHECK(csv.num(i, "compute_ranks") == 2);
+    CHECK(csv.num(i, "display_ranks") == 2);
+    CHECK(csv.num(i, "bytes_sent") > 0);
+    CHECK(csv.num(i, "active_subpixels") > 0);
+    CHECK(csv.num(i, "generate_s") >= 0);
+  }
+  CHECK(csv.num(csv.at(2, 4), "rmse") < csv.num(csv.at(1, 1), "rmse"));
+  checkEstimate(csv, "spx on a 2x1 wall");
+  CHECK(fs::exists(dir + "/images/wall_L2_R4.png"));
+}
+
+TEST_CASE("bad options exit with status 2 and say what is wrong") {
+  const std::string dir = fresh("bad-options");
+  const std::string spx = " --data " + test::sharedData("spx.vtk") + " --out " + dir + "/o";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"bench" + spx + " --levels 0,2", "option '--levels' expects a comma-separated list of integers in [1, 64]"},
+      {"bench" + spx + " --levels 1,,2", "option '--levels' expects"},
+      {"bench" + spx + " --levels 2,2", "lists 2 twice"},
+      {"bench" + spx + " --repeats 1,x", "option '--repeats' expects"},
+      {"bench" + spx + " --levels 64 --repeats 1000000", "samples per pixel"},
+      {"bench" + spx + " --runs 0", "option '--runs' expects an integer in [1, 1000]"},
+      {"bench --data " + test::sharedData("spx.vtk"), "option '--out DIR' is required"},
+      {"bench" + spx + " --ranks 2", "option '--ranks' needs '--wall'"},
+      {"bench" + spx + " --supersample 0", "option '--supersample' expects"},
+      {"bench" + spx + " --field nope", "no field named 'nope'"},
+      {"bench" + spx + " --wall " + test::sourcePath("wallconfig/examples/wall-2x2.json") + " --size 64x64",
+       "'--size' is not used with '--wall'"},
+      {"bench" + spx + " --model --ranks 0,2", "option '--ranks' expects"},
+      {"bench" + spx + " --model", "--model needs at least one '--wall'"},
+  };
+  int k = 0;
+  for (const auto& [args, message] : cases) {
+    INFO(args);
+    const std::string tag = "case" + std::to_string(k++);
+    CHECK(run(args, dir, tag) == 2);
+    const std::string err = slurp(dir + "/" + tag + ".err");
+    INFO(err);
+    CHECK(err.find(message) != std::string::npos);
+  }
+}
