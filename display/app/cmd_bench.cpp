@@ -41,6 +41,10 @@ int runBench(int argc, char** argv) {
               "counts to measure",
               "0")
       .option("timeout", "S", "with --wall: longest wait for any message", "1800")
+      .option("scale", "N",
+              "with --model: measure the walls with every pixel size divided by N and scale the counts by N^2 "
+              "(0: the smallest power of two that brings a canvas to at most 2^20 pixels)",
+              "0")
       .option("title", "TEXT", "the plots' title (default: the dataset and field)")
       .option("out", "DIR", "output directory (created); the reference is cached here")
       .flag("no-plot", "write the CSV only (no gnuplot)")
@@ -48,6 +52,7 @@ int runBench(int argc, char** argv) {
       .flag("quiet", "print nothing but errors");
   if (!args.parse(argc, argv, 2)) return 0;
   if (args.has("model")) return runBenchModel(args);
+  if (args.has("scale")) throw InputError("option '--scale' needs '--model'");
   if (args.getAll("wall").size() > 1)
     throw InputError("option '--wall' is given more than once; only '--model' takes several walls");
   return runBenchSweep(args, argc, argv);

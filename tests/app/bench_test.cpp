@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <array>
 #include <map>
 #include <sstream>
 #include <string>
@@ -258,4 +259,65 @@ TEST_CASE("bad options exit with status 2 and say what is wrong") {
     INFO(err);
     CHECK(err.find(message) != std::string::npos);
   }
+}
+
+TEST_CASE("the performance model: counts that hold for any rank count, a fit, and its predictions") {
+  const std::string dir = fresh("model");
+  REQUIRE(run("generate --cells 4000 --parts 3 --out " + dir + "/air", dir, "generate") == 0);
+  const std::string wall = dir + "/wall.json";
+  std::ofstream(wall) << R"({"name": "w2x1", "grid": {"columns": 2, "rows": 1, "tile_width": 96, "tile_height": 64,
+    "bezel_x": 8, "bezel_y": 0}, "windows": {"mode": "none"}, "display_ranks": {"count": 2}})";
+  REQUIRE(run("bench --model --data " + dir + "/air/airflow.pvtu --field pressure --tf " +
+                  test::sourcePath("examples/tf/pressure.json") + " --wall " + wall + " --wall " +
+                  test::sourcePath("wallconfig/examples/wall-2x2.json") +
+                  " --scale 4 --ranks 1,2,5 --levels 1,2 --out " + dir + "/model",
+              dir, "model") == 0);
+  for (const char* f : {"model_fit.txt", "model_runs.csv", "model_params.csv", "model_fit.png", "model_extrapolation.png",
+                        "walls/wall-2x2-scale4.json"})
+    CHECK(fs::exists(dir + "/model/" + f));
+  const Image img = readPng(dir + "/model/model_extrapolation.png");
+  CHECK(img.width == kPlotWidth);
+  CHECK(img.height == kPlotHeight);
+
+  // Per (wall, L): the particles are the same for every compute-rank count (the image is), every encoded
+  // sub-pixel is received once, and the received sub-pixels u(n) lie between u(1) (each sub-pixel active
+  // in the whole image is active on at least one rank) and P (a rank sends at most one sub-pixel per
+  // particle). These hold exactly; the command checks the first two as well.
+  const Csv runs = readCsv(dir + "/model/model_runs.csv");
+  std::map<std::string, std::map<int, std::array<double, 3>>> sums;  // wall/L -> n -> {P, sent, received}
+  for (size_t i = 0; i < runs.rows.size(); ++i) {
+    const auto& r = runs.rows[i];
+    if (r.at("run") != "0") continue;
+    auto& s = sums[r.at("wall") + " L=" + r.at("level")][int(runs.num(i, "compute_ranks"))];
+    if (r.at("role") == "compute") s[0] += runs.num(i, "particles"), s[1] += runs.num(i, "active_subpixels");
+    if (r.at("role") == "display") s[2] += runs.num(i, "active_subpixels");
+  }
+  REQUIRE(sums.size() == 4);
+  for (const auto& [key, by_n] : sums) {
+    INFO(key);
+    REQUIRE(by_n.size() == 3);
+    const auto& one = by_n.at(1);
+    for (const auto& [n, s] : by_n) {
+      INFO(n << " compute ranks");
+      CHECK(s[0] == one[0]);
+      CHECK(s[1] == s[2]);
+      CHECK(s[2] >= one[2]);
+      CHECK(s[2] <= s[0]);
+    }
+  }
+  // The fitted per-unit costs are positive (a stage's time grows with its count) and the crossovers
+  // are numbers (finite, or "inf" where the received sub-pixels reach P first).
+  const Csv params = readCsv(dir + "/model/model_params.csv");
+  std::map<std::string, double> p;
+  for (size_t i = 0; i < params.rows.size(); ++i) p[params.rows[i].at("name")] = params.num(i, "value");
+  for (const char* k : {"t_proj_s", "t_enc_s", "t_update_s", "t_res_s"}) {
+    INFO(k);
+    CHECK(p.at(k) > 0);
+  }
+  CHECK(p.at("w2x1.P") > 0);
+  CHECK(p.at("wall-2x2.n_star") >= 1);
+  // The fit explains the CPU time of whole frames: its form (per-cell, per-particle, per-sub-pixel and
+  // per-pixel terms) must account for the work as L doubles the particles fourfold; 50 % is loose
+  // (the measured scenes give 10-20 %) because this scene is tiny and a frame's fixed costs are noisy.
+  CHECK(p.at("frame_work_nrms") < 0.5);
 }
