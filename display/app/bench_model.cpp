@@ -766,42 +766,59 @@ int runBenchModel(const Args& args) {
   if (!quiet) std::fputs(report.c_str(), stdout);
 
   if (plot) {
+    // Measured against predicted, one point per frame: colour = wall, symbol = L. Left the work (CPU
+    // seconds of all ranks: what the fit models), right the frame time on these 2 shared cores.
     std::ofstream d(out + "/model_fit.dat");
-    d << "# n frame_s predicted_2core_s predicted_dedicated_s cpu_total_s predicted_work_s\n";
+    d << "# predicted_work_s cpu_total_s predicted_2core_s frame_s predicted_dedicated_s n\n";
     int blocks = 0;
-    std::vector<std::string> titles;
-    for (const ModelWall& w : model_walls)
-      for (const int l : levels) {
+    std::vector<std::pair<size_t, size_t>> block_style;  // (wall index, level index)
+    for (size_t wi = 0; wi < model_walls.size(); ++wi)
+      for (size_t li = 0; li < levels.size(); ++li) {
         if (blocks++) d << "\n\n";
-        titles.push_back(w.name + ", L = " + std::to_string(l));
-        d << "# " << titles.back() << "\n";
+        block_style.push_back({wi, li});
+        d << "# " << model_walls[wi].name << ", L = " << levels[li] << "\n";
         for (const FrameRecord& f : frames) {
-          if (f.wall != w.name || f.level != l || f.run != 0) continue;
+          if (f.wall != model_walls[wi].name || f.level != levels[li]) continue;
           const FramePrediction p = predictFrame(u, f, t0);
-          d << f.computes << " " << f.frame_s << " " << std::max(p.critical, p.total / 2) << " " << p.critical << " "
-            << f.cpu_total_s << " " << p.total << "\n";
+          d << p.total << " " << f.cpu_total_s << " " << std::max(p.critical, p.total / 2) << " " << f.frame_s << " "
+            << p.critical << " " << f.computes << "\n";
         }
       }
     d.close();
-    std::ostringstream g;
-    g << "set terminal pngcairo size " << kPlotWidth << "," << kPlotHeight << " enhanced font 'DejaVu Sans,12'\n"
-      << "set output 'model_fit.png'\nset logscale xy\nset grid xtics ytics mytics lc rgb '#e0e0e0'\n"
-      << "set xlabel 'compute ranks n (log scale)'\nset ylabel 'seconds per frame (log scale)'\n"
-      << "set title \"Work per frame: measured CPU seconds of all ranks (points) and the fitted model (lines)\\n{/*0.8 "
-         "open circles: frame time on the master's clock (2 shared cores); dashed: the model's frame on one core per "
-         "rank}\"\n"
-      << "set key outside right top Left reverse font ',10'\nset xrange [0.8:" << ranks.back() * 1.25 << "]\nplot ";
-    for (int k = 0; k < blocks; ++k) {
-      const char* c = kPalette[k % 9];
-      g << (k ? ", \\\n  " : "") << "'model_fit.dat' index " << k << " using 1:5 with points pt 7 ps 1.2 lc rgb '" << c
-        << "' title '" << titles[size_t(k)] << "', '' index " << k << " using 1:6 with lines lw 2 lc rgb '" << c
-        << "' notitle, '' index " << k << " using 1:2 with points pt 6 ps 1.2 lc rgb '" << c << "' notitle, '' index "
-        << k << " using 1:4 with lines dt 2 lw 1 lc rgb '" << c << "' notitle";
+    double lo = INFINITY, hi = 0;
+    for (const FrameRecord& f : frames) {
+      const FramePrediction p = predictFrame(u, f, t0);
+      for (const double v : {p.total, f.cpu_total_s, std::max(p.critical, p.total / 2), f.frame_s})
+        if (v > 0) lo = std::min(lo, v), hi = std::max(hi, v);
     }
-    g << ", \\\n  NaN with points pt 7 lc rgb 'black' title 'measured: CPU seconds, all ranks'"
-      << ", \\\n  NaN with lines lw 2 lc rgb 'black' title 'model: work, all ranks'"
-      << ", \\\n  NaN with points pt 6 lc rgb 'black' title 'measured: frame time (2 shared cores)'"
-      << ", \\\n  NaN with lines dt 2 lc rgb 'black' title 'model: frame, one core per rank'\n";
+    lo /= 1.5, hi *= 1.5;
+    const int points[] = {7, 5, 9, 11, 13, 15};
+    std::ostringstream g;
+    g << "set terminal pngcairo size " << kPlotWidth << "," << kPlotHeight << " enhanced font 'DejaVu Sans,11'\n"
+      << "set output 'model_fit.png'\n"
+      << "set multiplot layout 1,2 title \"The fitted model against the measurements, one point per frame (n = " << rs
+      << " compute ranks)\\n{/*0.85 colour: wall, symbol: L; the grey band is +-25 %}\" font ',12'\n"
+      << "set logscale xy\nset grid xtics ytics lc rgb '#e0e0e0'\nset size ratio -1\n"
+      << "set xrange [" << lo << ":" << hi << "]\nset yrange [" << lo << ":" << hi << "]\n"
+      << "set key inside left top Left reverse font ',9' box opaque\n";
+    auto panel = [&](int xcol, int ycol, const std::string& xl, const std::string& yl, const std::string& title,
+                     bool key) {
+      g << "set title '" << title << "'\nset xlabel '" << xl << "'\nset ylabel '" << yl << "'\n"
+        << (key ? "set key\n" : "unset key\n") << "plot x*1.25 with lines lc rgb '#cccccc' notitle, x/1.25 with lines "
+        << "lc rgb '#cccccc' notitle, x with lines lc rgb '#777777' notitle";
+      for (int k = 0; k < blocks; ++k) {
+        const auto [wi, li] = block_style[size_t(k)];
+        g << ", \\\n  'model_fit.dat' index " << k << " using " << xcol << ":" << ycol << " with points pt "
+          << points[li % 6] << " ps 1.1 lc rgb '" << kPalette[wi % 9] << "' title '" << model_walls[wi].name
+          << ", L = " << levels[li] << "'";
+      }
+      g << "\n";
+    };
+    panel(1, 2, "predicted work (s)", "measured CPU seconds, all ranks",
+          "work: rms " + g3(100 * work_res.nrms) + " % of the rms", true);
+    panel(3, 4, "predicted frame on 2 free cores (s)", "measured frame time (s)",
+          "frame time: the job got " + g3(median(share)) + " of 2 cores", false);
+    g << "unset multiplot\n";
     std::ofstream(out + "/model_fit.gp") << g.str();
     runGnuplot(out, "model_fit.gp");
 
