@@ -529,6 +529,15 @@ struct ModelCurve {
     const double n = std::sqrt(K() / M());
     return n < nSaturated() ? n : INFINITY;
   }
+  // The smallest n whose frame is within `frac` of the fastest any n gives (n up to 10^7): where adding
+  // ranks stops paying, whether or not T rises again later.
+  double nearBest(double frac) const {
+    double best = INFINITY;
+    for (double n = 1; n <= 1e7; n *= 1.01) best = std::min(best, (*this)(n));
+    for (double n = 1; n <= 1e7; n *= 1.01)
+      if ((*this)(n) <= (1 + frac) * best) return n;
+    return INFINITY;
+  }
   // T for n -> infinity: the busiest display rank merging its share of every particle.
   double asymptote() const { return t_disp * beta_display * P / displays + fixed; }
 };
@@ -723,10 +732,13 @@ int runBenchModel(const Args& args) {
       const ModelCurve tiled = modelCurve(u, c, cells, t0, false, 0), single = modelCurve(u, c, cells, t0, true, 0);
       param(c.name + ".P", c.particles), param(c.name + ".u0", c.u0), param(c.name + ".u1", c.u1);
       param(c.name + ".n_star", tiled.crossover()), param(c.name + ".T_inf_s", tiled.asymptote());
+      param(c.name + ".n_within_10pct", tiled.nearBest(0.1));
+      param(c.name + ".n_within_10pct_one_display", single.nearBest(0.1));
       param(c.name + ".n_star_one_display", single.crossover());
       param(c.name + ".T_inf_one_display_s", single.asymptote());
       const ModelCurve big = modelCurve(u, c, 71e6, t0, false, 0);
       param(c.name + ".n_star_71M_cells", big.crossover()), param(c.name + ".T_inf_71M_cells_s", big.asymptote());
+      param(c.name + ".n_within_10pct_71M_cells", big.nearBest(0.1));
     }
     std::string um;
     for (const auto& [n, uu] : c.u_measured) {
@@ -748,14 +760,15 @@ int runBenchModel(const Args& args) {
         const ModelCurve tiled = modelCurve(u, c, cells * cells_factor, t0, false, load);
         const ModelCurve single = modelCurve(u, c, cells * cells_factor, t0, true, load);
         std::snprintf(b, sizeof b,
-                      "  %s, %s: T(n, %d) = %s/n + %s n + %s up to n = %s (u = P), n* = %s, T(inf) = %s s | one "
-                      "display rank: T = %s/n + %s n + %s, n* = %s, T(inf) = %s s",
+                      "  %s, %s: T(n, %d) = %s/n + %s n + %s up to n = %s (u = P), n* = %s, within 10 %% of the best "
+                      "from n = %s, T(inf) = %s s | one display rank: T = %s/n + %s n + %s, n* = %s, within 10 %% "
+                      "from n = %s, T(inf) = %s s",
                       cells_factor == 1.0 ? "this mesh" : "71 M cells (the paper's), same image",
                       with_load ? "load every frame (the paper)" : "frame loop", tiled.displays, g3(tiled.K()).c_str(),
                       g3(tiled.M()).c_str(), g3(tiled.C0()).c_str(), g3(tiled.nSaturated()).c_str(),
-                      g3(tiled.crossover()).c_str(), g3(tiled.asymptote()).c_str(), g3(single.K()).c_str(),
-                      g3(single.M()).c_str(), g3(single.C0()).c_str(), g3(single.crossover()).c_str(),
-                      g3(single.asymptote()).c_str());
+                      g3(tiled.crossover()).c_str(), g3(tiled.nearBest(0.1)).c_str(), g3(tiled.asymptote()).c_str(),
+                      g3(single.K()).c_str(), g3(single.M()).c_str(), g3(single.C0()).c_str(),
+                      g3(single.crossover()).c_str(), g3(single.nearBest(0.1)).c_str(), g3(single.asymptote()).c_str());
         line(b);
         if (!with_load && cells_factor == 1.0)
           curves.push_back({c.name, tiled}), curves.push_back({c.name + " on one display rank", single});
