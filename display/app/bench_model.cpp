@@ -850,7 +850,7 @@ int runBenchModel(const Args& args) {
       << "set title \"The fitted model extrapolated: full-size walls, L = " << level
       << ", R = 1, one core per rank\\n{/*0.8 solid: the wall's D display ranks own its tiles; dashed: all tiles on "
          "one display rank; grey: the paper's eq. 31 (without C)}\"\n"
-      << "set key inside right top Left reverse font ',10' box opaque\nset xrange [1:1e5]\nset format x '10^{%L}'\n"
+      << "set key inside left bottom Left reverse font ',10' box opaque\nset xrange [1:1e5]\nset format x '10^{%L}'\n"
       << "plot ";
     for (size_t i = 0; i < curves.size(); ++i) {
       const char* c = kPalette[(i / 2) % 9];
