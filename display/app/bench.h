@@ -82,7 +82,8 @@ ReferenceImage cachedReference(const std::string& dir, const ReferenceRequest& r
 // RMSE and PSNR of a poster against the reference rendered on the whole canvas, over the pixels the
 // tiles show (bezels and holes excluded, kept or cropped alike), which are the pixels the error
 // estimate covers.
-ImageDifference compareOnTiles(const Image& poster, const Image& canvas_reference, const wall::WallConfig& wall);
+ImageDifference compareOnTiles(const Image& poster, const Image& canvas_reference,
+                               const wall::WallConfig& wall);
 
 // Peak resident memory: reset (Linux /proc/self/clear_refs; false if not possible) and read in MiB.
 bool resetPeakRss();

@@ -139,7 +139,9 @@ struct ModelWall {
   wall::WallConfig full, scaled;
 };
 
-int scaled(double v, int s) { return int(std::lround(v / s)); }
+int scaled(double v, int s) {
+  return int(std::lround(v / s));
+}
 
 ModelWall loadModelWall(const std::string& path, int scale_option, const std::string& out_dir) {
   ModelWall w;
@@ -202,14 +204,15 @@ struct RankRecord {
 struct FrameRecord {
   std::string wall;
   int scale = 1, computes = 0, displays = 0, level = 1, run = 0;
-  double frame_s = 0;       // the master's clock, spec to the last statistics
-  double cpu_total_s = 0;   // all ranks
+  double frame_s = 0;      // the master's clock, spec to the last statistics
+  double cpu_total_s = 0;  // all ranks
   std::vector<RankRecord> ranks;
 };
 
 class ModelFrames final : public FrameSource {
  public:
-  ModelFrames(std::vector<int> levels, int runs, std::vector<clockid_t>* clocks, std::vector<std::atomic<bool>>* ready)
+  ModelFrames(std::vector<int> levels, int runs, std::vector<clockid_t>* clocks,
+              std::vector<std::atomic<bool>>* ready)
       : clocks_(clocks), ready_(ready) {
     items_.push_back({levels.front(), -1});
     for (const int l : levels)
@@ -260,12 +263,14 @@ double stageSum(const StageSeconds& s) {
 
 StageSeconds scaledStages(const StageSeconds& s, double f) {
   StageSeconds o = s;
-  o.generate *= f, o.project *= f, o.encode *= f, o.send *= f, o.composite *= f, o.resolve *= f, o.present *= f;
+  o.generate *= f, o.project *= f, o.encode *= f, o.send *= f, o.composite *= f, o.resolve *= f,
+      o.present *= f;
   return o;
 }
 
-std::vector<FrameRecord> measureWall(const ModelWall& w, int computes, const std::vector<int>& levels, int runs,
-                                     const SceneRequest& request, const std::vector<Partition>& parts) {
+std::vector<FrameRecord> measureWall(const ModelWall& w, int computes, const std::vector<int>& levels,
+                                     int runs, const SceneRequest& request,
+                                     const std::vector<Partition>& parts) {
   WallJobSpec spec;
   spec.wall = w.scaled;
   for (const Partition& p : parts) spec.partition_cells.push_back(p.cellCount());
@@ -346,8 +351,8 @@ struct UnitCosts {
   double computeFixed() const { return gen.coef[2] + proj.coef[1] + enc.coef[1] + send.coef[1]; }
   double displayFixed() const { return comp.coef[1] + res.coef[2]; }
   double computeWork(const RankRecord& r) const {
-    return t_cell() * double(r.cells) + (t_gen() + t_proj()) * double(r.particles) + t_enc() * double(r.active) +
-           t_trans() * double(r.bytes_sent) + computeFixed();
+    return t_cell() * double(r.cells) + (t_gen() + t_proj()) * double(r.particles) +
+           t_enc() * double(r.active) + t_trans() * double(r.bytes_sent) + computeFixed();
   }
   double displayWork(const RankRecord& r) const {
     return (t_update() + t_add()) * double(r.active) + t_res() * double(r.pixels) + displayFixed();
@@ -442,8 +447,8 @@ FramePrediction predictFrame(const UnitCosts& u, const FrameRecord& f, double t0
 struct WallCounts {
   std::string name;
   int displays = 0, scale = 1, level = 1;
-  double particles = 0;           // P, the same for every n (checked)
-  double u0 = 0, u1 = 0;          // received sub-pixels u(n) = u0 + u1 n (eq. 30's form)
+  double particles = 0;   // P, the same for every n (checked)
+  double u0 = 0, u1 = 0;  // received sub-pixels u(n) = u0 + u1 n (eq. 30's form)
   Fit u_fit;
   double beta_particles = 1;      // busiest compute rank's particles / (P / n), at the largest n
   double beta_display = 1;        // busiest display rank's received sub-pixels / (u / D), mean over n
@@ -480,11 +485,12 @@ WallCounts wallCounts(const ModelWall& w, const std::vector<FrameRecord>& frames
     if (p != p_ref)
       throw RuntimeError("wall " + w.name + ": " + std::to_string(n) + " compute ranks generated " +
                          std::to_string(uint64_t(p)) + " particles, " + std::to_string(by_n.begin()->first) +
-                         " ranks " + std::to_string(uint64_t(p_ref)) + ": the particles depend on the rank count");
+                         " ranks " + std::to_string(uint64_t(p_ref)) +
+                         ": the particles depend on the rank count");
     if (active != u)
-      throw RuntimeError("wall " + w.name + ", " + std::to_string(n) + " compute ranks: " +
-                         std::to_string(uint64_t(active)) + " sub-pixels sent but " + std::to_string(uint64_t(u)) +
-                         " received");
+      throw RuntimeError("wall " + w.name + ", " + std::to_string(n) +
+                         " compute ranks: " + std::to_string(uint64_t(active)) + " sub-pixels sent but " +
+                         std::to_string(uint64_t(u)) + " received");
     if (u > p) throw RuntimeError("wall " + w.name + ": more sub-pixels received than particles generated");
     c.u_measured.push_back({n, u * s2});
     x.push_back({double(n)}), y.push_back(u * s2);
@@ -551,7 +557,8 @@ ModelCurve modelCurve(const UnitCosts& u, const WallCounts& c, double cells, dou
   m.u0 = std::max(0.0, c.u0), m.u1 = std::max(0.0, c.u1), m.P = c.particles;
   m.displays = one_display ? 1 : c.displays;
   m.beta_display = one_display ? 1.0 : c.beta_display;
-  m.fixed = u.t_res() * (one_display ? c.pixels_total : c.pixels_max) + u.computeFixed() + u.displayFixed() + t0;
+  m.fixed =
+      u.t_res() * (one_display ? c.pixels_total : c.pixels_max) + u.computeFixed() + u.displayFixed() + t0;
   return m;
 }
 
@@ -562,19 +569,23 @@ std::string g3(double v) {
   return b;
 }
 
-const char* kPalette[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#e6ab02", "#a6761d", "#1f78b4", "#666666"};
+const char* kPalette[] = {"#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e",
+                          "#e6ab02", "#a6761d", "#1f78b4", "#666666"};
 
 }  // namespace
 
 int runBenchModel(const Args& args) {
   const std::vector<std::string> walls = args.getAll("wall");
-  const std::vector<int> ranks = parseIntList("ranks", args.has("ranks") ? args.get("ranks") : "1,2,4,8,16,32", 1, 4096);
-  const std::vector<int> levels = parseIntList("levels", args.has("levels") ? args.get("levels") : "1,2,4", 1, kMaxLevel);
+  const std::vector<int> ranks =
+      parseIntList("ranks", args.has("ranks") ? args.get("ranks") : "1,2,4,8,16,32", 1, 4096);
+  const std::vector<int> levels =
+      parseIntList("levels", args.has("levels") ? args.get("levels") : "1,2,4", 1, kMaxLevel);
   if (walls.empty())
     throw InputError("--model needs at least one '--wall' (e.g. --wall wallconfig/examples/wall-2x2.json)");
   if (args.has("repeats"))
-    throw InputError("option '--repeats' is not used with '--model': it measures R = 1 (every count and stage "
-                     "time scales with R)");
+    throw InputError(
+        "option '--repeats' is not used with '--model': it measures R = 1 (every count and stage "
+        "time scales with R)");
   for (const char* o : {"size", "timeout", "supersample", "step"})
     if (args.has(o)) throw InputError(std::string("option '--") + o + "' is not used with '--model'");
   const long long runs = args.getInt("runs");
@@ -582,8 +593,8 @@ int runBenchModel(const Args& args) {
     throw InputError("option '--runs' expects an integer in [1, 100], found '" + args.get("runs") + "'");
   const long long scale = args.getInt("scale");
   if (scale < 0 || scale > 1024)
-    throw InputError("option '--scale' expects an integer in [0, 1024] (0: automatic), found '" + args.get("scale") +
-                     "'");
+    throw InputError("option '--scale' expects an integer in [0, 1024] (0: automatic), found '" +
+                     args.get("scale") + "'");
   const std::string out = args.get("out");
   if (out.empty()) throw InputError("option '--out DIR' is required");
   const bool quiet = args.has("quiet"), plot = !args.has("no-plot");
@@ -619,18 +630,23 @@ int runBenchModel(const Args& args) {
   {
     std::ofstream csv(out + "/model_runs.csv");
     csv << "wall,scale,compute_ranks,display_ranks,level,run,frame_s,cpu_total_s,rank,role,cpu_s,generate_s,"
-           "project_s,encode_s,send_s,composite_s,resolve_s,generate_cpu_s,project_cpu_s,encode_cpu_s,send_cpu_s,"
-           "composite_cpu_s,resolve_cpu_s,cells,particles,active_subpixels,bytes_sent,bytes_received,pixels\n";
+           "project_s,encode_s,send_s,composite_s,resolve_s,generate_cpu_s,project_cpu_s,encode_cpu_s,send_"
+           "cpu_s,"
+           "composite_cpu_s,resolve_cpu_s,cells,particles,active_subpixels,bytes_sent,bytes_received,"
+           "pixels\n";
     for (const FrameRecord& f : frames)
       for (const RankRecord& r : f.ranks)
-        csv << f.wall << "," << f.scale << "," << f.computes << "," << f.displays << "," << f.level << "," << f.run
-            << "," << f.frame_s << "," << f.cpu_total_s << "," << r.rank << ","
-            << (r.role == RankRole::Compute ? "compute" : r.role == RankRole::Display ? "display" : "master") << ","
-            << r.cpu_s << "," << r.stage.generate << "," << r.stage.project << "," << r.stage.encode << ","
-            << r.stage.send << "," << r.stage.composite << "," << r.stage.resolve << "," << r.stage_cpu.generate
-            << "," << r.stage_cpu.project << "," << r.stage_cpu.encode << "," << r.stage_cpu.send << ","
-            << r.stage_cpu.composite << "," << r.stage_cpu.resolve << "," << r.cells << "," << r.particles << ","
-            << r.active << "," << r.bytes_sent << "," << r.bytes_received << "," << r.pixels << "\n";
+        csv << f.wall << "," << f.scale << "," << f.computes << "," << f.displays << "," << f.level << ","
+            << f.run << "," << f.frame_s << "," << f.cpu_total_s << "," << r.rank << ","
+            << (r.role == RankRole::Compute   ? "compute"
+                : r.role == RankRole::Display ? "display"
+                                              : "master")
+            << "," << r.cpu_s << "," << r.stage.generate << "," << r.stage.project << "," << r.stage.encode
+            << "," << r.stage.send << "," << r.stage.composite << "," << r.stage.resolve << ","
+            << r.stage_cpu.generate << "," << r.stage_cpu.project << "," << r.stage_cpu.encode << ","
+            << r.stage_cpu.send << "," << r.stage_cpu.composite << "," << r.stage_cpu.resolve << ","
+            << r.cells << "," << r.particles << "," << r.active << "," << r.bytes_sent << ","
+            << r.bytes_received << "," << r.pixels << "\n";
   }
 
   const UnitCosts u = fitUnitCosts(frames);
@@ -645,7 +661,8 @@ int runBenchModel(const Args& args) {
   for (const FrameRecord& f : frames) {
     for (const RankRecord& r : f.ranks)
       if (r.role != RankRole::Master)
-        pw.push_back(r.role == RankRole::Compute ? u.computeWork(r) : u.displayWork(r)), mw.push_back(r.cpu_s);
+        pw.push_back(r.role == RankRole::Compute ? u.computeWork(r) : u.displayWork(r)),
+            mw.push_back(r.cpu_s);
     const FramePrediction p = predictFrame(u, f, t0);
     pt.push_back(p.total), mt.push_back(f.cpu_total_s);
     pf.push_back(std::max(p.critical, p.total / 2)), mf.push_back(f.frame_s);
@@ -657,58 +674,76 @@ int runBenchModel(const Args& args) {
   char b[1024];
   auto line = [&](const std::string& s) { rep << s << "\n"; };
   line("# tessera bench --model");
-  std::snprintf(b, sizeof b, "dataset: %zu partitions, %.0f cells; T_A(1) = %.3f s (this process read it all)",
+  std::snprintf(b, sizeof b,
+                "dataset: %zu partitions, %.0f cells; T_A(1) = %.3f s (this process read it all)",
                 parts.size(), cells, load_1);
   line(b);
   for (const ModelWall& w : model_walls) {
-    std::snprintf(b, sizeof b, "wall %s: %dx%d canvas, %d tiles, D = %d display ranks; measured at 1/%d scale (%dx%d)",
+    std::snprintf(b, sizeof b,
+                  "wall %s: %dx%d canvas, %d tiles, D = %d display ranks; measured at 1/%d scale (%dx%d)",
                   w.name.c_str(), w.full.canvas_width, w.full.canvas_height, w.full.tileCount(),
                   w.full.displayCount(), w.scale, w.scaled.canvas_width, w.scaled.canvas_height);
     line(b);
   }
   std::string rs, ls;
-  for (const int n : ranks) { if (!rs.empty()) rs += ","; rs += std::to_string(n); }
-  for (const int l : levels) { if (!ls.empty()) ls += ","; ls += std::to_string(l); }
-  std::snprintf(b, sizeof b, "measured: n = %s compute ranks (1 thread each), L = %s, R = 1, %lld run(s): %zu frames",
+  for (const int n : ranks) {
+    if (!rs.empty()) rs += ",";
+    rs += std::to_string(n);
+  }
+  for (const int l : levels) {
+    if (!ls.empty()) ls += ",";
+    ls += std::to_string(l);
+  }
+  std::snprintf(b, sizeof b,
+                "measured: n = %s compute ranks (1 thread each), L = %s, R = 1, %lld run(s): %zu frames",
                 rs.c_str(), ls.c_str(), runs, frames.size());
   line(b);
   line("");
   line("## Per-unit costs (least squares of each stage's CPU seconds per frame against its counts)");
   auto fitLine = [&](const char* what, const Fit& f, const std::string& coefs) {
-    std::snprintf(b, sizeof b, "%-10s %s   [%zu frames, rms residual %.3g s = %.1f %% of the stage's rms, R^2 %.4f]",
-                  what, coefs.c_str(), f.rows, f.rms, 100 * f.nrms, f.r2);
+    std::snprintf(b, sizeof b,
+                  "%-10s %s   [%zu frames, rms residual %.3g s = %.1f %% of the stage's rms, R^2 %.4f]", what,
+                  coefs.c_str(), f.rows, f.rms, 100 * f.nrms, f.r2);
     line(b);
   };
-  fitLine("generate", u.gen, "t_cell = " + g3(u.t_cell()) + " s/cell, t_gen = " + g3(u.t_gen()) +
-                                 " s/particle, per rank " + g3(u.gen.coef[2]) + " s");
-  fitLine("project", u.proj, "t_proj = " + g3(u.t_proj()) + " s/particle, per rank " + g3(u.proj.coef[1]) + " s");
-  fitLine("encode", u.enc, "t_enc = " + g3(u.t_enc()) + " s/active sub-pixel, T_check = " + g3(u.enc.coef[1]) +
-                               " s per rank");
-  fitLine("send", u.send, "t_trans = " + g3(u.t_trans()) + " s/byte (in-process group), per rank " +
-                              g3(u.send.coef[1]) + " s");
-  fitLine("composite", u.comp, "t_update = " + g3(u.t_update()) + " s/received sub-pixel, per display rank " +
-                                   g3(u.comp.coef[1]) + " s");
-  fitLine("resolve", u.res, "t_res = " + g3(u.t_res()) + " s/tile pixel, t_add = " + g3(u.t_add()) +
-                                " s/received sub-pixel, per display rank " + g3(u.res.coef[2]) + " s");
+  fitLine("generate", u.gen,
+          "t_cell = " + g3(u.t_cell()) + " s/cell, t_gen = " + g3(u.t_gen()) + " s/particle, per rank " +
+              g3(u.gen.coef[2]) + " s");
+  fitLine("project", u.proj,
+          "t_proj = " + g3(u.t_proj()) + " s/particle, per rank " + g3(u.proj.coef[1]) + " s");
+  fitLine("encode", u.enc,
+          "t_enc = " + g3(u.t_enc()) + " s/active sub-pixel, T_check = " + g3(u.enc.coef[1]) + " s per rank");
+  fitLine(
+      "send", u.send,
+      "t_trans = " + g3(u.t_trans()) + " s/byte (in-process group), per rank " + g3(u.send.coef[1]) + " s");
+  fitLine("composite", u.comp,
+          "t_update = " + g3(u.t_update()) + " s/received sub-pixel, per display rank " + g3(u.comp.coef[1]) +
+              " s");
+  fitLine("resolve", u.res,
+          "t_res = " + g3(u.t_res()) + " s/tile pixel, t_add = " + g3(u.t_add()) +
+              " s/received sub-pixel, per display rank " + g3(u.res.coef[2]) + " s");
   std::snprintf(b, sizeof b, "master     T_0 = %.3g s per frame (its median CPU time)", t0);
   line(b);
   line("");
   line("## Residuals of the whole model");
-  std::snprintf(b, sizeof b,
-                "work of each rank, predicted from its counts, against its CPU time: %zu ranks, rms %.3g s = %.1f %% "
-                "of the rms",
-                rank_res.rows, rank_res.rms, 100 * rank_res.nrms);
+  std::snprintf(
+      b, sizeof b,
+      "work of each rank, predicted from its counts, against its CPU time: %zu ranks, rms %.3g s = %.1f %% "
+      "of the rms",
+      rank_res.rows, rank_res.rms, 100 * rank_res.nrms);
   line(b);
-  std::snprintf(b, sizeof b,
-                "work of each frame (all ranks) against the job's CPU time: %zu frames, rms %.3g s = %.1f %% of the "
-                "rms; per frame: rms relative %.1f %%, largest %.1f %%",
-                work_res.rows, work_res.rms, 100 * work_res.nrms, 100 * work_res.rel_rms, 100 * work_res.max_rel);
+  std::snprintf(
+      b, sizeof b,
+      "work of each frame (all ranks) against the job's CPU time: %zu frames, rms %.3g s = %.1f %% of the "
+      "rms; per frame: rms relative %.1f %%, largest %.1f %%",
+      work_res.rows, work_res.rms, 100 * work_res.nrms, 100 * work_res.rel_rms, 100 * work_res.max_rel);
   line(b);
-  std::snprintf(b, sizeof b,
-                "frame time predicted for 2 free cores, max(critical path, total / 2), against the master's clock: "
-                "rms relative %.1f %%, largest %.1f %%; the job got %.2f cores (median CPU / frame time: the "
-                "machine is shared)",
-                100 * frame_res.rel_rms, 100 * frame_res.max_rel, median(share));
+  std::snprintf(
+      b, sizeof b,
+      "frame time predicted for 2 free cores, max(critical path, total / 2), against the master's clock: "
+      "rms relative %.1f %%, largest %.1f %%; the job got %.2f cores (median CPU / frame time: the "
+      "machine is shared)",
+      100 * frame_res.rel_rms, 100 * frame_res.max_rel, median(share));
   line(b);
   line("");
 
@@ -722,14 +757,16 @@ int runBenchModel(const Args& args) {
   auto param = [&](const std::string& name, double v) { params << name << "," << v << "\n"; };
   param("T_A1_s", load_1), param("cells", cells), param("t_cell_s", u.t_cell()), param("t_gen_s", u.t_gen());
   param("t_proj_s", u.t_proj()), param("t_enc_s", u.t_enc()), param("t_trans_s", u.t_trans());
-  param("t_update_s", u.t_update()), param("t_res_s", u.t_res()), param("t_add_s", u.t_add()), param("T_0_s", t0);
+  param("t_update_s", u.t_update()), param("t_res_s", u.t_res()), param("t_add_s", u.t_add()),
+      param("T_0_s", t0);
   param("rank_work_nrms", rank_res.nrms), param("frame_work_rel_rms", work_res.rel_rms);
   param("frame_work_nrms", work_res.nrms);
   param("frame_time_rel_rms", frame_res.rel_rms), param("cores_available", median(share));
   for (const ModelWall& w : model_walls) {
     const WallCounts c = wallCounts(w, frames, level);
     {
-      const ModelCurve tiled = modelCurve(u, c, cells, t0, false, 0), single = modelCurve(u, c, cells, t0, true, 0);
+      const ModelCurve tiled = modelCurve(u, c, cells, t0, false, 0),
+                       single = modelCurve(u, c, cells, t0, true, 0);
       param(c.name + ".P", c.particles), param(c.name + ".u0", c.u0), param(c.name + ".u1", c.u1);
       param(c.name + ".n_star", tiled.crossover()), param(c.name + ".T_inf_s", tiled.asymptote());
       param(c.name + ".n_within_10pct", tiled.nearBest(0.1));
@@ -737,7 +774,8 @@ int runBenchModel(const Args& args) {
       param(c.name + ".n_star_one_display", single.crossover());
       param(c.name + ".T_inf_one_display_s", single.asymptote());
       const ModelCurve big = modelCurve(u, c, 71e6, t0, false, 0);
-      param(c.name + ".n_star_71M_cells", big.crossover()), param(c.name + ".T_inf_71M_cells_s", big.asymptote());
+      param(c.name + ".n_star_71M_cells", big.crossover()),
+          param(c.name + ".T_inf_71M_cells_s", big.asymptote());
       param(c.name + ".n_within_10pct_71M_cells", big.nearBest(0.1));
     }
     std::string um;
@@ -747,28 +785,30 @@ int runBenchModel(const Args& args) {
       um += ": ";
       um += g3(uu);
     }
-    std::snprintf(b, sizeof b,
-                  "%s: P = %s particles; received sub-pixels u(n) = %s + %s n (fit, rms relative %.1f %%; measured "
-                  "%s), at most P; %.1f bytes per sub-pixel; measured imbalance (busiest / mean): particles %.2f at "
-                  "n = %d, display %.2f",
-                  c.name.c_str(), g3(c.particles).c_str(), g3(c.u0).c_str(), g3(c.u1).c_str(), 100 * c.u_fit.rel_rms,
-                  um.c_str(), c.bytes_per_subpixel, c.beta_particles, ranks.back(), c.beta_display);
+    std::snprintf(
+        b, sizeof b,
+        "%s: P = %s particles; received sub-pixels u(n) = %s + %s n (fit, rms relative %.1f %%; measured "
+        "%s), at most P; %.1f bytes per sub-pixel; measured imbalance (busiest / mean): particles %.2f at "
+        "n = %d, display %.2f",
+        c.name.c_str(), g3(c.particles).c_str(), g3(c.u0).c_str(), g3(c.u1).c_str(), 100 * c.u_fit.rel_rms,
+        um.c_str(), c.bytes_per_subpixel, c.beta_particles, ranks.back(), c.beta_display);
     line(b);
     for (const double cells_factor : {1.0, 71e6 / cells})
       for (const bool with_load : {false, true}) {
         const double load = with_load ? load_1 * cells_factor : 0;
         const ModelCurve tiled = modelCurve(u, c, cells * cells_factor, t0, false, load);
         const ModelCurve single = modelCurve(u, c, cells * cells_factor, t0, true, load);
-        std::snprintf(b, sizeof b,
-                      "  %s, %s: T(n, %d) = %s/n + %s n + %s up to n = %s (u = P), n* = %s, within 10 %% of the best "
-                      "from n = %s, T(inf) = %s s | one display rank: T = %s/n + %s n + %s, n* = %s, within 10 %% "
-                      "from n = %s, T(inf) = %s s",
-                      cells_factor == 1.0 ? "this mesh" : "71 M cells (the paper's), same image",
-                      with_load ? "load every frame (the paper)" : "frame loop", tiled.displays, g3(tiled.K()).c_str(),
-                      g3(tiled.M()).c_str(), g3(tiled.C0()).c_str(), g3(tiled.nSaturated()).c_str(),
-                      g3(tiled.crossover()).c_str(), g3(tiled.nearBest(0.1)).c_str(), g3(tiled.asymptote()).c_str(),
-                      g3(single.K()).c_str(), g3(single.M()).c_str(), g3(single.C0()).c_str(),
-                      g3(single.crossover()).c_str(), g3(single.nearBest(0.1)).c_str(), g3(single.asymptote()).c_str());
+        std::snprintf(
+            b, sizeof b,
+            "  %s, %s: T(n, %d) = %s/n + %s n + %s up to n = %s (u = P), n* = %s, within 10 %% of the best "
+            "from n = %s, T(inf) = %s s | one display rank: T = %s/n + %s n + %s, n* = %s, within 10 %% "
+            "from n = %s, T(inf) = %s s",
+            cells_factor == 1.0 ? "this mesh" : "71 M cells (the paper's), same image",
+            with_load ? "load every frame (the paper)" : "frame loop", tiled.displays, g3(tiled.K()).c_str(),
+            g3(tiled.M()).c_str(), g3(tiled.C0()).c_str(), g3(tiled.nSaturated()).c_str(),
+            g3(tiled.crossover()).c_str(), g3(tiled.nearBest(0.1)).c_str(), g3(tiled.asymptote()).c_str(),
+            g3(single.K()).c_str(), g3(single.M()).c_str(), g3(single.C0()).c_str(),
+            g3(single.crossover()).c_str(), g3(single.nearBest(0.1)).c_str(), g3(single.asymptote()).c_str());
         line(b);
         if (!with_load && cells_factor == 1.0)
           curves.push_back({c.name, tiled}), curves.push_back({c.name + " on one display rank", single});
@@ -793,8 +833,8 @@ int runBenchModel(const Args& args) {
         for (const FrameRecord& f : frames) {
           if (f.wall != model_walls[wi].name || f.level != levels[li]) continue;
           const FramePrediction p = predictFrame(u, f, t0);
-          d << p.total << " " << f.cpu_total_s << " " << std::max(p.critical, p.total / 2) << " " << f.frame_s << " "
-            << p.critical << " " << f.computes << "\n";
+          d << p.total << " " << f.cpu_total_s << " " << std::max(p.critical, p.total / 2) << " " << f.frame_s
+            << " " << p.critical << " " << f.computes << "\n";
         }
       }
     d.close();
@@ -807,17 +847,20 @@ int runBenchModel(const Args& args) {
     lo /= 1.5, hi *= 1.5;
     const int points[] = {7, 5, 9, 11, 13, 15};
     std::ostringstream g;
-    g << "set terminal pngcairo size " << kPlotWidth << "," << kPlotHeight << " enhanced font 'DejaVu Sans,11'\n"
+    g << "set terminal pngcairo size " << kPlotWidth << "," << kPlotHeight
+      << " enhanced font 'DejaVu Sans,11'\n"
       << "set output 'model_fit.png'\n"
-      << "set multiplot layout 1,2 title \"The fitted model against the measurements, one point per frame (n = " << rs
-      << " compute ranks)\\n{/*0.85 colour: wall, symbol: L; the grey band is +-25 %}\" font ',12'\n"
+      << "set multiplot layout 1,2 title \"The fitted model against the measurements, one point per frame (n "
+         "= "
+      << rs << " compute ranks)\\n{/*0.85 colour: wall, symbol: L; the grey band is +-25 %}\" font ',12'\n"
       << "set logscale xy\nset grid xtics ytics lc rgb '#e0e0e0'\nset size ratio -1\n"
       << "set xrange [" << lo << ":" << hi << "]\nset yrange [" << lo << ":" << hi << "]\n"
       << "set key inside left top Left reverse font ',9' box opaque\n";
-    auto panel = [&](int xcol, int ycol, const std::string& xl, const std::string& yl, const std::string& title,
-                     bool key) {
+    auto panel = [&](int xcol, int ycol, const std::string& xl, const std::string& yl,
+                     const std::string& title, bool key) {
       g << "set title '" << title << "'\nset xlabel '" << xl << "'\nset ylabel '" << yl << "'\n"
-        << (key ? "set key\n" : "unset key\n") << "plot x*1.25 with lines lc rgb '#cccccc' notitle, x/1.25 with lines "
+        << (key ? "set key\n" : "unset key\n")
+        << "plot x*1.25 with lines lc rgb '#cccccc' notitle, x/1.25 with lines "
         << "lc rgb '#cccccc' notitle, x with lines lc rgb '#777777' notitle";
       for (int k = 0; k < blocks; ++k) {
         const auto [wi, li] = block_style[size_t(k)];
@@ -844,13 +887,17 @@ int runBenchModel(const Args& args) {
     }
     pred.close();
     std::ostringstream e;
-    e << "set terminal pngcairo size " << kPlotWidth << "," << kPlotHeight << " enhanced font 'DejaVu Sans,12'\n"
-      << "set output 'model_extrapolation.png'\nset logscale xy\nset grid xtics ytics mytics lc rgb '#e0e0e0'\n"
+    e << "set terminal pngcairo size " << kPlotWidth << "," << kPlotHeight
+      << " enhanced font 'DejaVu Sans,12'\n"
+      << "set output 'model_extrapolation.png'\nset logscale xy\nset grid xtics ytics mytics lc rgb "
+         "'#e0e0e0'\n"
       << "set xlabel 'compute ranks n (log scale)'\nset ylabel 'predicted seconds per frame (log scale)'\n"
       << "set title \"The fitted model extrapolated: full-size walls, L = " << level
-      << ", R = 1, one core per rank\\n{/*0.8 solid: the wall's D display ranks own its tiles; dashed: all tiles on "
+      << ", R = 1, one core per rank\\n{/*0.8 solid: the wall's D display ranks own its tiles; dashed: all "
+         "tiles on "
          "one display rank; grey: the paper's eq. 31 (without C)}\"\n"
-      << "set key inside left bottom Left reverse font ',10' box opaque\nset xrange [1:1e5]\nset format x '10^{%L}'\n"
+      << "set key inside left bottom Left reverse font ',10' box opaque\nset xrange [1:1e5]\nset format x "
+         "'10^{%L}'\n"
       << "plot ";
     for (size_t i = 0; i < curves.size(); ++i) {
       const char* c = kPalette[(i / 2) % 9];
@@ -863,7 +910,8 @@ int runBenchModel(const Args& args) {
     std::ofstream(out + "/model_extrapolation.gp") << e.str();
     runGnuplot(out, "model_extrapolation.gp");
     if (!quiet)
-      std::printf("wrote %s/model_fit.txt, model_runs.csv, model_fit.png, model_extrapolation.png\n", out.c_str());
+      std::printf("wrote %s/model_fit.txt, model_runs.csv, model_fit.png, model_extrapolation.png\n",
+                  out.c_str());
   }
   return 0;
 }

@@ -21,10 +21,13 @@ std::string shellQuote(const std::string& s) {
 
 }  // namespace
 
-bool gnuplotAvailable() { return std::system("command -v gnuplot > /dev/null 2>&1") == 0; }
+bool gnuplotAvailable() {
+  return std::system("command -v gnuplot > /dev/null 2>&1") == 0;
+}
 
 void runGnuplot(const std::string& dir, const std::string& script) {
-  const std::string cmd = "cd " + shellQuote(dir) + " && gnuplot " + shellQuote(script) + " > gnuplot.log 2>&1";
+  const std::string cmd =
+      "cd " + shellQuote(dir) + " && gnuplot " + shellQuote(script) + " > gnuplot.log 2>&1";
   const int status = std::system(cmd.c_str());
   if (status != 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     std::ifstream log(dir + "/gnuplot.log");

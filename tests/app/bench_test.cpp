@@ -2,11 +2,11 @@
 // columns, the RMSE falls as L and R grow, the plots are PNGs of the documented size, a second run
 // reuses the cached reference; the reference-free error estimate agrees with the RMSE measured against
 // the reference wherever the bias floor is below half the error; bad options exit with status 2.
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <array>
 #include <map>
 #include <sstream>
 #include <string>
@@ -23,16 +23,43 @@ namespace fs = std::filesystem;
 namespace {
 
 // The CSV's documented columns, in order (docs/USER_GUIDE.md, `tessera bench`).
-const std::vector<std::string> kColumns = {
-    "mode", "level", "repetitions", "samples_per_pixel", "runs", "frame_s", "frame_s_min", "frame_s_max",
-    "load_s", "generate_s", "project_s", "generate_project_s", "encode_s", "send_s", "composite_s",
-    "resolve_s", "present_s", "particles", "active_subpixels", "bytes_sent", "peak_rss_mb_process",
-    "peak_rss_mb_master", "peak_rss_mb_display", "peak_rss_mb_compute", "rmse", "psnr_db",
-    "error_estimate", "bias_floor", "compute_ranks", "display_ranks", "threads"};
+const std::vector<std::string> kColumns = {"mode",
+                                           "level",
+                                           "repetitions",
+                                           "samples_per_pixel",
+                                           "runs",
+                                           "frame_s",
+                                           "frame_s_min",
+                                           "frame_s_max",
+                                           "load_s",
+                                           "generate_s",
+                                           "project_s",
+                                           "generate_project_s",
+                                           "encode_s",
+                                           "send_s",
+                                           "composite_s",
+                                           "resolve_s",
+                                           "present_s",
+                                           "particles",
+                                           "active_subpixels",
+                                           "bytes_sent",
+                                           "peak_rss_mb_process",
+                                           "peak_rss_mb_master",
+                                           "peak_rss_mb_display",
+                                           "peak_rss_mb_compute",
+                                           "rmse",
+                                           "psnr_db",
+                                           "error_estimate",
+                                           "bias_floor",
+                                           "compute_ranks",
+                                           "display_ranks",
+                                           "threads"};
 // The plots' size (display/app/bench.h kPlotWidth, kPlotHeight).
 constexpr int kPlotWidth = 1000, kPlotHeight = 680;
 
-std::string tessera() { return test::binaryPath("bin/tessera"); }
+std::string tessera() {
+  return test::binaryPath("bin/tessera");
+}
 
 std::string fresh(const std::string& name) {
   const std::string dir = test::binaryPath("test-output/bench/" + name);
@@ -50,7 +77,8 @@ std::string slurp(const std::string& path) {
 
 // Runs `tessera <args>` with stdout and stderr to files in `dir`; returns the exit status.
 int run(const std::string& args, const std::string& dir, const std::string& tag) {
-  const std::string cmd = tessera() + " " + args + " > " + dir + "/" + tag + ".out 2> " + dir + "/" + tag + ".err";
+  const std::string cmd =
+      tessera() + " " + args + " > " + dir + "/" + tag + ".out 2> " + dir + "/" + tag + ".err";
   const int status = std::system(cmd.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
@@ -99,8 +127,8 @@ Csv readCsv(const std::string& path) {
 std::string sweepArgs(const std::string& data, const std::string& field, const std::string& tf,
                       const std::string& size, const std::string& levels, const std::string& repeats,
                       const std::string& out) {
-  return "bench --data " + data + " --field " + field + " --tf " + tf + " --size " + size + " --levels " + levels +
-         " --repeats " + repeats + " --threads 2 --out " + out;
+  return "bench --data " + data + " --field " + field + " --tf " + tf + " --size " + size + " --levels " +
+         levels + " --repeats " + repeats + " --threads 2 --out " + out;
 }
 
 // The estimate against the RMSE on the rows where the bias floor is below half the error. The RMSE
@@ -114,10 +142,10 @@ std::string sweepArgs(const std::string& data, const std::string& field, const s
 int checkEstimate(const Csv& csv, const std::string& scene) {
   int checked = 0;
   for (size_t i = 0; i < csv.rows.size(); ++i) {
-    const double reps = csv.num(i, "repetitions"), rmse = csv.num(i, "rmse"), est = csv.num(i, "error_estimate"),
-                 floor = csv.num(i, "bias_floor");
-    INFO(scene << ": L = " << csv.num(i, "level") << ", R = " << reps << ": rmse " << rmse << ", estimate " << est
-               << ", bias floor " << floor);
+    const double reps = csv.num(i, "repetitions"), rmse = csv.num(i, "rmse"),
+                 est = csv.num(i, "error_estimate"), floor = csv.num(i, "bias_floor");
+    INFO(scene << ": L = " << csv.num(i, "level") << ", R = " << reps << ": rmse " << rmse << ", estimate "
+               << est << ", bias floor " << floor);
     if (reps < 2) {
       CHECK(std::isnan(est));  // no estimate from one repetition
       continue;
@@ -151,7 +179,8 @@ TEST_CASE("a small sweep writes every column, its error falls as L and R grow, a
     CHECK(csv.num(i, "runs") == 1);
     CHECK(csv.num(i, "frame_s") > 0);
     CHECK(csv.num(i, "particles") > 0);
-    CHECK(csv.num(i, "samples_per_pixel") == csv.num(i, "level") * csv.num(i, "level") * csv.num(i, "repetitions"));
+    CHECK(csv.num(i, "samples_per_pixel") ==
+          csv.num(i, "level") * csv.num(i, "level") * csv.num(i, "repetitions"));
     CHECK(csv.num(i, "psnr_db") == Approx(20 * std::log10(255 / csv.num(i, "rmse"))).epsilon(1e-4));
   }
   // The error falls with each step of L (at R = 1) and of R (at every L). Each step at least doubles the
@@ -195,12 +224,14 @@ TEST_CASE("the error estimate agrees with the measured RMSE where the bias floor
   const std::vector<BenchScene> scenes = {
       {"spx", test::sharedData("spx.vtk"), "scalars", "default", "128x128", "1,2,4"},
       {"squareBend", test::sharedData("squareBend"), "p", "default", "128x96", "1,2"},
-      {"airflow", air + "/airflow.pvtu", "pressure", test::sourcePath("examples/tf/pressure.json"), "128x64", "1,2"},
+      {"airflow", air + "/airflow.pvtu", "pressure", test::sourcePath("examples/tf/pressure.json"), "128x64",
+       "1,2"},
   };
   for (const BenchScene& s : scenes) {
     INFO(s.name);
     const std::string dir = fresh("estimate-" + s.name);
-    REQUIRE(run(sweepArgs(s.data, s.field, s.tf, s.size, s.levels, "1,4,16", dir) + " --no-plot", dir, "bench") == 0);
+    REQUIRE(run(sweepArgs(s.data, s.field, s.tf, s.size, s.levels, "1,4,16", dir) + " --no-plot", dir,
+                "bench") == 0);
     const Csv csv = readCsv(dir + "/bench.csv");
     // Every row with R >= 2 of these sweeps is noise-dominated; at least the R = 4 rows must be checked.
     CHECK(checkEstimate(csv, s.name) >= int(csv.rows.size()) / 3);
@@ -210,11 +241,12 @@ TEST_CASE("the error estimate agrees with the measured RMSE where the bias floor
 TEST_CASE("the wall sweep in one process measures the poster against the reference on the tiles") {
   const std::string dir = fresh("wall");
   const std::string wall = dir + "/wall.json";
-  std::ofstream(wall) << R"({"grid": {"columns": 2, "rows": 1, "tile_width": 64, "tile_height": 64, "bezel_x": 6,
+  std::ofstream(wall)
+      << R"({"grid": {"columns": 2, "rows": 1, "tile_width": 64, "tile_height": 64, "bezel_x": 6,
     "bezel_y": 0}, "windows": {"mode": "none"}, "display_ranks": {"count": 2}, "poster": {"bezels": "keep"}})";
   REQUIRE(run("bench --data " + test::sharedData("spx.vtk") +
-                  " --field scalars --levels 1,2 --repeats 1,4 --ranks 2 --threads 1 --no-plot --wall " + wall +
-                  " --out " + dir,
+                  " --field scalars --levels 1,2 --repeats 1,4 --ranks 2 --threads 1 --no-plot --wall " +
+                  wall + " --out " + dir,
               dir, "bench") == 0);
   const Csv csv = readCsv(dir + "/bench.csv");
   REQUIRE(csv.rows.size() == 4);
@@ -235,7 +267,8 @@ TEST_CASE("bad options exit with status 2 and say what is wrong") {
   const std::string dir = fresh("bad-options");
   const std::string spx = " --data " + test::sharedData("spx.vtk") + " --out " + dir + "/o";
   const std::vector<std::pair<std::string, std::string>> cases = {
-      {"bench" + spx + " --levels 0,2", "option '--levels' expects a comma-separated list of integers in [1, 64]"},
+      {"bench" + spx + " --levels 0,2",
+       "option '--levels' expects a comma-separated list of integers in [1, 64]"},
       {"bench" + spx + " --levels 1,,2", "option '--levels' expects"},
       {"bench" + spx + " --levels 2,2", "lists 2 twice"},
       {"bench" + spx + " --repeats 1,x", "option '--repeats' expects"},
@@ -265,15 +298,16 @@ TEST_CASE("the performance model: counts that hold for any rank count, a fit, an
   const std::string dir = fresh("model");
   REQUIRE(run("generate --cells 4000 --parts 3 --out " + dir + "/air", dir, "generate") == 0);
   const std::string wall = dir + "/wall.json";
-  std::ofstream(wall) << R"({"name": "w2x1", "grid": {"columns": 2, "rows": 1, "tile_width": 96, "tile_height": 64,
+  std::ofstream(wall)
+      << R"({"name": "w2x1", "grid": {"columns": 2, "rows": 1, "tile_width": 96, "tile_height": 64,
     "bezel_x": 8, "bezel_y": 0}, "windows": {"mode": "none"}, "display_ranks": {"count": 2}})";
   REQUIRE(run("bench --model --data " + dir + "/air/airflow.pvtu --field pressure --tf " +
                   test::sourcePath("examples/tf/pressure.json") + " --wall " + wall + " --wall " +
                   test::sourcePath("wallconfig/examples/wall-2x2.json") +
                   " --scale 4 --ranks 1,2,5 --levels 1,2 --out " + dir + "/model",
               dir, "model") == 0);
-  for (const char* f : {"model_fit.txt", "model_runs.csv", "model_params.csv", "model_fit.png", "model_extrapolation.png",
-                        "walls/wall-2x2-scale4.json"})
+  for (const char* f : {"model_fit.txt", "model_runs.csv", "model_params.csv", "model_fit.png",
+                        "model_extrapolation.png", "walls/wall-2x2-scale4.json"})
     CHECK(fs::exists(dir + "/model/" + f));
   const Image img = readPng(dir + "/model/model_extrapolation.png");
   CHECK(img.width == kPlotWidth);
