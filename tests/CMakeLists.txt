@@ -161,6 +161,8 @@ tessera_test(control_options_test display/control/control_options_test.cpp LIBS 
 # the measured error, the wall sweep, bad options (runs the binary, so it depends on it).
 tessera_test(bench_test app/bench_test.cpp LIBS tessera_common PNG::PNG TIMEOUT 180)
 add_dependencies(bench_test tessera)
+tessera_test(bench_estimate_test app/bench_estimate_test.cpp LIBS tessera_common PNG::PNG TIMEOUT 180)
+add_dependencies(bench_estimate_test tessera)
 # `tessera bench --wall` under mpirun: the same errors as in one process, the cached reference, bad options.
 add_test(NAME bench_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/bench_mpi.sh $<TARGET_FILE:tessera>
                                 ${CMAKE_BINARY_DIR}/test-output/bench_mpi)
