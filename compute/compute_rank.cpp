@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "common/base/error.h"
+#include "common/base/parallel.h"
 #include "common/base/timing.h"
 #include "common/protocol/message_kind.h"
 #include "compute/model/optical_depth_table.h"
@@ -16,13 +17,14 @@ namespace {
 // resolves a relative transfer function.
 std::vector<Partition> loadShare(const ComputeRankSpec& spec, const std::string& field,
                                  DataSummary& summary) {
-  std::vector<Partition> parts;
+  // The units are read in parallel (reading and decompressing is CPU work too), kept in their order.
+  std::vector<Partition> parts(spec.work.size());
+  forEachOnThreads(spec.work.size(), std::min<int>(workerThreads(spec.threads), int(spec.work.size())),
+                   [&](size_t i) { parts[i] = spec.load(spec.work[i], field); });
   Bounds bounds;
   summary.smin = INFINITY;
   summary.smax = -INFINITY;
-  for (const WorkUnit& unit : spec.work) {
-    parts.push_back(spec.load(unit, field));
-    const Partition& p = parts.back();
+  for (const Partition& p : parts) {
     bounds.extend(p.bounds());
     summary.cells += p.cellCount();
     summary.memory_bytes += p.memoryBytes();
@@ -42,13 +44,16 @@ void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutp
   const wall::TileLayout& layout = *spec.layout;
   std::string field = spec.field;
   std::vector<Partition> parts;
-  double load_seconds = 0;  // reported with the next frame
+  std::vector<Bounds> bounds;  // per partition, for culling whole partitions
+  double load_seconds = 0;     // reported with the next frame
   auto load = [&] {
     const auto t0 = Clock::now();
     DataSummary summary;
     summary.rank = comm.rank();
     parts.clear();
     parts = loadShare(spec, field, summary);
+    bounds.clear();
+    for (const Partition& p : parts) bounds.push_back(p.bounds());
     summary.load_seconds = secondsSince(t0);
     load_seconds += summary.load_seconds;
     comm.send(0, kTagToMaster, summary.encode());
@@ -82,20 +87,43 @@ void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutp
     settings.level = frame.level;
     settings.dt = frame.dt;
     settings.seed = frame.seed;
+    settings.count_mode = frame.count;
     const ParticleGenerator generator(tau, view, settings);
     ParticlePipeline pipeline(view, frame.level, frame.tf, layout, spec.threads, spec.buffer_budget_bytes);
 
     output.beginFrame(frame);
     GenerationStats generation;
-    PipelineTimes times;
+    PipelineStats times;
     for (int rep = frame.first_repetition; rep < frame.first_repetition + frame.repetitions; ++rep) {
       const uint64_t before = generation.particles;
-      pipeline.run(parts, generator, uint32_t(rep), output, generation, times);
+      GenerationStats rep_stats;
+      PipelineStats rep_times;
+      pipeline.run(parts, bounds, generator, uint32_t(rep), output, rep_stats, rep_times);
+      times.generate += rep_times.generate;
+      times.project += rep_times.project;
+      times.merge += rep_times.merge;
+      // What is known of the cells is the same in every repetition: keep the first's.
+      if (rep == frame.first_repetition) {
+        generation = rep_stats;
+        stats.partitions_culled = rep_times.partitions_culled;
+        stats.cells = rep_times.cells_culled_with_partitions;
+        stats.cells_culled = rep_times.cells_culled_with_partitions;
+      } else {
+        generation.particles += rep_stats.particles;
+      }
       output.endRepetition(uint32_t(rep), generation.particles - before);
     }
     stats.seconds.generate = times.generate;
     stats.seconds.project = times.project + times.merge;
     stats.particles = generation.particles;
+    stats.cells += generation.cells;
+    stats.cells_culled += generation.cells_culled;
+    stats.cells_empty = generation.cells_empty;
+    stats.cells_clamped = generation.cells_clamped;
+    stats.cells_extreme = generation.cells_extreme;
+    stats.level_unclamped = generation.level_unclamped;
+    stats.expected_particles = generation.expected_particles;
+    stats.expected_particles_clamped = generation.expected_particles_clamped;
     output.addStats(stats);
     comm.flushSends();
     stats.bytes_sent = comm.bytesSent() - sent_before;

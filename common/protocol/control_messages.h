@@ -92,8 +92,18 @@ struct FrameStats {
   // pixels and channels, and how many pixel channels that is (0: no estimate).
   double noise_sum_squared = 0;
   uint64_t noise_samples = 0;
+  // Compute ranks, the frame's first repetition: what was left out and what the clamp did.
+  uint64_t cells = 0;              // visited
+  uint64_t cells_culled = 0;       // outside the view (cell by cell, or with their partition)
+  uint64_t cells_empty = 0;        // zero opacity over their range
+  uint64_t partitions_culled = 0;  // whole partitions outside the view
+  uint64_t cells_clamped = 0;      // the hard-core clamp (eq. 7) may limit their density
+  uint64_t cells_extreme = 0;      // counts above kExtremeCellParticles
+  uint32_t level_unclamped = 0;    // the smallest L without clamped cells (0: none clamped)
+  double expected_particles = 0;   // eq. 8 summed over the cells
+  double expected_particles_clamped = 0;
 
-  static constexpr size_t kBytes = 1 + 8 + 4 + 1 + 8 * 8 + 5 * 8 + 8 + 8 + 8;
+  static constexpr size_t kBytes = 1 + 8 + 4 + 1 + 8 * 8 + 5 * 8 + 8 + 8 + 8 + 6 * 8 + 4 + 2 * 8;
   std::vector<uint8_t> encode() const;
   static FrameStats decode(std::span<const uint8_t> message);
   bool operator==(const FrameStats&) const = default;
@@ -160,6 +170,28 @@ struct KeyPress {
   std::vector<uint8_t> encode() const;
   static KeyPress decode(std::span<const uint8_t> message);
   bool operator==(const KeyPress&) const = default;
+};
+
+// A display rank's answer to a PosterRequest for one tile, compressed where the pixels are (the master
+// only joins the pieces, common/io/png_stream.h): `rows` rows of `width` pixels starting at canvas
+// pixel (x, y0), each row PNG-filtered (the filter the poster layout gives that row) and deflated on its
+// own as a joinable segment; per row the segment's size in `data` and the Adler-32 of its
+// width * 3 uncompressed bytes.
+struct PosterSegments {
+  uint64_t frame_id = 0;
+  uint32_t tile = 0;
+  int32_t x = 0;
+  int32_t y0 = 0;
+  int32_t width = 0;             // >= 1
+  int32_t rows = 0;              // >= 1
+  std::vector<uint32_t> sizes;   // rows
+  std::vector<uint32_t> adlers;  // rows
+  std::vector<uint8_t> data;     // sum of sizes
+
+  static constexpr size_t kHeaderBytes = 1 + 8 + 4 + 4 * 4;
+  std::vector<uint8_t> encode() const;
+  static PosterSegments decode(std::span<const uint8_t> message);
+  bool operator==(const PosterSegments&) const = default;
 };
 
 // Sent by the master to every compute rank between frames: load your share again with this field

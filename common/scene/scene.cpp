@@ -5,8 +5,10 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <thread>
 
 #include "common/base/error.h"
+#include "common/base/parallel.h"
 #include "common/io/reader_support.h"
 
 namespace tessera {
@@ -81,7 +83,11 @@ SceneRequest validateScene(const SceneOptions& o) {
                          "' sets up the framing camera and cannot be combined with '--camera'");
   }
 
+  const std::optional<CountMode> count = countModeFromString(o.count);
+  if (!count) throw InputError("option '--count' must be poisson or paper, found '" + o.count + "'");
+
   SceneRequest r;
+  r.count = *count;
   r.level = o.level;
   r.repetitions = o.repetitions;
   r.seed = o.seed;
@@ -121,6 +127,7 @@ Scene resolveScene(const SceneRequest& request, const DataExtent& extent, int wi
                    const glm::dvec3& default_background, const Framing& framing) {
   if (extent.bounds.empty()) throw InputError("the dataset has no cells to render");
   Scene s;
+  s.count = request.count;
   s.level = request.level;
   s.repetitions = request.repetitions;
   s.seed = request.seed;
@@ -147,9 +154,11 @@ Scene resolveScene(const SceneRequest& request, const DataExtent& extent, int wi
 }
 
 std::vector<Partition> loadPartitions(const SceneRequest& request) {
-  std::vector<Partition> parts;
-  parts.reserve(request.sources.size());
-  for (const PartitionSource& source : request.sources) parts.push_back(readPartition(source, request.read));
+  // In parallel: reading and decompressing the pieces is CPU work.
+  std::vector<Partition> parts(request.sources.size());
+  const int threads = std::max(1, int(std::thread::hardware_concurrency()));
+  forEachOnThreads(parts.size(), std::min(threads, int(parts.size())),
+                   [&](size_t i) { parts[i] = readPartition(request.sources[i], request.read); });
   return parts;
 }
 

@@ -14,6 +14,7 @@
 #include "common/mpi/mpi_communicator.h"
 #include "display/app/frame_options.h"
 #include "display/app/scene_options.h"
+#include "display/clamp_warning.h"
 #include "display/frame_source.h"
 #include "display/presenters/window/window_presenter.h"
 #include "display/wall_job.h"
@@ -82,6 +83,11 @@ void addWallOptions(Args& args) {
               "with --wall in one process: compute ranks (threads of the process; 0: one per core)", "0")
       .option("map", "FILE",
               "with --wall: explicit partition-to-compute-rank table {\"ranks\": [[0, 3], [1, 2]]}")
+      .option(
+          "balance", "spread|cells",
+          "with --wall: pieces of every partition dealt to all compute ranks (spread), or whole partitions "
+          "balanced by cell count (cells)",
+          "spread")
       .option("windows", "auto|on|off",
               "with --wall: open the config's tile windows (auto: when a display is present and the config "
               "has windows)",
@@ -125,6 +131,10 @@ int runWallJob(const Args& args, int argc, char** argv, bool live, const FramesF
       throw InputError("option '--threads' expects an integer >= 0, found " + args.get("threads"));
     if (ranks < 0) throw InputError("option '--ranks' expects an integer >= 0, found " + args.get("ranks"));
     if (args.has("map")) spec.partition_map = loadPartitionMap(args.get("map"), spec.scene.sources.size());
+    const std::string balance = args.get("balance");
+    if (balance != "spread" && balance != "cells")
+      throw InputError("option '--balance' must be spread or cells, found '" + balance + "'");
+    spec.balance = balance == "spread" ? WallJobSpec::Balance::Spread : WallJobSpec::Balance::Cells;
     const std::string windows = args.get("windows");
     if (windows != "auto" && windows != "on" && windows != "off")
       throw InputError("option '--windows' must be auto, on or off, found '" + windows + "'");
@@ -184,6 +194,14 @@ int runWallJob(const Args& args, int argc, char** argv, bool live, const FramesF
       if (!f.poster_path.empty()) std::printf(", poster %s", f.poster_path.c_str());
       if (!f.tiles_dir.empty()) std::printf(", tiles in %s", f.tiles_dir.c_str());
       std::printf("\n");
+    }
+    for (const FrameReport& f : r.frames) {
+      const std::string clamp = clampWarning(f.cells_clamped, f.expected_particles_clamped,
+                                             f.expected_particles, f.level, f.level_unclamped);
+      if (!clamp.empty()) {
+        std::fprintf(stderr, "tessera: frame %llu: %s\n", (unsigned long long)f.frame_id, clamp.c_str());
+        break;  // once: the frames of a run share their scene
+      }
     }
     std::printf("total %.3f s (load %.3f s)", r.seconds, r.load_seconds);
     if (!spec.stats_path.empty()) std::printf(", stats %s", spec.stats_path.c_str());

@@ -2,7 +2,7 @@
 // variance computed directly from the same repetitions.
 #include "display/compositing/pixel_accumulator.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <random>
 

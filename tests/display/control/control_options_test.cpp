@@ -1,7 +1,7 @@
 // --control HOST:PORT and --token-file F as the command line gives them.
 #include "display/control/control_options.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <filesystem>
 #include <fstream>
