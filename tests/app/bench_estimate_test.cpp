@@ -19,8 +19,8 @@ TEST_CASE("the error estimate agrees with the measured RMSE where the bias floor
   const std::string air = fresh("airflow-data");
   REQUIRE(run("generate --cells 20000 --parts 4 --out " + air, air, "generate") == 0);
   const std::vector<BenchScene> scenes = {
-      {"spx", test::sharedData("spx.vtk"), "scalars", "default", "128x128", "1,2,4"},
-      {"squareBend", test::sharedData("squareBend"), "p", "default", "128x96", "1,2"},
+      {"spx", test::testData("spx.vtk"), "scalars", "default", "128x128", "1,2,4"},
+      {"squareBend", test::testData("squareBend"), "p", "default", "128x96", "1,2"},
       {"airflow", air + "/airflow.pvtu", "pressure", test::sourcePath("examples/tf/pressure.json"), "128x64",
        "1,2"},
   };

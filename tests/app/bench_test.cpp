@@ -22,7 +22,7 @@ using namespace tessera::bench_test;
 TEST_CASE("a small sweep writes every column, its error falls as L and R grow, and the plots") {
   const std::string dir = fresh("spx-sweep");
   const std::string args =
-      sweepArgs(test::sharedData("spx.vtk"), "scalars", "default", "96x96", "1,2,4", "1,4,16", dir);
+      sweepArgs(test::testData("spx.vtk"), "scalars", "default", "96x96", "1,2,4", "1,4,16", dir);
   REQUIRE(run(args, dir, "first") == 0);
   const std::string out = slurp(dir + "/first.out");
   CHECK(out.find("reference: computed") != std::string::npos);
@@ -77,7 +77,7 @@ TEST_CASE("the wall sweep in one process measures the poster against the referen
   std::ofstream(wall)
       << R"({"grid": {"columns": 2, "rows": 1, "tile_width": 64, "tile_height": 64, "bezel_x": 6,
     "bezel_y": 0}, "windows": {"mode": "none"}, "display_ranks": {"count": 2}, "poster": {"bezels": "keep"}})";
-  REQUIRE(run("bench --data " + test::sharedData("spx.vtk") +
+  REQUIRE(run("bench --data " + test::testData("spx.vtk") +
                   " --field scalars --levels 1,2 --repeats 1,4 --ranks 2 --threads 1 --no-plot --wall " +
                   wall + " --out " + dir,
               dir, "bench") == 0);
@@ -98,7 +98,7 @@ TEST_CASE("the wall sweep in one process measures the poster against the referen
 
 TEST_CASE("bad options exit with status 2 and say what is wrong") {
   const std::string dir = fresh("bad-options");
-  const std::string spx = " --data " + test::sharedData("spx.vtk") + " --out " + dir + "/o";
+  const std::string spx = " --data " + test::testData("spx.vtk") + " --out " + dir + "/o";
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"bench" + spx + " --levels 0,2",
        "option '--levels' expects a comma-separated list of integers in [1, 64]"},
@@ -107,7 +107,7 @@ TEST_CASE("bad options exit with status 2 and say what is wrong") {
       {"bench" + spx + " --repeats 1,x", "option '--repeats' expects"},
       {"bench" + spx + " --levels 64 --repeats 1000000", "samples per pixel"},
       {"bench" + spx + " --runs 0", "option '--runs' expects an integer in [1, 1000]"},
-      {"bench --data " + test::sharedData("spx.vtk"), "option '--out DIR' is required"},
+      {"bench --data " + test::testData("spx.vtk"), "option '--out DIR' is required"},
       {"bench" + spx + " --ranks 2", "option '--ranks' needs '--wall'"},
       {"bench" + spx + " --supersample 0", "option '--supersample' expects"},
       {"bench" + spx + " --field nope", "no field named 'nope'"},

@@ -14,9 +14,4 @@ inline std::string binaryPath(const std::string& rel) {
 inline std::string testData(const std::string& rel) {
   return std::string(TESSERA_SOURCE_DIR) + "/tests/data/" + rel;
 }
-// The former name of testData(), from when the data lay in ../shared/data beside the checkout; kept so
-// that tests written on other branches still build. Use testData().
-inline std::string sharedData(const std::string& rel) {
-  return testData(rel);
-}
 }  // namespace tessera::test
