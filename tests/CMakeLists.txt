@@ -188,6 +188,16 @@ tessera_test(work_assignment_test compute/work/work_assignment_test.cpp LIBS tes
 tessera_test(command_test display/control/command_test.cpp LIBS tessera_control)
 tessera_test(command_server_test display/control/command_server_test.cpp LIBS tessera_control TIMEOUT 60)
 tessera_test(control_options_test display/control/control_options_test.cpp LIBS tessera_control)
+# `tessera bench` end to end: the sweep's CSV and plots, the cached reference, the error estimate against
+# the measured error, the wall sweep, bad options (runs the binary, so it depends on it).
+tessera_test(bench_test app/bench_test.cpp LIBS tessera_common PNG::PNG TIMEOUT 180 LABELS slow)
+add_dependencies(bench_test tessera)
+tessera_test(bench_estimate_test app/bench_estimate_test.cpp LIBS tessera_common PNG::PNG TIMEOUT 180 LABELS slow)
+add_dependencies(bench_estimate_test tessera)
+# `tessera bench --wall` under mpirun: the same errors as in one process, the cached reference, bad options.
+add_test(NAME bench_mpi COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/bench_mpi.sh $<TARGET_FILE:tessera>
+                                ${CMAKE_BINARY_DIR}/test-output/bench_mpi)
+set_tests_properties(bench_mpi PROPERTIES TIMEOUT 180 LABELS mpi RUN_SERIAL TRUE)
 
 # The libFuzzer targets (clang, with the sanitizers): docs/ROBUSTNESS.md.
 if(TESSERA_FUZZ)
