@@ -479,16 +479,10 @@ int finishSweep(const SweepSetup& s, std::vector<BenchRow>& rows, const PlotLabe
   return 0;
 }
 
-int runLocalSweep(const Args& args, const SweepSetup& s) {
-  const SceneRequest request = validateScene(sceneOptions(args));
-  const auto [w, h] = args.getSize("size");
-  const auto t0 = Clock::now();
-  const std::vector<Partition> parts = loadPartitions(request);
-  const DataExtent extent = extentOf(parts);
-  const double load_s = secondsSince(t0);
-  const Scene scene = resolveScene(request, extent, w, h);
-  const View view(scene.camera, w, h, extent.bounds);
-
+// The sweep's reference image of the scene at w x h: from the cache in s.out, or computed and cached.
+ReferenceImage sweepReference(const Args& args, const SweepSetup& s, const SceneRequest& request,
+                              const std::vector<Partition>& parts, const DataExtent& extent,
+                              const Scene& scene, int w, int h) {
   ReferenceRequest rr;
   rr.request = &request;
   rr.tf_option = args.get("tf");
@@ -499,10 +493,24 @@ int runLocalSweep(const Args& args, const SweepSetup& s) {
   rr.step = s.step;
   rr.supersample = s.supersample;
   rr.threads = s.threads;
-  const ReferenceImage ref = cachedReference(s.out, rr);
+  ReferenceImage ref = cachedReference(s.out, rr);
   if (!s.quiet)
     std::printf(ref.computed ? "reference: computed %s in %.2f s\n" : "reference: reused %s\n",
                 ref.path.c_str(), ref.seconds);
+  return ref;
+}
+
+int runLocalSweep(const Args& args, const SweepSetup& s) {
+  const SceneRequest request = validateScene(sceneOptions(args));
+  const auto [w, h] = args.getSize("size");
+  const auto t0 = Clock::now();
+  const std::vector<Partition> parts = loadPartitions(request);
+  const DataExtent extent = extentOf(parts);
+  const double load_s = secondsSince(t0);
+  const Scene scene = resolveScene(request, extent, w, h);
+  const View view(scene.camera, w, h, extent.bounds);
+
+  const ReferenceImage ref = sweepReference(args, s, request, parts, extent, scene, w, h);
 
   fs::create_directories(s.out + "/images");
   const int cores = std::max(1, int(std::thread::hardware_concurrency()));
@@ -691,20 +699,8 @@ int runWallSweep(const Args& args, int argc, char** argv, const SweepSetup& s) {
     throw RuntimeError(
         "the wall's scene (from the compute ranks' summaries) differs from the one resolved in "
         "this process for the reference");
-  ReferenceRequest rr;
-  rr.request = &request;
-  rr.tf_option = args.get("tf");
-  rr.parts = &parts;
-  rr.extent = extent;
-  rr.scene = scene;
-  rr.width = wall.canvas_width, rr.height = wall.canvas_height;
-  rr.step = s.step;
-  rr.supersample = s.supersample;
-  rr.threads = s.threads;
-  const ReferenceImage ref = cachedReference(s.out, rr);
-  if (!s.quiet)
-    std::printf(ref.computed ? "reference: computed %s in %.2f s\n" : "reference: reused %s\n",
-                ref.path.c_str(), ref.seconds);
+  const ReferenceImage ref =
+      sweepReference(args, s, request, parts, extent, scene, wall.canvas_width, wall.canvas_height);
 
   std::vector<BenchRow> rows;
   double load_s = 0;
