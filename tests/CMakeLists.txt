@@ -43,6 +43,7 @@ tessera_test(density_test compute/model/density_test.cpp LIBS tessera_compute)
 tessera_test(tet_integral_test compute/model/tet_integral_test.cpp LIBS tessera_compute)
 tessera_test(poisson_test compute/model/poisson_test.cpp LIBS tessera_compute)
 tessera_test(particle_count_test compute/model/particle_count_test.cpp LIBS tessera_compute)
+tessera_test(cell_summary_test compute/model/cell_summary_test.cpp LIBS tessera_compute)
 tessera_test(particle_generator_test compute/sampling/particle_generator_test.cpp LIBS tessera_compute)
 tessera_test(vtu_writer_test common/io/vtu_writer_test.cpp LIBS tessera_common ZLIB::ZLIB)
 tessera_test(airflow_test common/datasets/airflow_test.cpp LIBS tessera_common tessera_compute)
@@ -92,6 +93,9 @@ tessera_test(near_eye_test properties/near_eye_test.cpp LIBS tessera_display TIM
 # Benchmark (not a test, not registered with CTest): generation vs projection throughput, docs/BENCHMARKS.md.
 add_executable(pbvr_bench bench/pbvr_bench.cpp)
 target_link_libraries(pbvr_bench PRIVATE tessera_cli tessera_warnings)
+# The bare-loop limit of generation and of projection + depth test on one core (not a test).
+add_executable(bare_loop bench/bare_loop.cpp)
+target_link_libraries(bare_loop PRIVATE tessera_common tessera_warnings)
 tessera_test(wall_job_test display/wall_job_test.cpp LIBS tessera_display TIMEOUT 300)
 
 # The window presenter, checked on a real X screen: run under Xvfb (no GPU, no window manager, so

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "common/base/error.h"
 #include "compute/model/density.h"
@@ -14,20 +15,40 @@ double depthOf(double alpha) {
   return std::min(opticalDepth(alpha), OpticalDepthTable::kOpaqueDepth);
 }
 
-// Appends the knots of one linear-opacity segment (a, alpha_a) -> (b, alpha_b), excluding a, including b,
-// splitting until linear interpolation of tau is within tolerance (tau is convex in alpha).
-void refine(double a, double alpha_a, double b, double alpha_b, double tol, int depth, std::vector<double>& s,
-            std::vector<double>& tau) {
-  const double m = 0.5 * (a + b), alpha_m = 0.5 * (alpha_a + alpha_b);
-  const double exact = depthOf(alpha_m);
-  const double linear = 0.5 * (depthOf(alpha_a) + depthOf(alpha_b));
-  if (depth < 14 && std::abs(linear - exact) > tol * std::max(exact, 1e-3)) {
-    refine(a, alpha_a, m, alpha_m, tol, depth + 1, s, tau);
-    refine(m, alpha_m, b, alpha_b, tol, depth + 1, s, tau);
-    return;
+// A proven bound on |chord - tau| / tau over a piece where alpha runs linearly between a and b
+// (alpha < 1). tau = -log1p(-alpha) is convex and increasing in alpha, and the chord in s is the
+// chord in alpha. With lo < hi the alpha range: the chord's largest excess over tau is at
+// alpha* = 1 - 1 / m (tau' = m, the chord's slope), and tau >= tau(lo) > 0 on the piece; for lo = 0,
+// chord / tau = m alpha / tau(alpha) decreases in alpha (tau(alpha) / alpha increases), so its
+// supremum is its limit m as alpha -> 0 (tau'(0) = 1). A factor 1.01 covers the rounding here.
+double chordRelativeError(double a, double b) {
+  const double lo = std::min(a, b), hi = std::max(a, b);
+  if (!(hi > lo)) return 0.0;
+  const double tlo = opticalDepth(lo), thi = opticalDepth(hi);
+  const double m = (thi - tlo) / (hi - lo);
+  if (lo <= 0.0) return 1.01 * std::max(0.0, m - 1.0) + 1e-15;
+  const double at = std::clamp(1.0 - 1.0 / m, lo, hi);
+  const double excess = tlo + m * (at - lo) - opticalDepth(at);
+  return 1.01 * std::max(0.0, excess) / tlo + 1e-15;
+}
+
+// Appends the knots of one linear-opacity piece (a, alpha_a) -> (b, alpha_b), excluding a, including
+// b, bisecting until the chord's proven relative error is within `tol` (or the depth limit, where
+// alpha reaches 1). Returns the largest bound of the sub-pieces.
+double refine(double a, double alpha_a, double b, double alpha_b, double tol, int depth, std::vector<double>& s,
+              std::vector<double>& tau) {
+  const bool finite = alpha_a < 1.0 && alpha_b < 1.0;
+  const double err = finite ? chordRelativeError(alpha_a, alpha_b) : INFINITY;
+  const double m = 0.5 * (a + b);
+  if (err > tol && depth < 48 && m > a && m < b) {
+    const double alpha_m = 0.5 * (alpha_a + alpha_b);
+    const double e1 = refine(a, alpha_a, m, alpha_m, tol, depth + 1, s, tau);
+    const double e2 = refine(m, alpha_m, b, alpha_b, tol, depth + 1, s, tau);
+    return std::max(e1, e2);
   }
   s.push_back(b);
   tau.push_back(depthOf(alpha_b));
+  return err;
 }
 
 }  // namespace
@@ -35,20 +56,45 @@ void refine(double a, double alpha_a, double b, double alpha_b, double tol, int 
 OpticalDepthTable::OpticalDepthTable(const TransferFunction& tf, double relative_tolerance) {
   const auto& pts = tf.opacity;
   TESSERA_CHECK(!pts.empty());
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  auto constant = [&](double s0, double s1, double alpha) {
+    return Segment{s0, s1, alpha, alpha, 0.0, true};
+  };
   s_.push_back(pts[0].s);
   tau_.push_back(depthOf(pts[0].alpha));
+  point_knots_.push_back(0);
+  segments_.push_back(constant(-inf, pts[0].s, pts[0].alpha));
   for (size_t i = 1; i < pts.size(); ++i) {
     if (pts[i].s == pts[i - 1].s) {  // a jump: a second knot at the same s
       s_.push_back(pts[i].s);
       tau_.push_back(depthOf(pts[i].alpha));
     } else {
-      refine(pts[i - 1].s, pts[i - 1].alpha, pts[i].s, pts[i].alpha, relative_tolerance, 0, s_, tau_);
+      const double a0 = pts[i - 1].alpha, a1 = pts[i].alpha;
+      const double err = refine(pts[i - 1].s, a0, pts[i].s, a1, relative_tolerance, 0, s_, tau_);
+      const bool analytic = a0 < 1.0 && a1 < 1.0;
+      segments_.push_back({pts[i - 1].s, pts[i].s, a0, a1, analytic ? err : INFINITY, analytic});
+      if (a0 == 1.0 && a1 == 1.0) segments_.back() = constant(pts[i - 1].s, pts[i].s, 1.0);
     }
+    point_knots_.push_back(uint32_t(s_.size() - 1));
   }
-}
-
-size_t OpticalDepthTable::upper(double s) const {
-  return size_t(std::upper_bound(s_.begin(), s_.end(), s) - s_.begin());
+  segments_.push_back(constant(pts.back().s, inf, pts.back().alpha));
+  slope_.assign(s_.size(), 0.0);
+  for (size_t k = 0; k + 1 < s_.size(); ++k)
+    if (s_[k + 1] > s_[k]) slope_[k] = (tau_[k + 1] - tau_[k]) / (s_[k + 1] - s_[k]);
+  // The lookup grid: 4 cells per knot over [first, last] knot; each holds upper() of its left end, so
+  // a lookup scans at most a few knots (upperFast corrects in both directions, so rounding in the
+  // cell index cannot give a wrong answer).
+  const double first = s_.front(), last = s_.back();
+  const size_t cells = std::max<size_t>(1, 4 * s_.size());
+  grid_lo_ = first;
+  grid_inv_ = last > first ? double(cells) / (last - first) : 0.0;
+  grid_max_ = double(cells - 1);
+  grid_.resize(cells + 1);
+  grid_[cells] = uint32_t(s_.size());
+  for (size_t b = 0; b < cells; ++b) {
+    const double at = last > first ? first + double(b) / grid_inv_ : first;
+    grid_[b] = uint32_t(std::upper_bound(s_.begin(), s_.end(), at) - s_.begin());
+  }
 }
 
 double OpticalDepthTable::operator()(double s) const {
@@ -63,15 +109,40 @@ double OpticalDepthTable::operator()(double s) const {
 
 double OpticalDepthTable::maxOver(double lo, double hi) const {
   double m = std::max((*this)(lo), (*this)(hi));
-  for (size_t k = upper(lo); k < s_.size() && s_[k] < hi; ++k) m = std::max(m, tau_[k]);
-  // A jump exactly at lo contributes its left value too (the cell touches it).
+  for (const uint32_t k : point_knots_)
+    if (s_[k] > lo && s_[k] < hi) {
+      m = std::max(m, tau_[k]);
+      if (k > 0 && s_[k - 1] == s_[k]) m = std::max(m, tau_[k - 1]);  // the jump's other value
+    }
   return m;
 }
 
 double OpticalDepthTable::minOver(double lo, double hi) const {
   double m = std::min((*this)(lo), (*this)(hi));
-  for (size_t k = upper(lo); k < s_.size() && s_[k] < hi; ++k) m = std::min(m, tau_[k]);
+  for (const uint32_t k : point_knots_)
+    if (s_[k] > lo && s_[k] < hi) {
+      m = std::min(m, tau_[k]);
+      if (k > 0 && s_[k - 1] == s_[k]) m = std::min(m, tau_[k - 1]);
+    }
   return m;
+}
+
+const OpticalDepthTable::Segment* OpticalDepthTable::segmentOver(double lo, double hi) const {
+  // A constant range is left to the table itself: on a step point the table takes the right-hand
+  // value, which a piece ending there does not describe (for lo < hi that point has no volume).
+  if (!(lo < hi)) return nullptr;
+  // The first piece ending at or after hi; [lo, hi] must start inside it too.
+  const auto it = std::lower_bound(segments_.begin(), segments_.end(), hi,
+                                   [](const Segment& g, double s) { return g.s1 < s; });
+  if (it == segments_.end() || !(lo >= it->s0) || !it->analytic) return nullptr;
+  return &*it;
+}
+
+double OpticalDepthTable::exactTau(const Segment& g, double s) {
+  if (g.alpha0 == g.alpha1 || !(g.s1 > g.s0) || !std::isfinite(g.s0) || !std::isfinite(g.s1))
+    return depthOf(g.alpha0);
+  const double alpha = g.alpha0 + (g.alpha1 - g.alpha0) * ((s - g.s0) / (g.s1 - g.s0));
+  return depthOf(alpha);
 }
 
 }  // namespace tessera

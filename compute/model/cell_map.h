@@ -1,0 +1,85 @@
+// One cell's data gathered from its partition, and its map in one form for every cell type: the
+// position and the scalar as polynomials in the trilinear monomials {1, u, v, w, uv, uw, vw, uvw}
+// (tetrahedra and wedges use a subset; the pyramid is VTK's collapsed hexahedron, its top face the
+// apex). Built once per cell, so neither the count's quadrature nor the sampler's candidates evaluate
+// shape functions or switch on the cell type per point. Positions are relative to the first node.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <span>
+
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
+
+#include "common/model/mesh.h"
+#include "compute/model/cell_geometry.h"
+
+namespace tessera {
+
+// A cell's nodes and values, gathered once.
+struct GatheredCell {
+  CellType type = CellType::Tetra;
+  int n = 0;
+  glm::dvec3 origin{0};                           // the first node, absolute
+  std::array<glm::dvec3, geom::kMaxNodes> local{};  // nodes relative to `origin`
+  std::array<double, geom::kMaxNodes> values{};
+  double lo = 0, hi = 0;  // scalar range over the nodes
+  bool finite = true;     // every node value finite
+
+  void gather(const Partition& part, size_t cell) {
+    type = part.types[cell];
+    const auto ids = part.cellNodes(cell);
+    n = int(ids.size());
+    origin = part.points[ids[0]];
+    lo = INFINITY;
+    hi = -INFINITY;
+    finite = true;
+    for (int i = 0; i < n; ++i) {
+      local[size_t(i)] = part.points[ids[size_t(i)]] - origin;
+      const double v = part.scalars[ids[size_t(i)]];
+      values[size_t(i)] = v;
+      finite = finite && std::isfinite(v);
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  }
+  std::span<const glm::dvec3> nodes() const { return {local.data(), size_t(n)}; }
+  std::span<const double> scalars() const { return {values.data(), size_t(n)}; }
+};
+
+struct CellMap {
+  // Coefficients of 1, u, v, w, uv, uw, vw, uvw.
+  std::array<glm::dvec3, 8> x{};
+  std::array<double, 8> s{};
+
+  // The trilinear monomials at p.
+  static std::array<double, 8> monomials(const glm::dvec3& p) {
+    const double uv = p.x * p.y;
+    return {1.0, p.x, p.y, p.z, uv, p.x * p.z, p.y * p.z, uv * p.z};
+  }
+  glm::dvec3 position(const std::array<double, 8>& m) const {
+    glm::dvec3 r = x[0];
+    for (size_t k = 1; k < 8; ++k) r += m[k] * x[k];
+    return r;
+  }
+  double scalar(const std::array<double, 8>& m) const {
+    double r = s[0];
+    for (size_t k = 1; k < 8; ++k) r += m[k] * s[k];
+    return r;
+  }
+  // det J at p (the columns dx/du, dx/dv, dx/dw are bilinear in the other two variables).
+  double jacobian(const glm::dvec3& p) const {
+    const glm::dvec3 du = x[1] + p.y * x[4] + p.z * x[5] + (p.y * p.z) * x[7];
+    const glm::dvec3 dv = x[2] + p.x * x[4] + p.z * x[6] + (p.x * p.z) * x[7];
+    const glm::dvec3 dw = x[3] + p.x * x[5] + p.y * x[6] + (p.x * p.y) * x[7];
+    return glm::dot(du, glm::cross(dv, dw));
+  }
+};
+
+// The map of a gathered cell (geom::shapeFunctions' conventions, so positions and det J agree with
+// cell_geometry.h to rounding).
+CellMap makeCellMap(const GatheredCell& cell);
+
+}  // namespace tessera

@@ -1,0 +1,240 @@
+// The view-independent part of a cell's plan (see cell_summary.h).
+#include "compute/model/cell_summary.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <glm/geometric.hpp>
+
+#include "compute/model/particle_count.h"
+#include "compute/model/tau_polynomial.h"
+#include "compute/model/tet_integral.h"
+
+namespace tessera {
+
+namespace {
+
+// float(v) rounded towards +infinity (v >= 0): stored bounds stay bounds.
+float roundUp(double v) {
+  float f = float(v);
+  if (double(f) < v) f = std::nextafter(f, INFINITY);
+  return f;
+}
+
+// Relative rounding of a float: |float(v) - v| <= kFloatUlp |v|.
+constexpr double kFloatUlp = 0x1p-24;
+
+// A polynomial fit counts as accurate once its integral's error is within this fraction of the
+// integral (a tenth of the count's tolerance, which the view-dependent part must also meet).
+constexpr double kFitTolerance = 2e-4;
+
+// Gauss-Legendre nodes and weights on [0, 1] with n = 2, 3, 4 points (exact to degree 2n - 1).
+struct Gauss1D {
+  int n;
+  double x[4], w[4];
+};
+constexpr Gauss1D kGauss[3] = {
+    {2, {0.21132486540518711775, 0.78867513459481288225}, {0.5, 0.5}},
+    {3, {0.11270166537925831148, 0.5, 0.88729833462074168852}, {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0}},
+    {4,
+     {0.06943184420297371239, 0.33000947820757186760, 0.66999052179242813240, 0.93056815579702628761},
+     {0.17392742256872692869, 0.32607257743127307131, 0.32607257743127307131, 0.17392742256872692869}}};
+
+struct Integrals {
+  double volume = 0;
+  double tau = 0;      // integral of P(s)
+  glm::dvec3 moment{0};  // integral of P(s) x (x relative to the first node)
+  glm::dvec3 centroid_moment{0};  // integral of x
+};
+
+// Integrals over a hexahedron, pyramid or wedge by the tensor Gauss rule of n points per axis (the
+// wedge's triangle through u = a, v = (1 - a) b, weight (1 - a)). With P of degree d, s trilinear
+// (wedge: linear in (u, v) and in w), det J of degree 2 per axis (wedge: 1 in (u, v), 2 in w) and x of
+// degree 1: P(s) det J x has degree d + 3 per axis (wedge, through the collapsed map: d + 4 in a,
+// d + 3 in b and w), so n = 3 is exact for d <= 2 and n = 4 for d <= 4 (2n - 1 >= degree).
+template <class Fn>
+Integrals gaussIntegrals(CellType type, const CellMap& map, int n, Fn&& p_of_s) {
+  const Gauss1D& g = kGauss[n - 2];
+  const bool wedge = type == CellType::Wedge;
+  Integrals r;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        glm::dvec3 p(g.x[i], g.x[j], g.x[k]);
+        double weight = g.w[i] * g.w[j] * g.w[k];
+        if (wedge) {
+          p.y = (1.0 - g.x[i]) * g.x[j];
+          weight *= 1.0 - g.x[i];
+        }
+        const auto m = CellMap::monomials(p);
+        const double wj = weight * map.jacobian(p);
+        const glm::dvec3 x = map.position(m);
+        const double wp = wj * p_of_s(map.scalar(m));
+        r.volume += wj;
+        r.centroid_moment += wj * x;
+        r.tau += wp;
+        r.moment += wp * x;
+      }
+  return r;
+}
+
+}  // namespace
+
+void summarizeShape(const GatheredCell& cell, const OpticalDepthTable& tau, CellSummary& out) {
+  out = CellSummary{};
+  if (!cell.finite) {
+    out.status = CellSummary::Status::NonFinite;
+    return;
+  }
+  // Cells whose scalar range maps to zero opacity produce no work (DESIGN.md section 9).
+  const double tau_max = tau.maxOver(cell.lo, cell.hi);
+  if (!(tau_max > 0)) {
+    out.status = CellSummary::Status::Empty;
+    return;
+  }
+  const auto nodes = cell.nodes();
+  // det J's Bernstein bounds: the validity test and the rejection bound from one evaluation.
+  const geom::JacobianBounds jacobian = geom::jacobianBounds(cell.type, nodes);
+  if (!geom::isValid(cell.type, nodes, jacobian)) {
+    out.status = CellSummary::Status::Invalid;
+    return;
+  }
+  glm::dvec3 c(0);
+  for (const glm::dvec3& x : nodes) c += x;
+  c /= double(cell.n);
+  double radius = 0;
+  for (const glm::dvec3& x : nodes) radius = std::max(radius, glm::length(x - c));
+  // The stored centre is c rounded to float: the sphere around it grows by that rounding.
+  const glm::dvec3 cf(float(c.x), float(c.y), float(c.z));
+  radius += glm::length(cf - c);
+  for (int a = 0; a < 3; ++a) out.center[a] = float(c[a]);
+  out.radius = roundUp(radius * (1.0 + 1e-12));
+  out.tau_max = roundUp(tau_max);
+  if (cell.type == CellType::Tetra) {
+    const double v = geom::tetVolume(nodes[0], nodes[1], nodes[2], nodes[3]);
+    if (!(v > 0)) {
+      out.status = CellSummary::Status::Invalid;
+      return;
+    }
+    out.jacobian = roundUp(v);
+  } else {
+    out.jacobian = roundUp(jacobian.hi);
+  }
+  out.status = CellSummary::Status::Ok;
+}
+
+void summarizeIntegrals(const GatheredCell& cell, const OpticalDepthTable& tau, CellSummary& out) {
+  if (!out.ok()) return;
+  const auto nodes = cell.nodes();
+  const glm::dvec3 c(out.center[0], out.center[1], out.center[2]);  // the stored centre, exactly
+  const double radius = out.radius;
+  const double lo = cell.lo, hi = cell.hi;
+  double t = 0, t_err = 0, d_err = 0;
+  glm::dvec3 d(0);
+  const OpticalDepthTable::Segment* piece = tau.segmentOver(lo, hi);
+
+  if (cell.type == CellType::Tetra) {
+    const double v = geom::tetVolume(nodes[0], nodes[1], nodes[2], nodes[3]);
+    const PiecewiseLinear g{tau.knots(), tau.values()};
+    if (!(hi > lo)) {
+      t = v * tau(lo);  // a constant field: exact, and D = 0 (c is the centroid)
+      t_err = 1e-15 * t;
+    } else if (piece) {
+      // s is linear: with a_i the centred node values and x_i the centred nodes, the uniform
+      // distribution on the tetrahedron (barycentric coordinates Dirichlet(1,1,1,1)) has
+      // E[(s - s_mean)^2] = sum a_i^2 / 20, E[(s - s_mean)(x - c)] = sum a_i x_i / 20 and
+      // E[(s - s_mean)^2 (x - c)] = sum a_i^2 x_i / 60, so a quadratic P has exact integrals.
+      const TauPolynomial p = fitTau(*piece, lo, hi, 2);
+      const glm::dvec3 centre = 0.25 * (nodes[0] + nodes[1] + nodes[2] + nodes[3]);
+      const double mean = 0.25 * (cell.values[0] + cell.values[1] + cell.values[2] + cell.values[3]);
+      double var = 0;
+      glm::dvec3 c1(0), c2(0);
+      for (int i = 0; i < 4; ++i) {
+        const double a = cell.values[size_t(i)] - mean;
+        const glm::dvec3 x = nodes[size_t(i)] - centre;
+        var += a * a;
+        c1 += a * x;
+        c2 += (a * a) * x;
+      }
+      var /= 20.0;
+      c1 /= 20.0;
+      c2 /= 60.0;
+      // P in powers of (s - mean): t = (s - mid) / half = (s - mean) / half + delta.
+      const double delta = (mean - p.mid) / p.half;
+      const double b0 = p.c[0] + delta * (p.c[1] + delta * p.c[2]);
+      const double b1 = (p.c[1] + 2.0 * delta * p.c[2]) / p.half;
+      const double b2 = p.c[2] / (p.half * p.half);
+      const double tp = v * (b0 + b2 * var);
+      const double fit_err = p.integralError(v, tp);
+      // D about the stored centre c (the centroid rounded): the moment about the centroid, whose
+      // error is at most max |x - centroid| <= radius + shift times the fit's, plus (centroid - c) T.
+      const double shift = glm::length(centre - c);
+      d = v * (b1 * c1 + b2 * c2);
+      d_err = (radius + shift) * fit_err;
+      if (fit_err <= kFitTolerance * std::abs(tp)) {
+        t = tp;
+        t_err = fit_err;
+      } else {
+        // The quadratic is too coarse for T (a wide range near alpha = 1): T exactly, D as above.
+        t = v * tetMean(cell.values.data(), g, INFINITY);
+        t_err = 1e-13 * t;
+      }
+      d += (centre - c) * t;
+      d_err += shift * t_err;
+    } else {
+      // A transfer-function point inside the range: T exactly, D only bounded (|D| <= R T).
+      t = v * tetMean(cell.values.data(), g, INFINITY);
+      t_err = 1e-13 * t;
+      d_err = radius * (t + t_err);
+    }
+  } else {
+    const CellMap map = makeCellMap(cell);
+    if (!(hi > lo)) {
+      const double value = tau(lo);
+      const Integrals r = gaussIntegrals(cell.type, map, 2, [](double) { return 1.0; });
+      t = value * r.volume;
+      t_err = 1e-13 * t;
+      d = value * (r.centroid_moment - c * r.volume);
+      d_err = 1e-13 * radius * t;
+    } else if (piece) {
+      // Degree 2 with 3 points per axis, else degree 4 with 4 (both exact for P(s) det J x).
+      TauPolynomial p = fitTau(*piece, lo, hi, 2);
+      Integrals r = gaussIntegrals(cell.type, map, 3, [&](double s) { return p(s); });
+      double fit_err = p.integralError(r.volume, r.tau);
+      if (fit_err > kFitTolerance * std::abs(r.tau)) {
+        p = fitTau(*piece, lo, hi, 4);
+        r = gaussIntegrals(cell.type, map, 4, [&](double s) { return p(s); });
+        fit_err = p.integralError(r.volume, r.tau);
+      }
+      t = r.tau;
+      t_err = fit_err + 1e-13 * std::abs(t);
+      d = r.moment - c * r.tau;
+      d_err = radius * t_err;
+    } else {
+      // A transfer-function point, step or spike inside the range: subdivision, refined until two
+      // levels agree (particle_count.cpp), with a density scaled so that its relative tolerance
+      // governs. D only bounded.
+      const CellShape shape{cell.type, nodes, cell.scalars(), cell.origin};
+      const CellMoments moments = cellMoments(shape);
+      const double scale = 1e6 / std::max(moments.volume * out.tau_max, 1e-300);
+      const CellCount n = countParticles(shape, moments, tau, PointDensity{scale, INFINITY});
+      t = n.expected / scale;
+      t_err = kRelativeCountTolerance * t + kCountTolerance / scale;
+      d_err = radius * (t + t_err);
+    }
+  }
+  // Stored as floats: the rounding of T and D joins their error bounds.
+  out.integral = float(t);
+  out.integral_error = roundUp((t_err + 2 * kFloatUlp * std::abs(t)) * (1.0 + 1e-6));
+  for (int a = 0; a < 3; ++a) out.moment[a] = float(d[a]);
+  out.moment_error = roundUp((d_err + 2 * kFloatUlp * glm::length(d)) * (1.0 + 1e-6));
+}
+
+void summarizeCell(const Partition& part, size_t cell, const OpticalDepthTable& tau, CellSummary& out) {
+  GatheredCell g;
+  g.gather(part, cell);
+  summarizeShape(g, tau, out);
+  summarizeIntegrals(g, tau, out);
+}
+
+}  // namespace tessera

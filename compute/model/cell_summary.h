@@ -1,0 +1,51 @@
+// What a cell's plan needs that does not depend on the view: validity, the scalar range's largest
+// tau, the Jacobian bound, a bounding sphere, and the integrals of tau over the cell (eq. 8 without
+// the view's density), each with a proven error bound. Computed once per dataset and transfer
+// function and kept when it fits the memory budget (cell_cache.h); a new camera then only redoes the
+// view-dependent part (particle_generator.h). A pure function of the cell's own nodes, values and type
+// and of the optical-depth table, so the same cell gives the same summary in any partition, on any rank.
+//
+// The integrals: T = integral of tau(s(x)) dV and D = integral of tau(s(x)) (x - c) dV, c the mean of
+// the nodes. Where the cell's scalar range lies inside one analytic piece of tau (tau_polynomial.h),
+// tau is replaced by a polynomial P with a proven error and the integrals of P are exact:
+// tetrahedra in closed form (moments of the uniform distribution on a simplex), other cells by a
+// tensor Gauss rule of n points per parametric axis (the wedge's triangle by the collapsed, Duffy,
+// map), exact for P(s) |det J| (x - c) because s, x and det J are polynomials of low degree per axis.
+// Otherwise (a transfer-function point, step or spike inside the range): T exact for tetrahedra
+// (tetMean), refined subdivision for other cells, and D only bounded.
+#pragma once
+
+#include <cstdint>
+
+#include <glm/vec3.hpp>
+
+#include "common/model/mesh.h"
+#include "compute/model/cell_map.h"
+#include "compute/model/optical_depth_table.h"
+
+namespace tessera {
+
+struct CellSummary {
+  enum class Status : uint8_t { Unset = 0, Ok, NonFinite, Empty, Invalid };
+  // The sphere around the mean of the nodes (relative to the cell's first node) that contains the
+  // cell: every point of the cell is within `radius` of `center` (the cell is inside its nodes' hull).
+  float center[3] = {0, 0, 0};
+  float radius = 0;
+  float tau_max = 0;       // >= the largest tau over the cell's scalar range
+  float jacobian = 0;      // tetrahedra: the volume; other cells: >= det J over the parametric domain
+  float integral = 0;      // T, with |T_true - T| <= integral_error (T_true: of the table's tau)
+  float integral_error = 0;
+  float moment[3] = {0, 0, 0};  // D, with |D_true - D| <= moment_error (Euclidean norm)
+  float moment_error = 0;
+  Status status = Status::Unset;
+  bool ok() const { return status == Status::Ok; }
+};
+
+// Summarises cell `cell` of `part` (nodes, values and type only).
+void summarizeCell(const Partition& part, size_t cell, const OpticalDepthTable& tau, CellSummary& out);
+// The same in two steps: the shape (status, sphere, tau_max, jacobian; cheap) and then, for a cell
+// whose status is Ok, the integrals (the costly part, which a cell drawing no particle can skip).
+void summarizeShape(const GatheredCell& cell, const OpticalDepthTable& tau, CellSummary& out);
+void summarizeIntegrals(const GatheredCell& cell, const OpticalDepthTable& tau, CellSummary& out);
+
+}  // namespace tessera
