@@ -23,6 +23,7 @@ add_library(tessera_compute STATIC
   reference/reference_raycaster.cpp
   sampling/cell_sampler.cpp
   sampling/particle_generator.cpp
+  sampling/plan_cache.cpp
   sampling/tet_slice_sampler.cpp
   work/work_assignment.cpp
 )

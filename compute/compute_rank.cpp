@@ -7,6 +7,7 @@
 #include "common/protocol/message_kind.h"
 #include "compute/model/optical_depth_table.h"
 #include "compute/sampling/particle_generator.h"
+#include "compute/sampling/plan_cache.h"
 
 namespace tessera {
 
@@ -35,6 +36,9 @@ std::vector<Partition> loadShare(const ComputeRankSpec& spec, const std::string&
   return parts;
 }
 
+// The budget of the per-dataset plan cache (CellCache) until the command line sets it (`--cache-mb`).
+constexpr size_t kDefaultCacheBytes = size_t(256) << 20;
+
 }  // namespace
 
 void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutput& output) {
@@ -44,7 +48,12 @@ void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutp
   std::vector<Partition> parts;
   std::vector<Bounds> bounds;  // per partition, for culling whole partitions
   double load_seconds = 0;     // reported with the next frame
+  // Cell summaries kept across frames (while the data and the TF stay), and each frame's plan kept
+  // across its repetitions: neither changes the image.
+  CellCache cell_cache(kDefaultCacheBytes);
+  FramePlan frame_plan;
   auto load = [&] {
+    cell_cache.clear();
     const auto t0 = Clock::now();
     DataSummary summary;
     summary.rank = comm.rank();
@@ -88,6 +97,12 @@ void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutp
     settings.count_mode = frame.count;
     const ParticleGenerator generator(tau, view, settings);
     ParticlePipeline pipeline(view, frame.level, frame.tf, layout, spec.threads, spec.buffer_budget_bytes);
+    cell_cache.prepare(parts, tau);
+    PlanReuse reuse{&cell_cache, nullptr};
+    if (frame.repetitions > 1) {
+      frame_plan.reset(parts);
+      reuse.frame = &frame_plan;
+    }
 
     output.beginFrame(frame);
     GenerationStats generation;
@@ -96,7 +111,7 @@ void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutp
       const uint64_t before = generation.particles;
       GenerationStats rep_stats;
       PipelineStats rep_times;
-      pipeline.run(parts, bounds, generator, uint32_t(rep), output, rep_stats, rep_times);
+      pipeline.run(parts, bounds, generator, uint32_t(rep), output, rep_stats, rep_times, reuse);
       times.generate += rep_times.generate;
       times.project += rep_times.project;
       times.merge += rep_times.merge;

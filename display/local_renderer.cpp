@@ -47,13 +47,20 @@ PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& 
 
   std::vector<Bounds> bounds;
   for (const Partition& p : parts) bounds.push_back(p.bounds());
+  // The frame's plan, kept across its repetitions (the same image as planning every repetition).
+  FramePlan frame_plan;
+  PlanReuse reuse;
+  if (options.repetitions > 1) {
+    frame_plan.reset(parts);
+    reuse.frame = &frame_plan;
+  }
   PbvrResult result;
   for (int rep = 0; rep < options.repetitions; ++rep) {
     const auto t0 = Clock::now();
     GenerationStats stats;
     PipelineStats times;
     sink.taken = 0;
-    pipeline.run(parts, bounds, generator, uint32_t(rep), sink, stats, times);
+    pipeline.run(parts, bounds, generator, uint32_t(rep), sink, stats, times, reuse);
     if (rep == 0) result.partitions_culled = times.partitions_culled;
     if (sink.taken == 0) acc.addEmpty();
     // What is known of the cells is the same in every repetition; the particles drawn are not.

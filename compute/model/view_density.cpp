@@ -99,4 +99,50 @@ DensityBounds ViewDensity::over(std::span<const glm::dvec3> points) const {
   return b;
 }
 
+DensityBounds ViewDensity::overBall(const glm::dvec3& center, double radius) const {
+  DensityBounds b;
+  const glm::dvec3 d = center - eye_;
+  const double z = glm::dot(d, forward_);
+  if (orthographic_) {
+    b.inv_lo = b.inv_hi = ortho_.inv_area_dt;
+    b.rho_max_lo = b.rho_max_hi = ortho_.rho_max;
+    b.cap_lo = b.cap_hi = ortho_.cap();
+    b.depth_lo = z - radius;
+    b.depth_hi = z + radius;
+    return b;
+  }
+  // Depth and the distance from the view axis are 1-Lipschitz: each within radius of the centre's.
+  const double lateral = std::sqrt(std::max(0.0, glm::dot(d, d) - z * z));
+  const double lat_lo = std::max(0.0, lateral - radius), lat_hi = lateral + radius;
+  const double ze_lo = std::max(z - radius, near_), ze_hi = std::max(z + radius, near_);
+  const double dist_lo = std::sqrt(lat_lo * lat_lo + ze_lo * ze_lo);
+  const double dist_hi = std::sqrt(lat_hi * lat_hi + ze_hi * ze_hi);
+  const double lk = double(level_) * k_;
+  const double lo = 1.0 - kRoundOff, hi = 1.0 + kRoundOff;
+  b.inv_lo = lo * lk * lk * dist_lo / (ze_hi * ze_hi * ze_hi * dt_);
+  b.inv_hi = hi * lk * lk * dist_hi / (ze_lo * ze_lo * ze_lo * dt_);
+  b.rho_max_lo = lo * rho_scale_ / (ze_hi * ze_hi * ze_hi);
+  b.rho_max_hi = hi * rho_scale_ / (ze_lo * ze_lo * ze_lo);
+  b.cap_lo = lo * lk * dt_ / dist_hi;
+  b.cap_hi = hi * lk * dt_ / dist_lo;
+  b.depth_lo = ze_lo;
+  b.depth_hi = ze_hi;
+  return b;
+}
+
+bool ViewDensity::expand(const glm::dvec3& center, double radius, Expansion& out) const {
+  const glm::dvec3 d = center - eye_;
+  const double z = glm::dot(d, forward_);
+  const double z_lo = z - radius;
+  if (orthographic_ || !(z_lo > near_)) return false;
+  const double dist = glm::length(d);
+  const double inv_z = 1.0 / z, inv_z3 = inv_z * inv_z * inv_z;
+  out.value = inv_scale_ * dist * inv_z3;
+  out.gradient = inv_scale_ * inv_z3 * (d / dist - (3.0 * dist * inv_z) * forward_);
+  const double dist_lo = std::max(z_lo, dist - radius), dist_hi = dist + radius;
+  const double iz = 1.0 / z_lo, iz3 = iz * iz * iz;
+  out.hessian = (1.0 + 1e-9) * inv_scale_ * iz3 * (1.0 / dist_lo + 6.0 * iz + 12.0 * dist_hi * iz * iz);
+  return true;
+}
+
 }  // namespace tessera

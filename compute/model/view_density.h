@@ -45,6 +45,20 @@ class ViewDensity {
   PointDensity at(const glm::dvec3& x) const;
   // Rigorous bounds over the convex hull of `points` (absolute coordinates).
   DensityBounds over(std::span<const glm::dvec3> points) const;
+  // Rigorous bounds over the ball |x - center| <= radius (a cell inside its bounding sphere).
+  DensityBounds overBall(const glm::dvec3& center, double radius) const;
+
+  // Perspective: 1/(A dt) = K |x - eye| / z^3 at `center`, its gradient, and a bound on the spectral
+  // norm of its Hessian over the ball (K = (L k)^2 / dt). With d = x - eye, n = d / |d|, F the view
+  // axis: H = K [ (I - n n^T) / (|d| z^3) - 3 (n F^T + F n^T) / z^4 + 12 |d| F F^T / z^5 ], so
+  // |H| <= K (1 / (z^3 |d|) + 6 / z^4 + 12 |d| / z^5), each term at its worst over the ball.
+  // False if the ball reaches the near plane (where the weight has a kink).
+  struct Expansion {
+    double value = 0;
+    glm::dvec3 gradient{0};
+    double hessian = 0;
+  };
+  bool expand(const glm::dvec3& center, double radius, Expansion& out) const;
   // Orthographic: the density is the same function of tau everywhere (`at` of any point).
   bool uniform() const { return orthographic_; }
   int level() const { return level_; }

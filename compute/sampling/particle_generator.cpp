@@ -23,6 +23,8 @@ void GenerationStats::add(const GenerationStats& o) {
   cells_exact += o.cells_exact;
   cells_clamped += o.cells_clamped;
   cells_extreme += o.cells_extreme;
+  cells_bounded += o.cells_bounded;
+  cells_full_count += o.cells_full_count;
   max_cell_particles = std::max(max_cell_particles, o.max_cell_particles);
   level_unclamped = std::max(level_unclamped, o.level_unclamped);
   particles += o.particles;
@@ -38,20 +40,31 @@ ParticleGenerator::ParticleGenerator(const OpticalDepthTable& tau, const View& v
       view_(view),
       settings_(settings),
       density_(view, settings.level, settings.dt),
-      g_{tau.knots(), tau.values()} {}
+      g_{tau.knots(), tau.values()} {
+  // The frustum's four side planes from the rays through the canvas corners: through the eye in
+  // perspective, along the view axis in orthographic views; oriented so the centre ray is inside.
+  const double w = view.width(), h = view.height();
+  const double px[4] = {0, w, w, 0}, py[4] = {0, 0, h, h};
+  glm::dvec3 o[4], d[4], oc, dc;
+  for (int i = 0; i < 4; ++i) view.ray(px[i], py[i], o[i], d[i]);
+  view.ray(0.5 * w, 0.5 * h, oc, dc);
+  const glm::dvec3 inside = oc + dc;
+  for (int i = 0; i < 4; ++i) {
+    const int j = (i + 1) % 4;
+    glm::dvec3 n = view.orthographic() ? glm::cross(o[j] - o[i], d[i]) : glm::cross(d[i], d[j]);
+    const double len = glm::length(n);
+    n = len > 0 ? n / len : glm::dvec3(0);
+    double offset = -glm::dot(n, view.orthographic() ? o[i] : view.eye());
+    if (glm::dot(n, inside) + offset < 0) {
+      n = -n;
+      offset = -offset;
+    }
+    side_normal_[size_t(i)] = n;
+    side_offset_[size_t(i)] = offset;
+  }
+}
 
 namespace {
-
-// The rejection test: accept the candidate (x, s) with probability weight / bound (u uniform).
-bool accept(double u, double weight, double bound, const glm::dvec3& x, double s, Particle& out,
-            GenerationStats& stats) {
-  if (!(u * bound < weight)) return false;
-  if (weight > bound) ++stats.bound_exceeded;  // would mean a bound is not rigorous
-  out.position = x;
-  out.scalar = s;
-  ++stats.particles;
-  return true;
-}
 
 // Records the clamp statistics of one counted cell (or piece set): `ratio` = tau_max / cap_min.
 void countClamp(double ratio, double expected, int level, GenerationStats& stats) {
@@ -60,6 +73,10 @@ void countClamp(double ratio, double expected, int level, GenerationStats& stats
   stats.expected_particles_clamped += expected;
   const double lift = std::ceil(ratio * level * (1.0 + 1e-12));
   stats.level_unclamped = std::max(stats.level_unclamped, lift >= 4294967295.0 ? UINT32_MAX : uint32_t(lift));
+}
+
+double countTolerance(double n) {
+  return std::max(kCountTolerance, kRelativeCountTolerance * n);
 }
 
 SubTet sortedByValue(const SubTet& t) {
@@ -73,7 +90,248 @@ SubTet sortedByValue(const SubTet& t) {
   return out;
 }
 
+// The rejection test of the pieces' sampler: accept (x, s) with probability weight / bound.
+bool accept(double u, double weight, double bound, const glm::dvec3& x, double s, Particle& out,
+            GenerationStats& stats) {
+  if (!(u * bound < weight)) return false;
+  if (weight > bound) ++stats.bound_exceeded;  // would mean a bound is not rigorous
+  out.position = x;
+  out.scalar = s;
+  ++stats.particles;
+  return true;
+}
+
+// The upper bound of N is widened by this factor before it is compared with the count's random
+// number, and N itself is capped at it: the count drawn from N is then zero whenever the bound says
+// so, despite rounding (see ParticleGenerator::plan).
+constexpr double kBoundSlack = 1.0 + 1e-6;
+
 }  // namespace
+
+bool ParticleGenerator::countStatus(const CellSummary& s, GenerationStats& stats) {
+  ++stats.cells;
+  switch (s.status) {
+    case CellSummary::Status::Ok:
+      return true;
+    case CellSummary::Status::NonFinite:
+      ++stats.cells_nonfinite;
+      return false;
+    case CellSummary::Status::Empty:
+      ++stats.cells_empty;  // zero opacity over the range: no work (DESIGN.md section 9)
+      return false;
+    case CellSummary::Status::Invalid:
+    case CellSummary::Status::Unset:
+      ++stats.cells_invalid;
+      return false;
+  }
+  return false;
+}
+
+ParticleGenerator::ViewCheck ParticleGenerator::check(const glm::dvec3& origin, CellType type,
+                                                      const CellSummary& s) const {
+  ViewCheck v;
+  v.center = origin + glm::dvec3(s.center[0], s.center[1], s.center[2]);
+  v.radius = s.radius;
+  // Culling: the ball entirely in front of the near plane or outside one side plane (with a margin
+  // for rounding: a cell partly inside is never culled).
+  const double depth = view_.depthOf(v.center);
+  const double margin = v.radius + 1e-9 * (v.radius + glm::length(v.center - view_.eye()));
+  if (depth + margin < view_.nearDistance()) {
+    v.culled = true;
+    return v;
+  }
+  for (size_t i = 0; i < 4; ++i)
+    if (glm::dot(side_normal_[i], v.center) + side_offset_[i] < -margin) {
+      v.culled = true;
+      return v;
+    }
+  // Near the eye (a wide range of depths): split into pieces with their own pixel lengths.
+  if (!view_.orthographic())
+    v.split = depth + v.radius > kDepthRatio * std::max(depth - v.radius, view_.nearDistance());
+  v.bounds = density_.overBall(v.center, v.radius);
+  v.may_clamp = double(s.tau_max) > v.bounds.cap_lo;
+  const double volume_hi =
+      type == CellType::Tetra ? double(s.jacobian) : double(s.jacobian) * geom::parametricVolume(type);
+  v.n_hi = v.bounds.maxDensity(double(s.tau_max)) * volume_hi * kBoundSlack;
+  return v;
+}
+
+double ParticleGenerator::fullCount(const GatheredCell& g, GenerationStats& stats) const {
+  const CellShape shape{g.type, g.nodes(), g.scalars(), g.origin};
+  std::array<glm::dvec3, geom::kMaxNodes> corners;
+  for (int i = 0; i < g.n; ++i) corners[size_t(i)] = g.origin + g.local[size_t(i)];
+  const DensityBounds b = density_.over(std::span<const glm::dvec3>(corners.data(), size_t(g.n)));
+  const CellCount c = countParticles(shape, cellMoments(shape), tau_, density_, b);
+  countClamp(c.clamp_ratio, c.expected, settings_.level, stats);
+  ++stats.cells_full_count;
+  return c.expected;
+}
+
+FrameCell ParticleGenerator::frameFromCheck(const Partition& part, size_t cell, const CellSummary& s,
+                                            const ViewCheck& v, GenerationStats& stats) const {
+  FrameCell f;
+  f.tau_max = s.tau_max;
+  f.jacobian = s.jacobian;
+  if (v.culled) {
+    ++stats.cells_culled;
+    return f;
+  }
+  if (v.split) {
+    GatheredCell g;
+    g.gather(part, cell);
+    thread_local CellPlan tmp;
+    tmp.pieces.clear();
+    tmp.levels.clear();
+    tmp.type = g.type;
+    tmp.n = g.n;
+    tmp.origin = g.origin;
+    tmp.nodes = g.local;
+    tmp.values = g.values;
+    const CellShape shape{g.type, g.nodes(), g.scalars(), g.origin};
+    f.split = true;
+    f.expected = planSplit(tmp, shape, &stats) ? tmp.expected : 0.0;
+    return f;
+  }
+  // N from the summary (issue 8: no subdivision for smooth transfer functions). Orthographic: the
+  // density is tau / (A dt) everywhere, so N = T / (A dt). Perspective: the weight w = 1/(A dt) about
+  // the sphere's centre c, w(x) = w(c) + grad w(c) . (x - c) + R2 with |R2| <= |H| |x - c|^2 / 2, so
+  //   N = w(c) T + grad w(c) . D + E,  |E| <= w(c) eT + |grad w(c)| eD + |H| r^2 (T + eT) / 2.
+  // Where the hard-core clamp may act, or E exceeds the count's tolerance, the full count decides.
+  double n = 0;
+  bool done = false;
+  if (!v.may_clamp) {
+    const double t = s.integral, t_err = s.integral_error;
+    const glm::dvec3 d(s.moment[0], s.moment[1], s.moment[2]);
+    double err = INFINITY;
+    if (density_.uniform()) {
+      const double w = v.bounds.inv_hi;
+      n = w * t;
+      err = w * t_err;
+    } else {
+      ViewDensity::Expansion e;
+      if (density_.expand(v.center, v.radius, e)) {
+        n = e.value * t + glm::dot(e.gradient, d);
+        err = e.value * t_err + glm::length(e.gradient) * double(s.moment_error) +
+              0.5 * e.hessian * v.radius * v.radius * (t + t_err);
+      }
+    }
+    done = err <= countTolerance(std::max(n, 0.0));
+  }
+  if (!done) {
+    GatheredCell g;
+    g.gather(part, cell);
+    n = fullCount(g, stats);
+  }
+  // N never exceeds the rigorous bound the early zero test of `plan` uses (capping can only reduce
+  // an error: the true N is below the bound).
+  f.expected = std::clamp(n, 0.0, v.n_hi);
+  stats.expected_particles += f.expected;
+  return f;
+}
+
+FrameCell ParticleGenerator::frameCell(const Partition& part, size_t cell, const CellSummary& summary,
+                                       GenerationStats& stats) const {
+  if (!countStatus(summary, stats)) return {};
+  const glm::dvec3& origin = part.points[part.connectivity[part.offsets[cell]]];
+  return frameFromCheck(part, cell, summary, check(origin, part.types[cell], summary), stats);
+}
+
+bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repetition, CellPlan& out,
+                             GenerationStats& stats, const CellSummary* cached) const {
+  out.count = 0;
+  out.expected = 0;
+  CellSummary local;
+  GatheredCell g;
+  bool gathered = false;
+  if (!cached) {
+    g.gather(part, cell);
+    gathered = true;
+    summarizeShape(g, tau_, local);
+  }
+  const CellSummary& s = cached ? *cached : local;
+  if (!countStatus(s, stats)) return false;
+  const glm::dvec3 origin = gathered ? g.origin : part.points[part.connectivity[part.offsets[cell]]];
+  const ViewCheck v = check(origin, part.types[cell], s);
+  // A cell whose count's random number already gives no particle under the upper bound of N draws
+  // none under N either (N <= n_hi): Poisson inversion gives 0 iff u <= exp(-N) (means below 10),
+  // eq. 9 gives 0 iff N < 1 and u > N. Such a cell skips the integrals and the count; its share of
+  // the expected count in the statistics is the one-point estimate. Cells that may be clamped or split
+  // are always counted (their statistics are reported).
+  if (!v.culled && !v.split && !v.may_clamp) {
+    CellRandom rng(settings_.seed, part.cellId(cell).value, repetition);
+    const double u = rng.uniform();
+    const bool zero = settings_.count_mode == CountMode::Poisson
+                          ? v.n_hi < 10.0 && u <= std::exp(-v.n_hi) * (1.0 - 1e-12)
+                          : v.n_hi < 1.0 && u > v.n_hi;
+    if (zero) {
+      if (!gathered) g.gather(part, cell);
+      double mean = 0;
+      for (int i = 0; i < g.n; ++i) mean += g.values[size_t(i)];
+      mean /= double(g.n);
+      const glm::dvec3 pc = geom::parametricCenter(g.type);
+      const double volume = g.type == CellType::Tetra
+                                ? double(s.jacobian)
+                                : std::abs(makeCellMap(g).jacobian(pc)) * geom::parametricVolume(g.type);
+      ++stats.cells_bounded;
+      stats.expected_particles += tau_.at(mean) * volume * density_.at(v.center).inv_area_dt;
+      return false;
+    }
+  }
+  if (!cached) summarizeIntegrals(g, tau_, local);
+  return planRepetition(part, cell, frameFromCheck(part, cell, s, v, stats), repetition, out, stats);
+}
+
+bool ParticleGenerator::planRepetition(const Partition& part, size_t cell, const FrameCell& frame,
+                                       uint32_t repetition, CellPlan& p, GenerationStats& stats) const {
+  p.cell_id = part.cellId(cell).value;
+  p.repetition = repetition;
+  p.count = 0;
+  p.expected = frame.expected;
+  p.pieces.clear();
+  p.levels.clear();
+  if (!(frame.expected > 0)) return false;
+  CellRandom rng(settings_.seed, p.cell_id, repetition);  // the cell's own stream: its count
+  p.count = drawCount(settings_.count_mode, frame.expected, rng);
+  stats.max_cell_particles = std::max(stats.max_cell_particles, p.count);
+  stats.cells_extreme += p.count > kExtremeCellParticles;
+  if (p.count == 0) return false;
+
+  GatheredCell g;
+  g.gather(part, cell);
+  p.type = g.type;
+  p.n = g.n;
+  p.origin = g.origin;
+  p.nodes = g.local;
+  p.values = g.values;
+  const CellShape shape{g.type, g.nodes(), g.scalars(), g.origin};
+  if (frame.split) {
+    // The same pieces as the frame's count saw (a pure function of the cell and the view).
+    if (!planSplit(p, shape, nullptr)) return false;
+    p.expected = frame.expected;
+    return true;
+  }
+  // Rejection over the whole cell: candidates uniform in the parametric domain (tetrahedra:
+  // barycentric, uniform in space), accepted with probability rho |det J| / accept_max. The bounds
+  // are the summary's (floats rounded up), so a cached and a recomputed summary sample alike.
+  std::array<glm::dvec3, geom::kMaxNodes> corners;
+  for (int i = 0; i < g.n; ++i) corners[size_t(i)] = g.origin + g.local[size_t(i)];
+  const DensityBounds b = density_.over(std::span<const glm::dvec3>(corners.data(), size_t(g.n)));
+  const bool tet = g.type == CellType::Tetra;
+  p.map = makeCellMap(g);
+  p.uniform = density_.uniform();
+  p.density = density_.at(p.origin);
+  p.jacobian_hi = tet ? 1.0 : double(frame.jacobian);
+  p.inv_hi = b.inv_hi;
+  p.rho_max_hi = b.rho_max_hi;
+  p.accept_max = b.maxDensity(double(frame.tau_max)) * p.jacobian_hi;
+  // Accepted fraction: N over (the domain's measure x bound); tetrahedra sample their physical volume.
+  const double measure = tet ? double(frame.jacobian) : geom::parametricVolume(g.type);
+  if (frame.expected >= kMinAcceptance * measure * p.accept_max) return p.accept_max > 0;
+  // A narrow feature: exact sampling from straight tetrahedra.
+  if (!planExact(p, shape, frame.expected)) return false;
+  ++stats.cells_exact;
+  return true;
+}
 
 void ParticleGenerator::addPiece(CellPlan& p, const SubTet& tet, double n) const {
   if (!(n > 0)) return;
@@ -103,8 +361,8 @@ void ParticleGenerator::addPiece(CellPlan& p, const SubTet& tet, double n) const
   p.pieces.push_back(piece);
 }
 
-bool ParticleGenerator::planSplit(CellPlan& p, const CellShape& shape, GenerationStats& stats) const {
-  ++stats.cells_split;
+bool ParticleGenerator::planSplit(CellPlan& p, const CellShape& shape, GenerationStats* stats) const {
+  if (stats) ++stats->cells_split;
   // Start from the split that linearises this cell's field within the count tolerance (the level a
   // count with the density of the centroid settles on), not from the cell's own 6/3/2 tetrahedra.
   int k0 = 1;
@@ -169,24 +427,25 @@ bool ParticleGenerator::planSplit(CellPlan& p, const CellShape& shape, Generatio
       p.expected = n;
     }
   }
-  stats.expected_particles += p.expected;
-  countClamp(clamp_ratio, p.expected, settings_.level, stats);
+  if (stats) {
+    stats->expected_particles += p.expected;
+    countClamp(clamp_ratio, p.expected, settings_.level, *stats);
+  }
   return true;
 }
 
-bool ParticleGenerator::planExact(CellPlan& p, const CellShape& shape, const CellCount& count) const {
+bool ParticleGenerator::planExact(CellPlan& p, const CellShape& shape, double expected) const {
   if (p.type == CellType::Tetra) {
     SubTet t;
     for (size_t v = 0; v < 4; ++v) {
       t.x[v] = p.nodes[v];
       t.s[v] = p.values[v];
     }
-    addPiece(p, t, count.expected);
+    addPiece(p, t, expected);
     return !p.pieces.empty();
   }
-  // The straight tetrahedra of the split the count converged on, each with its share of N.
-  int k = count.subdivision;
-  if (k == 0) k = std::max(1, countParticles(shape, cellMoments(shape), tau_, density_, true).subdivision);
+  // The straight tetrahedra of the split the refined count converges on, each with its share of N.
+  const int k = std::max(1, countParticles(shape, cellMoments(shape), tau_, density_, true).subdivision);
   std::vector<std::pair<SubTet, double>> tets;
   double total = 0;
   forEachSubTet(shape.type, shape.nodes, shape.values, k, [&](const SubTet& t) {
@@ -201,109 +460,8 @@ bool ParticleGenerator::planExact(CellPlan& p, const CellShape& shape, const Cel
     total += w;
   });
   if (!(total > 0)) return false;
-  for (const auto& [t, w] : tets) addPiece(p, t, w * (count.expected / total));
+  for (const auto& [t, w] : tets) addPiece(p, t, w * (expected / total));
   return !p.pieces.empty();
-}
-
-bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repetition, CellPlan& p,
-                             GenerationStats& stats) const {
-  ++stats.cells;
-  p.cell_id = part.cellId(cell).value;
-  p.repetition = repetition;
-  p.count = 0;
-  p.expected = 0;
-  p.pieces.clear();
-  p.levels.clear();
-  p.type = part.types[cell];
-  const auto ids = part.cellNodes(cell);
-  p.n = int(ids.size());
-  std::array<glm::dvec3, geom::kMaxNodes> absolute{};
-  double lo = INFINITY, hi = -INFINITY;
-  bool finite = true;
-  for (int i = 0; i < p.n; ++i) {
-    absolute[size_t(i)] = part.points[ids[size_t(i)]];
-    p.values[size_t(i)] = part.scalars[ids[size_t(i)]];
-    finite = finite && std::isfinite(p.values[size_t(i)]);
-    lo = std::min(lo, p.values[size_t(i)]);
-    hi = std::max(hi, p.values[size_t(i)]);
-  }
-  if (!finite) {
-    ++stats.cells_nonfinite;
-    return false;
-  }
-  // Cells whose scalar range maps to zero opacity produce no work (DESIGN.md section 9).
-  if (tau_.zeroOver(lo, hi)) {
-    ++stats.cells_empty;
-    return false;
-  }
-  const std::span<const glm::dvec3> corners(absolute.data(), size_t(p.n));
-  // View culling first (cheap): every node behind the near plane, or all on one side outside the
-  // canvas. An invalid cell outside the view is counted as culled.
-  if (view_.outsideFrustum(corners)) {
-    ++stats.cells_culled;
-    return false;
-  }
-  // Everything below works relative to the first node: a 1e-6 cell at an offset of 1e7 keeps its
-  // Jacobian (and the sampled positions) accurate.
-  p.origin = absolute[0];
-  for (int i = 0; i < p.n; ++i) p.nodes[size_t(i)] = absolute[size_t(i)] - p.origin;
-  const std::span<const glm::dvec3> local(p.nodes.data(), size_t(p.n));
-  // det J's Bernstein bounds: the validity test and the rejection bound from one evaluation.
-  const geom::JacobianBounds jacobian = geom::jacobianBounds(p.type, local);
-  if (!geom::isValid(p.type, local, jacobian)) {
-    ++stats.cells_invalid;
-    return false;
-  }
-  const CellShape shape{p.type, local, std::span<const double>(p.values.data(), size_t(p.n)), p.origin};
-  const CellMoments moments = cellMoments(shape);
-  if (!(moments.volume > 0)) {
-    ++stats.cells_invalid;
-    return false;
-  }
-  CellRandom rng(settings_.seed, p.cell_id, repetition);  // the cell's own stream: its count
-  p.uniform = density_.uniform();
-  p.density = density_.at(p.origin);
-
-  // A cell spanning a wide range of depths (near the eye) is split into pieces with their own pixel lengths.
-  if (!view_.orthographic()) {
-    double zmin = INFINITY, zmax = -INFINITY;
-    for (const glm::dvec3& x : corners) {
-      const double z = view_.depthOf(x);
-      zmin = std::min(zmin, z);
-      zmax = std::max(zmax, z);
-    }
-    if (zmax > kDepthRatio * std::max(zmin, view_.nearDistance())) {
-      if (!planSplit(p, shape, stats)) return false;
-      p.count = drawCount(settings_.count_mode, p.expected, rng);
-      stats.max_cell_particles = std::max(stats.max_cell_particles, p.count);
-      stats.cells_extreme += p.count > kExtremeCellParticles;
-      return p.count > 0;
-    }
-  }
-
-  const DensityBounds b = density_.over(corners);
-  const CellCount count = countParticles(shape, moments, tau_, density_, b);
-  p.expected = count.expected;
-  stats.expected_particles += count.expected;
-  countClamp(count.clamp_ratio, count.expected, settings_.level, stats);
-  p.count = drawCount(settings_.count_mode, count.expected, rng);
-  stats.max_cell_particles = std::max(stats.max_cell_particles, p.count);
-  stats.cells_extreme += p.count > kExtremeCellParticles;
-  if (p.count == 0) return false;
-
-  // Rejection over the whole cell: candidates uniform in the parametric domain (tetrahedra:
-  // barycentric, uniform in space), accepted with probability rho |det J| / accept_max.
-  const double j_max = hasConstantJacobian(p.type) ? 1.0 : jacobian.hi;
-  p.inv_hi = b.inv_hi;
-  p.rho_max_hi = b.rho_max_hi;
-  p.accept_max = b.maxDensity(tau_.maxOver(lo, hi)) * j_max;
-  // Accepted fraction: N over (the domain's measure x bound); tetrahedra sample their physical volume.
-  const double measure = hasConstantJacobian(p.type) ? moments.volume : geom::parametricVolume(p.type);
-  if (count.expected >= kMinAcceptance * measure * p.accept_max) return p.accept_max > 0;
-  // A narrow feature: exact sampling from straight tetrahedra.
-  if (!planExact(p, shape, count)) return false;
-  ++stats.cells_exact;
-  return true;
 }
 
 bool ParticleGenerator::drawInPiece(const CellPlan& plan, const TetPiece& piece, CellRandom& rng,
@@ -342,39 +500,37 @@ bool ParticleGenerator::drawInPiece(const CellPlan& plan, const TetPiece& piece,
   return false;
 }
 
+bool ParticleGenerator::drawFromPieces(const CellPlan& p, uint64_t sample, Particle& out,
+                                       GenerationStats& stats) const {
+  CellRandom rng(settings_.seed, p.cell_id, p.repetition, sample);
+  // The piece by its share of the expected count.
+  const TetPiece* piece = &p.pieces.front();
+  if (p.pieces.size() > 1) {
+    const double target = rng.uniform() * p.pieces.back().cumulative;
+    const auto it = std::upper_bound(p.pieces.begin(), p.pieces.end(), target,
+                                     [](double t, const TetPiece& q) { return t < q.cumulative; });
+    piece = it == p.pieces.end() ? &p.pieces.back() : &*it;
+  }
+  return drawInPiece(p, *piece, rng, out, stats);
+}
+
 bool ParticleGenerator::drawParticle(const CellPlan& p, uint64_t sample, Particle& out,
                                      GenerationStats& stats) const {
-  CellRandom rng(settings_.seed, p.cell_id, p.repetition, sample);
-  if (!p.pieces.empty()) {
-    // The piece by its share of the expected count.
-    const TetPiece* piece = &p.pieces.front();
-    if (p.pieces.size() > 1) {
-      const double target = rng.uniform() * p.pieces.back().cumulative;
-      const auto it = std::upper_bound(p.pieces.begin(), p.pieces.end(), target,
-                                       [](double t, const TetPiece& q) { return t < q.cumulative; });
-      piece = it == p.pieces.end() ? &p.pieces.back() : &*it;
-    }
-    return drawInPiece(p, *piece, rng, out, stats);
+  if (!p.pieces.empty()) return drawFromPieces(p, sample, out, stats);
+  switch (p.type) {
+    case CellType::Tetra:
+      return p.uniform ? drawOne<CellType::Tetra, true>(p, sample, out, stats)
+                       : drawOne<CellType::Tetra, false>(p, sample, out, stats);
+    case CellType::Hexahedron:
+      return p.uniform ? drawOne<CellType::Hexahedron, true>(p, sample, out, stats)
+                       : drawOne<CellType::Hexahedron, false>(p, sample, out, stats);
+    case CellType::Wedge:
+      return p.uniform ? drawOne<CellType::Wedge, true>(p, sample, out, stats)
+                       : drawOne<CellType::Wedge, false>(p, sample, out, stats);
+    case CellType::Pyramid:
+      return p.uniform ? drawOne<CellType::Pyramid, true>(p, sample, out, stats)
+                       : drawOne<CellType::Pyramid, false>(p, sample, out, stats);
   }
-  const std::span<const glm::dvec3> nodes(p.nodes.data(), size_t(p.n));
-  const std::span<const double> values(p.values.data(), size_t(p.n));
-  const bool constant_j = hasConstantJacobian(p.type);
-  for (uint32_t attempt = 0; attempt < settings_.max_attempts_per_particle; ++attempt) {
-    const glm::dvec3 q = sampleParametric(p.type, rng);
-    const double u = rng.uniform();
-    const double s = geom::interpolate(p.type, values, q);
-    const double tau = tauAt(s);
-    const double j = constant_j ? 1.0 : std::abs(geom::jacobianDeterminant(p.type, nodes, q));
-    const glm::dvec3 x = p.origin + geom::toPhysical(p.type, nodes, q);
-    if (p.uniform) {
-      if (accept(u, p.density(tau) * j, p.accept_max, x, s, out, stats)) return true;
-      continue;
-    }
-    // Rejected whatever the density at x is (its bound already fails): skip evaluating it.
-    if (!(u * p.accept_max < std::min(tau * p.inv_hi, p.rho_max_hi) * j)) continue;
-    if (accept(u, density_.at(x)(tau) * j, p.accept_max, x, s, out, stats)) return true;
-  }
-  ++stats.particles_given_up;
   return false;
 }
 

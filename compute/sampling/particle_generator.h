@@ -1,15 +1,23 @@
 // Cell-by-cell particle generation (paper sections 3.1 and 4.2 B), streaming: particles are handed to
 // a sink as they are drawn and never stored, so memory does not grow with the particle count.
 //
-// Per cell and repetition, a plan: skip cells whose scalar range maps to zero opacity, invalid
-// (inverted, degenerate, tangled) cells, cells with non-finite values and cells outside the view;
-// count particles with eq. 8 (particle_count.h) and draw the count (Poisson by default, eq. 9 as an
-// option) from the cell's own random stream. Then particle k of the cell is drawn from its own stream
-// CellRandom(seed, cell id, repetition, k): uniformly in space and accepted with probability
-// rho(x) / bound (rejection with rigorous bounds), or, where a narrow transfer-function feature would
-// make rejection wasteful, exactly from straight tetrahedra (level and slice: tet_slice_sampler.h).
-// Because every particle has its own stream, any split of [0, count) into ranges drawn by any threads
-// gives the same particles as one thread drawing them in order.
+// A cell's plan comes in three parts, each computed once where it can be reused (issue 8):
+// - the summary (cell_summary.h), which does not depend on the view: validity, bounding sphere, the
+//   largest tau and det J, the integrals of tau. Once per dataset and transfer function, kept in a
+//   CellCache when it fits the budget (plan_cache.h);
+// - the frame cell (`frameCell`): culling, the near-eye split, and the expected count N (eq. 8) from the
+//   summary's integrals and the view's density, with a proven error (else the full count of
+//   particle_count.h). Once per frame, kept in a FramePlan across the frame's repetitions;
+// - the repetition (`planRepetition`): the count drawn (Poisson by default, eq. 9 as an option) from
+//   the cell's own random stream, and, for a cell that draws particles, the sampler's set-up.
+// `plan` does all three for one repetition; without a summary it first draws the count's random
+// number against a cheap upper bound of N, so a cell far below one particle costs little.
+//
+// Particle k of the cell is drawn from its own stream CellRandom(seed, cell id, repetition, k):
+// uniformly in space and accepted with probability rho(x) / bound (rejection with rigorous bounds), or,
+// where a narrow transfer-function feature would make rejection wasteful, exactly from straight
+// tetrahedra (level and slice: tet_slice_sampler.h). Because every particle has its own stream, any
+// split of [0, count) into ranges drawn by any threads gives the same particles as one thread.
 #pragma once
 
 #include <array>
@@ -23,7 +31,9 @@
 #include "common/model/mesh.h"
 #include "common/model/transfer_function.h"
 #include "compute/model/cell_geometry.h"
+#include "compute/model/cell_map.h"
 #include "compute/model/cell_subdivision.h"
+#include "compute/model/cell_summary.h"
 #include "compute/model/optical_depth_table.h"
 #include "compute/model/particle_count.h"
 #include "compute/model/tet_integral.h"
@@ -50,11 +60,17 @@ struct GenerationStats {
   uint64_t cells_empty = 0;      // zero opacity over their scalar range (no work)
   uint64_t cells_invalid = 0;    // inverted, degenerate or tangled (geom::isValid)
   uint64_t cells_nonfinite = 0;  // NaN / Inf scalar at a node
-  uint64_t cells_culled = 0;     // entirely outside the view
+  uint64_t cells_culled = 0;     // entirely outside the view (their bounding sphere is)
   uint64_t cells_split = 0;      // split into pieces near the eye (depth range above kDepthRatio)
   uint64_t cells_exact = 0;      // sampled exactly (narrow transfer-function feature) instead of by rejection
   uint64_t cells_clamped = 0;    // the hard-core clamp (eq. 7) may limit the density somewhere inside
   uint64_t cells_extreme = 0;    // drawn count above kExtremeCellParticles
+  // Cells whose count was settled as zero by an upper bound of N before N was computed (`plan` without
+  // a frame plan); their share of expected_particles is the one-point estimate, not the integral.
+  uint64_t cells_bounded = 0;
+  // Cells whose N needed the full count (subdivision): a feature of the TF inside the cell's range,
+  // the clamp, or a view too close for the summary's expansion.
+  uint64_t cells_full_count = 0;
   uint64_t max_cell_particles = 0;  // the largest count drawn for one cell
   // The smallest L at which no visited cell would be clamped (0: none is clamped; saturates at
   // UINT32_MAX where alpha = 1 makes the clamp impossible to lift).
@@ -85,6 +101,14 @@ struct TetPiece {
   uint32_t levels_begin = 0, levels_count = 0;  // level sampling: its pieces in CellPlan::levels
 };
 
+// The view-dependent part of a cell's plan, reused by every repetition of a frame.
+struct FrameCell {
+  double expected = 0;  // N, eq. 8 (0: no particles in any repetition)
+  bool split = false;   // split into pieces near the eye (planned again when it draws particles)
+  float tau_max = 0;    // the summary's, for the sampler's bound
+  float jacobian = 0;   // likewise
+};
+
 // Everything the sampling loop needs about one cell in one repetition, prepared once.
 struct CellPlan {
   uint64_t cell_id = 0;
@@ -98,7 +122,9 @@ struct CellPlan {
   glm::dvec3 origin{0};
   std::array<glm::dvec3, geom::kMaxNodes> nodes{};
   std::array<double, geom::kMaxNodes> values{};
+  CellMap map;            // position and scalar as polynomials: no shape functions per candidate
   double accept_max = 0;  // bound on rho |det J| over the cell
+  double jacobian_hi = 1;  // bound on det J (1 for tetrahedra, whose uniform samples need none)
   bool uniform = true;    // one density everywhere (orthographic): `density`
   PointDensity density{};
   // Perspective: 1/(A dt) and rho_max at most these in the cell, so a candidate whose tau and
@@ -122,10 +148,24 @@ class ParticleGenerator {
  public:
   ParticleGenerator(const OpticalDepthTable& tau, const View& view, const GeneratorSettings& settings);
 
-  // Prepares cell `cell` of `part` for `repetition` (count drawn): false if it produces no particles.
-  // Cell statistics (cells, skips, expected counts, clamping, extremes) are counted here, once.
-  bool plan(const Partition& part, size_t cell, uint32_t repetition, CellPlan& out,
-            GenerationStats& stats) const;
+  // The view-independent summary of a cell (what a CellCache keeps).
+  void summarize(const Partition& part, size_t cell, CellSummary& out) const {
+    summarizeCell(part, cell, tau_, out);
+  }
+  // The frame's part of the plan from the cell's summary. Counts the cell statistics (cells, skips,
+  // culled, split, clamped, expected counts): call it once per cell and frame.
+  FrameCell frameCell(const Partition& part, size_t cell, const CellSummary& summary,
+                      GenerationStats& stats) const;
+  // The repetition's part: draws the count and prepares sampling. False if the cell draws no
+  // particle. Counts extremes and exactly sampled cells.
+  bool planRepetition(const Partition& part, size_t cell, const FrameCell& frame, uint32_t repetition,
+                      CellPlan& out, GenerationStats& stats) const;
+
+  // All of it for one repetition (`cached`: the cell's summary, if known). The count is the same as
+  // frameCell + planRepetition give; only cells_bounded and the expected count of those cells differ.
+  bool plan(const Partition& part, size_t cell, uint32_t repetition, CellPlan& out, GenerationStats& stats,
+            const CellSummary* cached = nullptr) const;
+
   // Draws particle `sample` (< plan.count) of the plan from its own random stream. False if the
   // bounded rejection gave up (counted). Particles are counted in stats.particles.
   bool drawParticle(const CellPlan& plan, uint64_t sample, Particle& out, GenerationStats& stats) const;
@@ -135,9 +175,26 @@ class ParticleGenerator {
   template <class Sink>
   void generateRange(const CellPlan& plan, uint64_t first, uint64_t last, GenerationStats& stats,
                      Sink&& sink) const {
-    Particle particle;
-    for (uint64_t k = first; k < last; ++k)
-      if (drawParticle(plan, k, particle, stats)) sink(particle);
+    if (!plan.pieces.empty()) {
+      Particle particle;
+      for (uint64_t k = first; k < last; ++k)
+        if (drawFromPieces(plan, k, particle, stats)) sink(particle);
+      return;
+    }
+    switch (plan.type) {
+      case CellType::Tetra:
+        return plan.uniform ? drawRange<CellType::Tetra, true>(plan, first, last, stats, sink)
+                            : drawRange<CellType::Tetra, false>(plan, first, last, stats, sink);
+      case CellType::Hexahedron:
+        return plan.uniform ? drawRange<CellType::Hexahedron, true>(plan, first, last, stats, sink)
+                            : drawRange<CellType::Hexahedron, false>(plan, first, last, stats, sink);
+      case CellType::Wedge:
+        return plan.uniform ? drawRange<CellType::Wedge, true>(plan, first, last, stats, sink)
+                            : drawRange<CellType::Wedge, false>(plan, first, last, stats, sink);
+      case CellType::Pyramid:
+        return plan.uniform ? drawRange<CellType::Pyramid, true>(plan, first, last, stats, sink)
+                            : drawRange<CellType::Pyramid, false>(plan, first, last, stats, sink);
+    }
   }
 
   // Generates all particles of one cell.
@@ -149,21 +206,118 @@ class ParticleGenerator {
   }
 
   const GeneratorSettings& settings() const { return settings_; }
+  const OpticalDepthTable& table() const { return tau_; }
 
  private:
-  bool planSplit(CellPlan& p, const CellShape& shape, GenerationStats& stats) const;
-  bool planExact(CellPlan& p, const CellShape& shape, const CellCount& count) const;
+  // What the view says about a cell's bounding sphere, before N is known.
+  struct ViewCheck {
+    bool culled = false, split = false, may_clamp = false;
+    glm::dvec3 center{0};  // absolute
+    double radius = 0;
+    DensityBounds bounds;
+    double n_hi = 0;  // >= N (and >= any N the full count computes)
+  };
+  ViewCheck check(const glm::dvec3& origin, CellType type, const CellSummary& s) const;
+  // N from the summary, or the full count; counts the cell's statistics.
+  FrameCell frameFromCheck(const Partition& part, size_t cell, const CellSummary& s, const ViewCheck& v,
+                           GenerationStats& stats) const;
+  // Counts a skipped cell's status; true if the summary is Ok.
+  static bool countStatus(const CellSummary& s, GenerationStats& stats);
+  double fullCount(const GatheredCell& g, GenerationStats& stats) const;
+  bool planSplit(CellPlan& p, const CellShape& shape, GenerationStats* stats) const;
+  bool planExact(CellPlan& p, const CellShape& shape, double expected) const;
   // Adds a straight tetrahedron (local coordinates) with expected count n as a piece of the plan.
   void addPiece(CellPlan& p, const SubTet& tet, double n) const;
   bool drawInPiece(const CellPlan& plan, const TetPiece& piece, CellRandom& rng, Particle& out,
                    GenerationStats& stats) const;
-  double tauAt(double s) const { return evaluateCapped(g_, s, INFINITY); }
+  bool drawFromPieces(const CellPlan& plan, uint64_t sample, Particle& out, GenerationStats& stats) const;
+  double tauAt(double s) const { return tau_.at(s); }
+
+  // One candidate of the whole-cell rejection sampler: a point uniform in the parametric domain and
+  // the acceptance test rho(x) |det J| / accept_max, cheapest tests first. 4 uniforms (one block).
+  template <CellType T, bool Uniform>
+  bool attempt(const CellPlan& p, CellRandom& rng, Particle& out, GenerationStats& stats) const;
+  template <CellType T, bool Uniform>
+  bool drawOne(const CellPlan& p, uint64_t sample, Particle& out, GenerationStats& stats) const {
+    CellRandom rng(settings_.seed, p.cell_id, p.repetition, sample);
+    for (uint32_t a = 0; a < settings_.max_attempts_per_particle; ++a)
+      if (attempt<T, Uniform>(p, rng, out, stats)) return true;
+    ++stats.particles_given_up;
+    return false;
+  }
+  template <CellType T, bool Uniform, class Sink>
+  void drawRange(const CellPlan& p, uint64_t first, uint64_t last, GenerationStats& stats, Sink& sink) const {
+    Particle particle;
+    for (uint64_t k = first; k < last; ++k)
+      if (drawOne<T, Uniform>(p, k, particle, stats)) sink(particle);
+  }
 
   const OpticalDepthTable& tau_;
   const View& view_;
   GeneratorSettings settings_;
   ViewDensity density_;
   PiecewiseLinear g_;
+  // The view frustum's side planes (n . x + offset >= 0 inside, n unit) and the near plane.
+  std::array<glm::dvec3, 4> side_normal_{};
+  std::array<double, 4> side_offset_{};
 };
+
+// ---- the sampler's inner loop ------------------------------------------------------------------
+
+template <CellType T, bool Uniform>
+bool ParticleGenerator::attempt(const CellPlan& p, CellRandom& rng, Particle& out, GenerationStats& stats) const {
+  const double r0 = rng.uniform(), r1 = rng.uniform(), r2 = rng.uniform(), u = rng.uniform();
+  glm::dvec3 q;
+  if constexpr (T == CellType::Tetra) {
+    // Uniform in the reference tetrahedron: the spacings of three sorted uniforms.
+    const double lo = std::min(r0, r1), hi = std::max(r0, r1);
+    const double a = std::min(lo, r2), c = std::max(hi, r2), b = std::max(lo, std::min(hi, r2));
+    q = {a, b - a, c - b};
+  } else if constexpr (T == CellType::Wedge) {
+    // Uniform in the triangle u, v >= 0, u + v <= 1 (fold the unit square), w uniform.
+    q = r0 + r1 > 1.0 ? glm::dvec3(1.0 - r0, 1.0 - r1, r2) : glm::dvec3(r0, r1, r2);
+  } else {
+    q = {r0, r1, r2};
+  }
+  const auto& s = p.map.s;
+  double scalar;
+  if constexpr (T == CellType::Tetra)
+    scalar = s[0] + q.x * s[1] + q.y * s[2] + q.z * s[3];
+  else if constexpr (T == CellType::Wedge)
+    scalar = s[0] + q.x * s[1] + q.y * s[2] + q.z * (s[3] + q.x * s[5] + q.y * s[6]);
+  else
+    scalar = s[0] + q.x * s[1] + q.y * s[2] + q.z * s[3] + (q.x * q.y) * (s[4] + q.z * s[7]) +
+             q.z * (q.x * s[5] + q.y * s[6]);
+  const double tau = tauAt(scalar);
+  const double bound = u * p.accept_max;
+  // The density with the cell's largest 1/(A dt), rho_max and det J already fails: reject.
+  const double rho_hi = Uniform ? p.density(tau) : std::min(tau * p.inv_hi, p.rho_max_hi);
+  if (!(bound < rho_hi * p.jacobian_hi)) return false;
+  double j = 1.0;
+  if constexpr (T != CellType::Tetra) {
+    j = std::abs(p.map.jacobian(q));
+    if (!(bound < rho_hi * j)) return false;
+  }
+  const auto& c = p.map.x;
+  glm::dvec3 local;
+  if constexpr (T == CellType::Tetra)
+    local = c[0] + q.x * c[1] + q.y * c[2] + q.z * c[3];
+  else if constexpr (T == CellType::Wedge)
+    local = c[0] + q.x * c[1] + q.y * c[2] + q.z * (c[3] + q.x * c[5] + q.y * c[6]);
+  else
+    local = c[0] + q.x * c[1] + q.y * c[2] + q.z * c[3] + (q.x * q.y) * (c[4] + q.z * c[7]) +
+            q.z * (q.x * c[5] + q.y * c[6]);
+  const glm::dvec3 x = p.origin + local;
+  double weight = rho_hi * j;
+  if constexpr (!Uniform) {
+    weight = density_.at(x)(tau) * j;
+    if (!(bound < weight)) return false;
+  }
+  if (weight > p.accept_max) ++stats.bound_exceeded;  // would mean a bound is not rigorous
+  out.position = x;
+  out.scalar = scalar;
+  ++stats.particles;
+  return true;
+}
 
 }  // namespace tessera

@@ -61,7 +61,7 @@ ParticlePipeline::~ParticlePipeline() = default;
 
 void ParticlePipeline::run(std::span<const Partition> parts, std::span<const Bounds> bounds,
                            const ParticleGenerator& generator, uint32_t repetition, TileSink& sink,
-                           GenerationStats& stats, PipelineStats& times) {
+                           GenerationStats& stats, PipelineStats& times, const PlanReuse& reuse) {
   TESSERA_CHECK(bounds.empty() || bounds.size() == parts.size());
   struct Chunk {
     size_t part, begin, end;
@@ -129,6 +129,23 @@ void ParticlePipeline::run(std::span<const Partition> parts, std::span<const Bou
     if (t == 0) sink.poll();
   };
 
+  // A cell's plan for this repetition: its summary from the cache (filled on first use) or computed,
+  // its frame part from the frame plan (filled by the first run) or computed.
+  FramePlan* const frame = reuse.frame;
+  const bool fill_frame = frame && !frame->planned();
+  auto planCell = [&](size_t p, size_t c, CellPlan& plan, GenerationStats& cell_stats) {
+    const Partition& part = parts[p];
+    CellSummary* cached = reuse.cells ? reuse.cells->slot(p, c) : nullptr;
+    if (cached && cached->status == CellSummary::Status::Unset) generator.summarize(part, c, *cached);
+    if (!frame) return generator.plan(part, c, repetition, plan, cell_stats, cached);
+    if (fill_frame) {
+      CellSummary computed;
+      if (!cached) generator.summarize(part, c, computed);
+      frame->set(p, c, generator.frameCell(part, c, cached ? *cached : computed, cell_stats));
+    }
+    return generator.planRepetition(part, c, frame->get(p, c), repetition, plan, cell_stats);
+  };
+
   std::atomic<size_t> next{0};
   onThreads(n, failed, [&](int t) {
     Worker w = make_worker(t);
@@ -137,7 +154,7 @@ void ParticlePipeline::run(std::span<const Partition> parts, std::span<const Bou
       const Chunk& ch = chunks[i];
       timed(w, t, [&](auto&& emit) {
         for (size_t c = ch.begin; c < ch.end; ++c) {
-          if (!generator.plan(parts[ch.part], c, repetition, plan, w.stats)) continue;
+          if (!planCell(ch.part, c, plan, w.stats)) continue;
           if (plan.count > extreme_particles_) {
             std::lock_guard lock(extreme_mutex);
             extreme.push_back(plan);
@@ -170,6 +187,7 @@ void ParticlePipeline::run(std::span<const Partition> parts, std::span<const Bou
       }
     });
   }
+  if (fill_frame) frame->markPlanned();
   for (int t = 0; t < n; ++t) {
     stats.add(thread_stats[size_t(t)]);
     times.generate += thread_times[size_t(t)].generate / n;

@@ -21,6 +21,7 @@
 #include "common/model/transfer_function.h"
 #include "compute/projection/tile_router.h"
 #include "compute/sampling/particle_generator.h"
+#include "compute/sampling/plan_cache.h"
 #include "wallconfig/tile_layout.h"
 
 namespace tessera {
@@ -60,10 +61,14 @@ class ParticlePipeline {
 
   // Generates repetition `repetition` of every cell of `parts`; adds to `stats` and `times`. With
   // `bounds` (one per partition), a partition whose box is outside the view frustum is left out without
-  // looking at its cells (each of them would be culled: the image is the same).
+  // looking at its cells (each of them would be culled: the image is the same). `reuse`: summaries kept
+  // across frames (reuse.cells, prepared for `parts` and the generator's table) and the frame's plan
+  // kept across its repetitions (reuse.frame, reset for `parts`: the first run fills it, later runs of
+  // the same frame read it). Neither changes the image; cell statistics are then counted by the run
+  // that fills the frame plan only, as without it they are the same in every repetition.
   void run(std::span<const Partition> parts, std::span<const Bounds> bounds,
            const ParticleGenerator& generator, uint32_t repetition, TileSink& sink, GenerationStats& stats,
-           PipelineStats& times);
+           PipelineStats& times, const PlanReuse& reuse = {});
 
  private:
   void mergeAndDrain(uint32_t repetition, TileSink& sink, PipelineStats& times);

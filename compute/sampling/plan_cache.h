@@ -1,0 +1,83 @@
+// What a cell's plan keeps between uses (issue 8: plan once, reuse):
+// - CellCache: the view-independent summaries (cell_summary.h) of a rank's partitions, kept across
+//   frames while the data and the transfer function stay the same, for as many cells as fit the
+//   memory budget (`--cache-mb`); cells beyond it are summarised again whenever they are planned.
+// - FramePlan: each cell's frame part (FrameCell: the expected count and the sampler's bounds), kept
+//   across the repetitions of one frame.
+// Neither changes a single particle: a cached summary is the one the cell would compute again, and a
+// frame cell is what every repetition would compute again. Workers fill slots of different cells at
+// the same time; a slot is only read after the run that filled it (FramePlan) or by the worker that
+// filled it (CellCache, within a run; later runs start after it).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "common/model/mesh.h"
+#include "compute/model/cell_summary.h"
+#include "compute/model/optical_depth_table.h"
+#include "compute/sampling/particle_generator.h"
+
+namespace tessera {
+
+class CellCache {
+ public:
+  explicit CellCache(size_t budget_bytes) : budget_(budget_bytes) {}
+
+  // Keeps the summaries if `parts` (their count and cell counts) and the optical-depth table are
+  // those they were computed for; otherwise drops them and gives slots to the cells of `parts` in
+  // order until the budget is spent. Call clear() when the partitions' contents change (a reload).
+  void prepare(std::span<const Partition> parts, const OpticalDepthTable& tau);
+  void clear();
+
+  // Cell `cell` of partition `part`'s slot, or null beyond the budget. Status Unset until filled.
+  CellSummary* slot(size_t part, size_t cell) {
+    return part < slots_.size() && cell < slots_[part].size() ? &slots_[part][cell] : nullptr;
+  }
+  size_t bytes() const { return cells_ * sizeof(CellSummary); }
+  size_t cells() const { return cells_; }
+  size_t budgetBytes() const { return budget_; }
+
+ private:
+  size_t budget_;
+  size_t cells_ = 0;
+  std::vector<size_t> sizes_;                     // cell count per partition the slots were made for
+  std::vector<double> knots_, values_;            // the table the summaries belong to
+  std::vector<std::vector<CellSummary>> slots_;  // per partition, its first cells
+};
+
+class FramePlan {
+ public:
+  // Sized for `parts`, nothing planned.
+  void reset(std::span<const Partition> parts);
+  // True once a whole run has filled it: later repetitions read instead of planning.
+  bool planned() const { return planned_; }
+  void markPlanned() { planned_ = true; }
+
+  FrameCell get(size_t part, size_t cell) const {
+    const Packed& p = cells_[part][cell];
+    return {std::abs(p.expected), std::signbit(p.expected), p.tau_max, p.jacobian};
+  }
+  void set(size_t part, size_t cell, const FrameCell& f) {
+    cells_[part][cell] = {f.split ? -f.expected : f.expected, f.tau_max, f.jacobian};
+  }
+  size_t bytes() const;
+
+ private:
+  struct Packed {
+    double expected;  // N; negative: the cell is split near the eye
+    float tau_max, jacobian;
+  };
+  std::vector<std::vector<Packed>> cells_;
+  bool planned_ = false;
+};
+
+// What a pipeline run may reuse (both optional).
+struct PlanReuse {
+  CellCache* cells = nullptr;
+  FramePlan* frame = nullptr;
+};
+
+}  // namespace tessera
