@@ -1,13 +1,35 @@
 # Unit and integration tests. Each test file is one executable and one CTest test with a timeout.
-find_package(Catch2 2 REQUIRED)
-add_library(tessera_catch_main OBJECT support/catch_main.cpp)
-target_link_libraries(tessera_catch_main PUBLIC Catch2::Catch2)
+# Catch2 v3 (Debian 13, Ubuntu 24.04) or v2 (Debian 12); tests include it through support/catch.h.
+# tessera_catch is what a test links: the framework and a main().
+find_package(Catch2 3 QUIET)
+if(Catch2_FOUND)
+  set(TESSERA_CATCH2_MAJOR 3)
+else()
+  find_package(Catch2 2 REQUIRED)
+  set(TESSERA_CATCH2_MAJOR 2)
+endif()
+message(STATUS "Tessera tests: Catch2 ${Catch2_VERSION}")
+add_library(tessera_catch INTERFACE)
+target_compile_definitions(tessera_catch INTERFACE TESSERA_CATCH2_MAJOR=${TESSERA_CATCH2_MAJOR})
+target_include_directories(tessera_catch INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+if(TESSERA_CATCH2_MAJOR EQUAL 3)
+  target_link_libraries(tessera_catch INTERFACE Catch2::Catch2WithMain)
+else()
+  # v2 has no main library: ours, as a static library (the linker takes main() from it).
+  add_library(tessera_catch_main STATIC support/catch_main.cpp)
+  target_link_libraries(tessera_catch_main PUBLIC Catch2::Catch2 PRIVATE tessera_warnings)
+  target_compile_definitions(tessera_catch_main PRIVATE TESSERA_CATCH2_MAJOR=2)
+  target_include_directories(tessera_catch_main PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(tessera_catch INTERFACE tessera_catch_main)
+endif()
 
 # tessera_test(<name> <source>... [LIBS <lib>...] [TIMEOUT <s>] [LABELS <l>...])
+# Every such test is labelled `unit`: the sanitizer build runs `ctest -L unit -LE slow` (./tessera
+# sanitize), so a test too slow under ASan + UBSan for CI's budget says so with the label `slow`.
 function(tessera_test name)
   cmake_parse_arguments(T "" "TIMEOUT" "LIBS;LABELS" ${ARGN})
-  add_executable(${name} ${T_UNPARSED_ARGUMENTS} $<TARGET_OBJECTS:tessera_catch_main>)
-  target_link_libraries(${name} PRIVATE Catch2::Catch2 tessera_warnings ${T_LIBS})
+  add_executable(${name} ${T_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE tessera_catch tessera_warnings ${T_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE TESSERA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              TESSERA_BINARY_DIR="${PROJECT_BINARY_DIR}")
@@ -16,9 +38,7 @@ function(tessera_test name)
     set(T_TIMEOUT 120)
   endif()
   set_tests_properties(${name} PROPERTIES TIMEOUT ${T_TIMEOUT})
-  if(T_LABELS)
-    set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}")
-  endif()
+  set_tests_properties(${name} PROPERTIES LABELS "unit;${T_LABELS}")
 endfunction()
 
 tessera_test(error_test common/base/error_test.cpp LIBS tessera_common)
@@ -34,7 +54,8 @@ tessera_test(camera_test common/model/camera_test.cpp LIBS tessera_common)
 tessera_test(camera_path_test common/model/camera_path_test.cpp LIBS tessera_common)
 tessera_test(subpixel_buffer_test common/model/subpixel_buffer_test.cpp LIBS tessera_common)
 tessera_test(scene_test common/scene/scene_test.cpp LIBS tessera_common)
-tessera_test(png_strip_writer_test common/io/png_strip_writer_test.cpp LIBS tessera_common TIMEOUT 180)
+tessera_test(png_stream_test common/io/png_stream_test.cpp LIBS tessera_common)
+tessera_test(png_strip_writer_test common/io/png_strip_writer_test.cpp LIBS tessera_common TIMEOUT 180 LABELS slow)
 tessera_test(cell_geometry_test compute/model/cell_geometry_test.cpp LIBS tessera_compute)
 tessera_test(point_locator_test compute/reference/point_locator_test.cpp LIBS tessera_compute)
 tessera_test(reference_raycaster_test compute/reference/reference_raycaster_test.cpp LIBS tessera_compute)
@@ -44,7 +65,7 @@ tessera_test(tet_integral_test compute/model/tet_integral_test.cpp LIBS tessera_
 tessera_test(poisson_test compute/model/poisson_test.cpp LIBS tessera_compute)
 tessera_test(particle_count_test compute/model/particle_count_test.cpp LIBS tessera_compute)
 tessera_test(cell_summary_test compute/model/cell_summary_test.cpp LIBS tessera_compute)
-tessera_test(particle_generator_test compute/sampling/particle_generator_test.cpp LIBS tessera_compute)
+tessera_test(particle_generator_test compute/sampling/particle_generator_test.cpp LIBS tessera_compute LABELS slow)
 tessera_test(vtu_writer_test common/io/vtu_writer_test.cpp LIBS tessera_common ZLIB::ZLIB)
 tessera_test(airflow_test common/datasets/airflow_test.cpp LIBS tessera_common tessera_compute)
 tessera_test(fluctuation_test properties/fluctuation_test.cpp LIBS tessera_display TIMEOUT 300)
@@ -83,14 +104,18 @@ endforeach()
 tessera_test(frame_spec_test common/protocol/frame_spec_test.cpp LIBS tessera_common)
 tessera_test(tile_runs_test common/protocol/tile_runs_test.cpp LIBS tessera_common)
 tessera_test(control_messages_test common/protocol/control_messages_test.cpp LIBS tessera_common)
-tessera_test(convergence_test properties/convergence_test.cpp LIBS tessera_display TIMEOUT 300)
-tessera_test(determinism_test properties/determinism_test.cpp LIBS tessera_display TIMEOUT 300)
-tessera_test(stiff_cases_test properties/stiff_cases_test.cpp LIBS tessera_display TIMEOUT 300)
-tessera_test(fine_mesh_test properties/fine_mesh_test.cpp LIBS tessera_display TIMEOUT 300)
-tessera_test(narrow_spike_test properties/narrow_spike_test.cpp LIBS tessera_display TIMEOUT 300)
-tessera_test(near_eye_test properties/near_eye_test.cpp LIBS tessera_display TIMEOUT 300)
+tessera_test(convergence_test properties/convergence_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
+tessera_test(determinism_test properties/determinism_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
+tessera_test(stiff_cases_test properties/stiff_cases_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
+tessera_test(fine_mesh_test properties/fine_mesh_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
+tessera_test(narrow_spike_test properties/narrow_spike_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
+tessera_test(near_eye_test properties/near_eye_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
 
 # Benchmark (not a test, not registered with CTest): generation vs projection throughput, docs/BENCHMARKS.md.
+add_executable(projection_probe bench/projection_probe.cpp)
+target_link_libraries(projection_probe PRIVATE tessera_compute tessera_warnings)
+target_compile_definitions(projection_probe PRIVATE TESSERA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_options(projection_probe PRIVATE -g)  # instruction counts by source line
 add_executable(pbvr_bench bench/pbvr_bench.cpp)
 target_link_libraries(pbvr_bench PRIVATE tessera_cli tessera_warnings)
 # The bare-loop limit of generation and of projection + depth test on one core (not a test).
@@ -102,8 +127,8 @@ tessera_test(wall_job_test display/wall_job_test.cpp LIBS tessera_display TIMEOU
 # window positions are exact); the test reads the root window back with XGetImage (libX11). -noreset:
 # Xvfb otherwise resets whenever its last client disconnects, refusing the next test case's connection.
 find_package(X11 REQUIRED)
-add_executable(tile_window_test display/presenters/window/tile_window_test.cpp $<TARGET_OBJECTS:tessera_catch_main>)
-target_link_libraries(tile_window_test PRIVATE Catch2::Catch2 tessera_warnings tessera_window SDL2::SDL2 X11::X11)
+add_executable(tile_window_test display/presenters/window/tile_window_test.cpp)
+target_link_libraries(tile_window_test PRIVATE tessera_catch tessera_warnings tessera_window SDL2::SDL2 X11::X11)
 target_include_directories(tile_window_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(tile_window_test PRIVATE TESSERA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                     TESSERA_BINARY_DIR="${PROJECT_BINARY_DIR}")
@@ -112,16 +137,16 @@ add_test(NAME tile_window_test
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(tile_window_test PROPERTIES TIMEOUT 60 LABELS window ENVIRONMENT "SDL_VIDEODRIVER=x11")
 
-add_executable(control_window_test display/presenters/window/control_window_test.cpp $<TARGET_OBJECTS:tessera_catch_main>)
-target_link_libraries(control_window_test PRIVATE Catch2::Catch2 tessera_warnings tessera_window SDL2::SDL2 X11::X11)
+add_executable(control_window_test display/presenters/window/control_window_test.cpp)
+target_link_libraries(control_window_test PRIVATE tessera_catch tessera_warnings tessera_window SDL2::SDL2 X11::X11)
 target_include_directories(control_window_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_test(NAME control_window_test
          COMMAND xvfb-run -a -s "-screen 0 1280x1024x24 -noreset" $<TARGET_FILE:control_window_test>
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(control_window_test PROPERTIES TIMEOUT 60 LABELS window ENVIRONMENT "SDL_VIDEODRIVER=x11")
 
-add_executable(wall_windows_test display/wall_windows_test.cpp $<TARGET_OBJECTS:tessera_catch_main>)
-target_link_libraries(wall_windows_test PRIVATE Catch2::Catch2 tessera_warnings tessera_window X11::X11)
+add_executable(wall_windows_test display/wall_windows_test.cpp)
+target_link_libraries(wall_windows_test PRIVATE tessera_catch tessera_warnings tessera_window X11::X11)
 target_include_directories(wall_windows_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR})
 target_compile_definitions(wall_windows_test PRIVATE TESSERA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                      TESSERA_BINARY_DIR="${PROJECT_BINARY_DIR}")
@@ -131,7 +156,9 @@ add_test(NAME wall_windows_test
 set_tests_properties(wall_windows_test PROPERTIES TIMEOUT 120 LABELS window ENVIRONMENT "SDL_VIDEODRIVER=x11")
 
 # Whole-program MPI tests of the wall pipeline (scripts driving mpirun).
-foreach(script wall_poster_identity wall_failures wall_orbit)
+# wall_tcp: the job as between hosts (TCP only, hostfile, rankfile, appfile with a DISPLAY per display
+# rank; docs/DEPLOY.md).
+foreach(script wall_poster_identity wall_failures wall_orbit wall_tcp)
   add_test(NAME ${script} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/${script}.sh $<TARGET_FILE:tessera>
                                   ${CMAKE_BINARY_DIR}/test-output/${script})
   set_tests_properties(${script} PROPERTIES TIMEOUT 300 LABELS mpi RUN_SERIAL TRUE)
@@ -148,8 +175,8 @@ set_tests_properties(wall_play_windows PROPERTIES TIMEOUT 300 LABELS "mpi;window
 
 # The command line's exit codes and messages.
 add_test(NAME cli_exit_codes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/exit_codes.sh $<TARGET_FILE:tessera>
-                                     ${CMAKE_BINARY_DIR}/test-output/cli_exit_codes ${PROJECT_SOURCE_DIR}/../shared/data)
-set_tests_properties(cli_exit_codes PROPERTIES TIMEOUT 120)
+                                     ${CMAKE_BINARY_DIR}/test-output/cli_exit_codes ${PROJECT_SOURCE_DIR}/tests/data)
+set_tests_properties(cli_exit_codes PROPERTIES TIMEOUT 120 LABELS unit)
 # Every invalid scene option and dataset: the same status and message on every path (one process, the
 # wall in one process, the wall under mpirun).
 add_test(NAME scene_parity COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/scene_parity.sh $<TARGET_FILE:tessera>
@@ -165,3 +192,13 @@ tessera_test(work_assignment_test compute/work/work_assignment_test.cpp LIBS tes
 tessera_test(command_test display/control/command_test.cpp LIBS tessera_control)
 tessera_test(command_server_test display/control/command_server_test.cpp LIBS tessera_control TIMEOUT 60)
 tessera_test(control_options_test display/control/control_options_test.cpp LIBS tessera_control)
+
+# The libFuzzer targets (clang, with the sanitizers): docs/ROBUSTNESS.md.
+if(TESSERA_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+
+# The launcher: usage text, and the packages it picks for each release (fake os-release files).
+add_test(NAME launcher COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/app/launcher_test.sh ${PROJECT_SOURCE_DIR}
+                               ${CMAKE_BINARY_DIR}/test-output/launcher)
+set_tests_properties(launcher PROPERTIES TIMEOUT 60)

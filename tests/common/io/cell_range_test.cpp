@@ -5,7 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <cmath>
 #include <cstdio>
@@ -315,7 +315,7 @@ TEST_CASE("the spx and squareBend files split in 3 ranges equal their whole read
                                          {"squareBend/processor0_156.vtk", "p"},
                                          {"squareBend/processor1_156.vtk", "U"},
                                          {"squareBend/processor3_156.vtk", "T"}}) {
-    const std::string path = test::sharedData(c.file);
+    const std::string path = test::testData(c.file);
     ReadOptions o;
     o.field = c.field;
     const Partition whole = readPartition(PartitionSource{path, 2}, o);
@@ -406,6 +406,10 @@ TEST_CASE("an eighth of a 2-million-cell compressed vtu is read in a fraction of
                 << eighth_kib / 1024 << " MiB");
   REQUIRE(whole_kib > 0);
   REQUIRE(eighth_kib > 0);
+#ifdef TESSERA_SANITIZED
+  WARN("the ratio is not checked under ASan: its shadow memory and quarantine dominate the growth");
+#else
   // The range's own arrays are 1/8 of the whole read's; allow for the decoding buffers and the bitmap.
   CHECK(double(eighth_kib) < 0.25 * double(whole_kib));
+#endif
 }

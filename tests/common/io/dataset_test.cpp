@@ -1,6 +1,6 @@
 #include "common/io/dataset.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <algorithm>
 #include <cmath>
@@ -192,6 +192,23 @@ TEST_CASE("dataset resolution errors name the path and the problem") {
   CHECK(contains(resolveError({}), "no dataset given"));
 }
 
+// Found by fuzz_pvtu and fuzz_vtm (docs/ROBUSTNESS.md): the message named only the piece.
+TEST_CASE("a piece listed twice names the index files that list it") {
+  test::ScratchDir dir;
+  const auto piece = dir.write("p.vtu", "x");
+  const auto twice =
+      dir.write("twice.pvtu",
+                "<VTKFile type=\"PUnstructuredGrid\"><PUnstructuredGrid><Piece Source=\"p.vtu\"/>"
+                "<Piece Source=\"p.vtu\"/></PUnstructuredGrid></VTKFile>");
+  const auto once =
+      dir.write("once.pvtu",
+                "<VTKFile type=\"PUnstructuredGrid\"><PUnstructuredGrid><Piece Source=\"p.vtu\"/>"
+                "</PUnstructuredGrid></VTKFile>");
+  CHECK(contains(resolveError({twice}), piece + ": this partition file is listed twice (by " + twice + ")"));
+  CHECK(contains(resolveError({once, piece}),
+                 piece + ": this partition file is listed twice (by " + once + " and by " + piece + ")"));
+}
+
 TEST_CASE("reading a partition sets its index and dispatches on the extension") {
   test::ScratchDir dir;
   const auto path = dir.write("t.vtk", tetFile(5));
@@ -208,7 +225,7 @@ TEST_CASE("reading a partition sets its index and dispatches on the extension") 
 }
 
 TEST_CASE("the spx dataset reads as 12936 tetrahedra over 2896 nodes with scalars from 0 to 2.254") {
-  const auto sources = resolveDataset({test::sharedData("spx.vtk")});
+  const auto sources = resolveDataset({test::testData("spx.vtk")});
   REQUIRE(sources.size() == 1);
   ReadOptions o;
   o.field = "scalars";
@@ -232,7 +249,7 @@ TEST_CASE("the spx dataset reads as 12936 tetrahedra over 2896 nodes with scalar
 }
 
 TEST_CASE("the squareBend partitions read as 4 x 28000 hexahedra with p, |U| and cell T") {
-  const auto sources = resolveDataset({test::sharedData("squareBend")});
+  const auto sources = resolveDataset({test::testData("squareBend")});
   REQUIRE(sources.size() == 4);
   for (uint32_t i = 0; i < 4; ++i) {
     INFO(sources[i].path);

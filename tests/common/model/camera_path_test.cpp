@@ -2,7 +2,7 @@
 // orthogonal frames), step-function scene changes, frame times, and errors that name file and key.
 #include "common/model/camera_path.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <algorithm>
 #include <cmath>

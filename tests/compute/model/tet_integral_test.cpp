@@ -5,7 +5,7 @@
 #include <iomanip>
 #include <vector>
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include "common/base/counter_rng.h"
 

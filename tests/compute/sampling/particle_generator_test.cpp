@@ -10,8 +10,8 @@
 #include <thread>
 #include <vector>
 
-#include <catch2/catch.hpp>
 #include <glm/glm.hpp>
+#include "support/catch.h"
 
 #include "common/model/subpixel_buffer.h"
 #include "compute/projection/projector.h"

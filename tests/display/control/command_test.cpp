@@ -2,7 +2,7 @@
 // through formatCommand.
 #include "display/control/command.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <string>
 

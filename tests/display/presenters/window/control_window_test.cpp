@@ -2,7 +2,7 @@
 // live service's input.
 #include "display/presenters/window/control_window.h"
 
-#include <catch2/catch.hpp>
+#include "support/catch.h"
 
 #include <SDL.h>
 
