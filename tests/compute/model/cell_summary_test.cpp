@@ -7,7 +7,7 @@
 #include <random>
 #include <vector>
 
-#include <catch2/catch.hpp>
+#include "tests/support/catch.h"
 #include <glm/glm.hpp>
 
 #include "compute/model/cell_geometry.h"
