@@ -38,6 +38,13 @@ double chordRelativeError(double a, double b) {
 double refine(double a, double alpha_a, double b, double alpha_b, double tol, int depth, std::vector<double>& s,
               std::vector<double>& tau) {
   const bool finite = alpha_a < 1.0 && alpha_b < 1.0;
+  // Opaque at both ends (alpha linear, so all through): tau is the constant kOpaqueDepth, exactly the
+  // chord. Bisecting it would double the knots at every level.
+  if (alpha_a >= 1.0 && alpha_b >= 1.0) {
+    s.push_back(b);
+    tau.push_back(depthOf(alpha_b));
+    return 0.0;
+  }
   const double err = finite ? chordRelativeError(alpha_a, alpha_b) : INFINITY;
   const double m = 0.5 * (a + b);
   if (err > tol && depth < 48 && m > a && m < b) {
