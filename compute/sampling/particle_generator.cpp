@@ -304,6 +304,10 @@ bool ParticleGenerator::planRepetition(const Partition& part, size_t cell, const
   p.nodes = g.local;
   p.values = g.values;
   const CellShape shape{g.type, g.nodes(), g.scalars(), g.origin};
+  // The pieces' samplers read these too (drawInPiece): the density of an orthographic view, or the
+  // density at each candidate.
+  p.uniform = density_.uniform();
+  p.density = density_.at(p.origin);
   if (frame.split) {
     // The same pieces as the frame's count saw (a pure function of the cell and the view).
     if (!planSplit(p, shape, nullptr)) return false;
@@ -318,8 +322,6 @@ bool ParticleGenerator::planRepetition(const Partition& part, size_t cell, const
   const DensityBounds b = density_.over(std::span<const glm::dvec3>(corners.data(), size_t(g.n)));
   const bool tet = g.type == CellType::Tetra;
   p.map = makeCellMap(g);
-  p.uniform = density_.uniform();
-  p.density = density_.at(p.origin);
   p.jacobian_hi = tet ? 1.0 : double(frame.jacobian);
   p.inv_hi = b.inv_hi;
   p.rho_max_hi = b.rho_max_hi;

@@ -448,14 +448,19 @@ TEST_CASE("any split of a cell's particles into ranges drawn by any threads give
     // One thread, in order.
     std::vector<Particle> serial;
     std::vector<uint64_t> serial_index;
+    GenerationStats serial_stats;
     for (uint64_t i = 0; i < plan.count; ++i) {
       Particle p;
-      GenerationStats s;
-      if (gen.drawParticle(plan, i, p, s)) {
+      if (gen.drawParticle(plan, i, p, serial_stats)) {
         serial.push_back(p);
         serial_index.push_back(i);
       }
     }
+    // Every particle is drawn (the bounded rejection never gives up with rigorous bounds): ranges
+    // that agree only because all of them are empty prove nothing.
+    CHECK(serial_stats.particles_given_up == 0);
+    CHECK(serial_stats.bound_exceeded == 0);
+    CHECK(serial.size() == plan.count);
     // Uneven ranges drawn by three threads, each range's particles kept by index.
     const uint64_t n = plan.count;
     const uint64_t cuts[] = {0, 1, n / 3, n / 3 + 7, n - 1, n};
