@@ -211,16 +211,15 @@ void summarizeIntegrals(const GatheredCell& cell, const OpticalDepthTable& tau, 
       d = r.moment - c * r.tau;
       d_err = radius * t_err;
     } else {
-      // A transfer-function point, step or spike inside the range: subdivision, refined until two
-      // levels agree (particle_count.cpp), with a density scaled so that its relative tolerance
-      // governs. D only bounded.
-      const CellShape shape{cell.type, nodes, cell.scalars(), cell.origin};
-      const CellMoments moments = cellMoments(shape);
-      const double scale = 1e6 / std::max(moments.volume * out.tau_max, 1e-300);
-      const CellCount n = countParticles(shape, moments, tau, PointDensity{scale, INFINITY});
-      t = n.expected / scale;
-      t_err = kRelativeCountTolerance * t + kCountTolerance / scale;
-      d_err = radius * (t + t_err);
+      // A transfer-function point, step or spike inside the range: no claim (the frame's count
+      // subdivides with the view's density, particle_count.cpp). A view-independent T would need
+      // the relative tolerance at every size, which costs refinement to the finest level (130 us a
+      // cell on the 10^6-cell airflow, 20x the count it would save): the count's own tolerance,
+      // 0.01 particles or 2e-3 of N, is met at a coarse level for the few particles a cell holds.
+      out.integral = 0;
+      out.integral_error = INFINITY;
+      out.moment_error = INFINITY;
+      return;
     }
   }
   // Stored as floats: the rounding of T and D joins their error bounds.

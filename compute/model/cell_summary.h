@@ -12,7 +12,8 @@
 // tensor Gauss rule of n points per parametric axis (the wedge's triangle by the collapsed, Duffy,
 // map), exact for P(s) |det J| (x - c) because s, x and det J are polynomials of low degree per axis.
 // Otherwise (a transfer-function point, step or spike inside the range): T exact for tetrahedra
-// (tetMean), refined subdivision for other cells, and D only bounded.
+// (tetMean) and D only bounded; other cells make no claim (infinite errors), so the frame's count
+// subdivides them with the view's density and its own tolerance.
 #pragma once
 
 #include <cstdint>
@@ -34,7 +35,7 @@ struct CellSummary {
   float tau_max = 0;       // >= the largest tau over the cell's scalar range
   float jacobian = 0;      // tetrahedra: the volume; other cells: >= det J over the parametric domain
   float integral = 0;      // T, with |T_true - T| <= integral_error (T_true: of the table's tau)
-  float integral_error = 0;
+  float integral_error = 0;  // infinite: no claim (the count decides)
   float moment[3] = {0, 0, 0};  // D, with |D_true - D| <= moment_error (Euclidean norm)
   float moment_error = 0;
   Status status = Status::Unset;
