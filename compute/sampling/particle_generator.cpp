@@ -127,8 +127,9 @@ bool ParticleGenerator::countStatus(const CellSummary& s, GenerationStats& stats
   return false;
 }
 
-ParticleGenerator::ViewCheck ParticleGenerator::check(const glm::dvec3& origin, CellType type,
-                                                      const CellSummary& s) const {
+ParticleGenerator::ViewCheck ParticleGenerator::check(const Partition& part, size_t cell,
+                                                      const glm::dvec3& origin, const CellSummary& s) const {
+  const CellType type = part.types[cell];
   ViewCheck v;
   v.center = origin + glm::dvec3(s.center[0], s.center[1], s.center[2]);
   v.radius = s.radius;
@@ -136,15 +137,30 @@ ParticleGenerator::ViewCheck ParticleGenerator::check(const glm::dvec3& origin, 
   // for rounding: a cell partly inside is never culled).
   const double depth = view_.depthOf(v.center);
   const double margin = v.radius + 1e-9 * (v.radius + glm::length(v.center - view_.eye()));
+  bool straddles = depth - margin < view_.nearDistance();
   if (depth + margin < view_.nearDistance()) {
     v.culled = true;
     return v;
   }
-  for (size_t i = 0; i < 4; ++i)
-    if (glm::dot(side_normal_[i], v.center) + side_offset_[i] < -margin) {
+  for (size_t i = 0; i < 4; ++i) {
+    const double distance = glm::dot(side_normal_[i], v.center) + side_offset_[i];
+    if (distance < -margin) {
       v.culled = true;
       return v;
     }
+    straddles = straddles || distance < margin;
+  }
+  // A ball across a plane may still hold a cell entirely outside (all nodes beyond one plane: the
+  // cell is inside their hull), which would only draw particles the projection drops.
+  if (straddles) {
+    const auto ids = part.cellNodes(cell);
+    std::array<glm::dvec3, geom::kMaxNodes> corners;
+    for (size_t i = 0; i < ids.size(); ++i) corners[i] = part.points[ids[i]];
+    if (view_.outsideFrustum(std::span<const glm::dvec3>(corners.data(), ids.size()))) {
+      v.culled = true;
+      return v;
+    }
+  }
   // Near the eye (a wide range of depths): split into pieces with their own pixel lengths.
   if (!view_.orthographic())
     v.split = depth + v.radius > kDepthRatio * std::max(depth - v.radius, view_.nearDistance());
@@ -179,17 +195,10 @@ FrameCell ParticleGenerator::frameFromCheck(const Partition& part, size_t cell, 
   if (v.split) {
     GatheredCell g;
     g.gather(part, cell);
-    thread_local CellPlan tmp;
-    tmp.pieces.clear();
-    tmp.levels.clear();
-    tmp.type = g.type;
-    tmp.n = g.n;
-    tmp.origin = g.origin;
-    tmp.nodes = g.local;
-    tmp.values = g.values;
-    const CellShape shape{g.type, g.nodes(), g.scalars(), g.origin};
+    thread_local CellPlan tmp;  // its vectors keep their capacity
+    setUp(tmp, g);
     f.split = true;
-    f.expected = planSplit(tmp, shape, &stats) ? tmp.expected : 0.0;
+    f.expected = planSplit(tmp, {g.type, g.nodes(), g.scalars(), g.origin}, &stats) ? tmp.expected : 0.0;
     return f;
   }
   // N from the summary (issue 8: no subdivision for smooth transfer functions). Orthographic: the
@@ -233,7 +242,7 @@ FrameCell ParticleGenerator::frameCell(const Partition& part, size_t cell, const
                                        GenerationStats& stats) const {
   if (!countStatus(summary, stats)) return {};
   const glm::dvec3& origin = part.points[part.connectivity[part.offsets[cell]]];
-  return frameFromCheck(part, cell, summary, check(origin, part.types[cell], summary), stats);
+  return frameFromCheck(part, cell, summary, check(part, cell, origin, summary), stats);
 }
 
 bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repetition, CellPlan& out,
@@ -251,7 +260,21 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
   const CellSummary& s = cached ? *cached : local;
   if (!countStatus(s, stats)) return false;
   const glm::dvec3 origin = gathered ? g.origin : part.points[part.connectivity[part.offsets[cell]]];
-  const ViewCheck v = check(origin, part.types[cell], s);
+  const ViewCheck v = check(part, cell, origin, s);
+  if (!v.culled && v.split) {
+    // The pieces give N and the distribution at once: what frameCell + planRepetition give, with one
+    // split instead of two.
+    if (!gathered) g.gather(part, cell);
+    out.cell_id = part.cellId(cell).value;
+    out.repetition = repetition;
+    setUp(out, g);
+    if (!planSplit(out, {g.type, g.nodes(), g.scalars(), g.origin}, &stats)) return false;
+    CellRandom rng(settings_.seed, out.cell_id, repetition);  // the cell's own stream: its count
+    out.count = drawCount(settings_.count_mode, out.expected, rng);
+    stats.max_cell_particles = std::max(stats.max_cell_particles, out.count);
+    stats.cells_extreme += out.count > kExtremeCellParticles;
+    return out.count > 0;
+  }
   // A cell whose count's random number already gives no particle under the upper bound of N draws
   // none under N either (N <= n_hi): Poisson inversion gives 0 iff u <= exp(-N) (means below 10),
   // eq. 9 gives 0 iff N < 1 and u > N. Such a cell skips the integrals and the count; its share of
@@ -287,8 +310,6 @@ bool ParticleGenerator::planRepetition(const Partition& part, size_t cell, const
   p.repetition = repetition;
   p.count = 0;
   p.expected = frame.expected;
-  p.pieces.clear();
-  p.levels.clear();
   if (!(frame.expected > 0)) return false;
   CellRandom rng(settings_.seed, p.cell_id, repetition);  // the cell's own stream: its count
   p.count = drawCount(settings_.count_mode, frame.expected, rng);
@@ -298,16 +319,8 @@ bool ParticleGenerator::planRepetition(const Partition& part, size_t cell, const
 
   GatheredCell g;
   g.gather(part, cell);
-  p.type = g.type;
-  p.n = g.n;
-  p.origin = g.origin;
-  p.nodes = g.local;
-  p.values = g.values;
+  setUp(p, g);
   const CellShape shape{g.type, g.nodes(), g.scalars(), g.origin};
-  // The pieces' samplers read these too (drawInPiece): the density of an orthographic view, or the
-  // density at each candidate.
-  p.uniform = density_.uniform();
-  p.density = density_.at(p.origin);
   if (frame.split) {
     // The same pieces as the frame's count saw (a pure function of the cell and the view).
     if (!planSplit(p, shape, nullptr)) return false;
@@ -333,6 +346,20 @@ bool ParticleGenerator::planRepetition(const Partition& part, size_t cell, const
   if (!planExact(p, shape, frame.expected)) return false;
   ++stats.cells_exact;
   return true;
+}
+
+void ParticleGenerator::setUp(CellPlan& p, const GatheredCell& g) const {
+  p.pieces.clear();
+  p.levels.clear();
+  p.type = g.type;
+  p.n = g.n;
+  p.origin = g.origin;
+  p.nodes = g.local;
+  p.values = g.values;
+  // Every sampler reads these (the pieces' too, drawInPiece): the density of an orthographic view,
+  // or else the density at each candidate.
+  p.uniform = density_.uniform();
+  p.density = density_.at(p.origin);
 }
 
 void ParticleGenerator::addPiece(CellPlan& p, const SubTet& tet, double n) const {

@@ -217,13 +217,15 @@ class ParticleGenerator {
     DensityBounds bounds;
     double n_hi = 0;  // >= N (and >= any N the full count computes)
   };
-  ViewCheck check(const glm::dvec3& origin, CellType type, const CellSummary& s) const;
+  ViewCheck check(const Partition& part, size_t cell, const glm::dvec3& origin, const CellSummary& s) const;
   // N from the summary, or the full count; counts the cell's statistics.
   FrameCell frameFromCheck(const Partition& part, size_t cell, const CellSummary& s, const ViewCheck& v,
                            GenerationStats& stats) const;
   // Counts a skipped cell's status; true if the summary is Ok.
   static bool countStatus(const CellSummary& s, GenerationStats& stats);
   double fullCount(const GatheredCell& g, GenerationStats& stats) const;
+  // The plan's cell (nodes, values, the view's density) with no pieces yet.
+  void setUp(CellPlan& p, const GatheredCell& g) const;
   bool planSplit(CellPlan& p, const CellShape& shape, GenerationStats* stats) const;
   bool planExact(CellPlan& p, const CellShape& shape, double expected) const;
   // Adds a straight tetrahedron (local coordinates) with expected count n as a piece of the plan.
