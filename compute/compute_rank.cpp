@@ -38,9 +38,6 @@ std::vector<Partition> loadShare(const ComputeRankSpec& spec, const std::string&
   return parts;
 }
 
-// The budget of the per-dataset plan cache (CellCache) until the command line sets it (`--cache-mb`).
-constexpr size_t kDefaultCacheBytes = size_t(256) << 20;
-
 }  // namespace
 
 void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutput& output) {
@@ -52,7 +49,7 @@ void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutp
   double load_seconds = 0;     // reported with the next frame
   // Cell summaries kept across frames (while the data and the TF stay), and each frame's plan kept
   // across its repetitions: neither changes the image.
-  CellCache cell_cache(kDefaultCacheBytes);
+  CellCache cell_cache(spec.cache_bytes);
   FramePlan frame_plan;
   auto load = [&] {
     cell_cache.clear();

@@ -28,7 +28,7 @@ class AccumulateSink final : public TileSink {
 }  // namespace
 
 PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& tf, const View& view,
-                      const glm::dvec3& background, const PbvrOptions& options) {
+                      const glm::dvec3& background, const PbvrOptions& options, CellCache* cells) {
   TESSERA_CHECK(options.level >= 1 && options.repetitions >= 1);
   const OpticalDepthTable tau(tf);
   GeneratorSettings gs;
@@ -50,6 +50,10 @@ PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& 
   // The frame's plan, kept across its repetitions (the same image as planning every repetition).
   FramePlan frame_plan;
   PlanReuse reuse;
+  if (cells) {
+    cells->prepare(parts, tau);
+    reuse.cells = cells;
+  }
   if (options.repetitions > 1) {
     frame_plan.reset(parts);
     reuse.frame = &frame_plan;

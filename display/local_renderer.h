@@ -15,6 +15,7 @@
 #include "common/model/mesh.h"
 #include "common/model/transfer_function.h"
 #include "compute/sampling/particle_generator.h"
+#include "compute/sampling/plan_cache.h"
 
 namespace tessera {
 
@@ -39,7 +40,9 @@ struct PbvrResult {
   double error_estimate = 0;
 };
 
+// `cells`: summaries kept across calls (the same partitions from call to call; prepared here for the
+// TF, compute/sampling/plan_cache.h). The image is the same with or without it.
 PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& tf, const View& view,
-                      const glm::dvec3& background, const PbvrOptions& options);
+                      const glm::dvec3& background, const PbvrOptions& options, CellCache* cells = nullptr);
 
 }  // namespace tessera

@@ -64,6 +64,7 @@ WallJobReport runWallRank(Communicator& comm, const WallJobSpec& spec) {
   c.field = spec.scene.read.field;
   c.threads = spec.threads;
   c.buffer_budget_bytes = spec.compute_buffer_bytes;
+  c.cache_bytes = spec.cache_bytes;
   c.timeout_s = spec.live ? INFINITY : spec.timeout_s;
   DirectSendOutput output(comm, spec.wall, ranks);
   runComputeRank(comm, c, output);

@@ -16,6 +16,7 @@
 #include "common/comm/communicator.h"
 #include "common/model/mesh.h"
 #include "common/scene/scene.h"
+#include "compute/sampling/plan_cache.h"
 #include "display/frame_source.h"
 #include "display/master.h"
 #include "display/presenters/tile_presenter.h"
@@ -54,6 +55,7 @@ struct WallJobSpec {
   int threads = 0;                          // worker threads per compute rank (0: one per core)
   double timeout_s = 300;                   // longest wait for any message before the job gives up
   size_t compute_buffer_bytes = 64u << 20;  // a compute rank sends its tile buffers beyond this
+  size_t cache_bytes = kDefaultCacheBytes;  // per compute rank: cell summaries kept across frames (0: none)
   int poster_strip_rows = 0;                // 0: as many rows as fit in 64 MB
 };
 

@@ -110,6 +110,7 @@ tessera_test(stiff_cases_test properties/stiff_cases_test.cpp LIBS tessera_displ
 tessera_test(fine_mesh_test properties/fine_mesh_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
 tessera_test(narrow_spike_test properties/narrow_spike_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
 tessera_test(near_eye_test properties/near_eye_test.cpp LIBS tessera_display TIMEOUT 300 LABELS slow)
+tessera_test(plan_reuse_test properties/plan_reuse_test.cpp LIBS tessera_display TIMEOUT 300)
 
 # Benchmark (not a test, not registered with CTest): generation vs projection throughput, docs/BENCHMARKS.md.
 add_executable(projection_probe bench/projection_probe.cpp)

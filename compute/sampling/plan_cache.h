@@ -22,6 +22,10 @@
 
 namespace tessera {
 
+// The CellCache's budget unless the command line sets another (`--cache-mb`): 256 MiB, the summaries
+// of about 5 million cells.
+inline constexpr size_t kDefaultCacheBytes = size_t(256) << 20;
+
 class CellCache {
  public:
   explicit CellCache(size_t budget_bytes) : budget_(budget_bytes) {}

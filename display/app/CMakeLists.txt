@@ -2,6 +2,7 @@
 # commands share, so tests can link it.
 add_library(tessera_cli STATIC
   args.cpp
+  cache_options.cpp
   frame_options.cpp
   scene_options.cpp
   wall_render.cpp

@@ -6,6 +6,7 @@
 #include "common/base/error.h"
 #include "common/model/camera_path.h"
 #include "display/app/args.h"
+#include "display/app/cache_options.h"
 #include "display/app/commands.h"
 #include "display/app/scene_options.h"
 #include "display/app/wall_render.h"
@@ -27,6 +28,7 @@ int runPlay(int argc, char** argv) {
       .flag("record-tiles", "with --record: also every tile, as DIR/tiles/00000/tile_000.png, ...")
       .option("laps", "N", "laps of a looping path (0: until quit)", "1")
       .flag("quiet", "print nothing but errors");
+  addCacheOption(args);
   addWallOptions(args);
   if (!args.parse(argc, argv, 2)) return 0;
   if (!args.has("wall")) throw InputError("play: option '--wall' is required: give a wall configuration");

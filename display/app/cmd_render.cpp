@@ -8,6 +8,7 @@
 #include "common/model/image.h"
 #include "common/scene/scene.h"
 #include "display/app/args.h"
+#include "display/app/cache_options.h"
 #include "display/app/commands.h"
 #include "display/app/frame_options.h"
 #include "display/app/scene_options.h"
@@ -69,6 +70,7 @@ int runRender(int argc, char** argv) {
               "output PNG (without --wall); with --frames N > 1 a pattern such as out/f%04d.png", "out.png")
       .option("threads", "N", "worker threads per process or compute rank (0: one per core)", "0")
       .flag("quiet", "print nothing but errors");
+  addCacheOption(args);
   addFrameOptions(args);
   addWallOptions(args);
   if (!args.parse(argc, argv, 2)) return 0;
@@ -85,6 +87,9 @@ int runRender(int argc, char** argv) {
   if (threads < 0)
     throw InputError("option '--threads' expects an integer >= 0, found " + args.get("threads"));
   const auto [w, h] = args.getSize("size");
+  // Summaries kept from frame to frame (a single frame has nothing to reuse them for).
+  const size_t cache_bytes = cacheBytes(args);
+  CellCache cell_cache(frames.frames > 1 ? cache_bytes : 0);
 
   const auto t0 = Clock::now();
   const std::vector<Partition> parts = loadPartitions(request);
@@ -102,7 +107,7 @@ int runRender(int argc, char** argv) {
     opt.dt = scene.dt;
     opt.threads = int(threads);
     opt.count = scene.count;
-    const PbvrResult r = renderPbvr(parts, scene.tf, view, scene.background, opt);
+    const PbvrResult r = renderPbvr(parts, scene.tf, view, scene.background, opt, &cell_cache);
     const std::string path = framePath(out, uint64_t(k));
     writePng(path, r.image);
     if (!args.has("quiet")) printSummary(path, w, h, scene, r, k == 0 ? load_s : 0.0);

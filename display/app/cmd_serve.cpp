@@ -5,6 +5,7 @@
 
 #include "common/base/error.h"
 #include "display/app/args.h"
+#include "display/app/cache_options.h"
 #include "display/app/commands.h"
 #include "display/app/scene_options.h"
 #include "display/app/wall_render.h"
@@ -40,6 +41,7 @@ int runServe(int argc, char** argv) {
       .option("preview-width", "PX", "width of the control window's preview of the canvas", "960")
       .option("snapshots", "PATTERN", "files of the poster key (p)", "tessera-snapshot-%04d.png")
       .flag("quiet", "print nothing but errors");
+  addCacheOption(args);
   addWallOptions(args);
   if (!args.parse(argc, argv, 2)) return 0;
   if (!args.has("wall")) throw InputError("serve: option '--wall' is required: give a wall configuration");

@@ -12,6 +12,7 @@
 #include "common/comm/local_job.h"
 #include "common/io/dataset.h"
 #include "common/mpi/mpi_communicator.h"
+#include "display/app/cache_options.h"
 #include "display/app/frame_options.h"
 #include "display/app/scene_options.h"
 #include "display/clamp_warning.h"
@@ -135,6 +136,7 @@ int runWallJob(const Args& args, int argc, char** argv, bool live, const FramesF
     if (balance != "spread" && balance != "cells")
       throw InputError("option '--balance' must be spread or cells, found '" + balance + "'");
     spec.balance = balance == "spread" ? WallJobSpec::Balance::Spread : WallJobSpec::Balance::Cells;
+    spec.cache_bytes = cacheBytes(args);
     const std::string windows = args.get("windows");
     if (windows != "auto" && windows != "on" && windows != "off")
       throw InputError("option '--windows' must be auto, on or off, found '" + windows + "'");

@@ -40,4 +40,9 @@ expect 0 - "$bin" compare "$work/a.png" "$work/b.png"
 "$bin" render --data "$data/spx.vtk" --size 16x16 --out "$work/c.png" --quiet
 expect 2 "is 32x32 but" "$bin" compare "$work/a.png" "$work/c.png"
 expect 2 "unknown command" "$bin" paint
+# The cell cache across frames changes no bit (and its budget is checked).
+expect 2 "--cache-mb" "$bin" render --data "$data/spx.vtk" --cache-mb -1 --out "$work/x.png"
+expect 0 - "$bin" render --data "$data/spx.vtk" --size 32x32 --frames 2 --orbit 40 --out "$work/on%d.png" --quiet
+expect 0 - "$bin" render --data "$data/spx.vtk" --size 32x32 --frames 2 --orbit 40 --cache-mb 0 --out "$work/off%d.png" --quiet
+expect 0 - cmp "$work/on1.png" "$work/off1.png"
 exit $fail

@@ -79,4 +79,5 @@ check "invalid TF"                "${data[@]}" --tf "$work/badtf.json"
 check "TF syntax error"           "${data[@]}" --tf "$work/syntax.json"
 check "zero frames"               "${data[@]}" --frames 0
 check "orbit with a camera file"  "${data[@]}" --camera "$work/camera.json" --orbit 90
+check "negative cache budget"     "${data[@]}" --cache-mb -1
 exit $fail

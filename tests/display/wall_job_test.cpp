@@ -383,6 +383,44 @@ TEST_CASE("progressive refinement: repetitions added frame by frame equal one fr
   CHECK(frames->reports[4].particles == 0);
 }
 
+TEST_CASE("the compute ranks' cell cache changes no bit across frames: off, on, and for a few cells only") {
+  // An orbit whose third frame switches to the spike TF (the summaries must be dropped) and whose
+  // fourth switches back; two repetitions per frame (the frame plan) and one.
+  auto request = [](double azimuth, int repetitions, bool spike, const std::string& poster) {
+    FrameRequest r;
+    r.framing = Framing{azimuth, 20, 1.0, false};
+    r.repetitions = repetitions;
+    if (spike) r.tf = TransferFunction::preset("spike");
+    r.poster_path = poster;
+    return r;
+  };
+  const std::string dir = tempDir("wall-cache");
+  std::vector<Image> reference;
+  for (const size_t budget : {size_t(0), size_t(500) * sizeof(CellSummary), kDefaultCacheBytes}) {
+    INFO("cache budget " << budget << " bytes");
+    WallJobSpec spec = makeSpec(grid(2, 1, 70, 50, 0, 1));
+    spec.scene.camera.reset();  // the frames' framing camera
+    spec.cache_bytes = budget;
+    const std::string p = dir + "/" + std::to_string(budget) + "-";
+    spec.frames = std::make_shared<ListFrames>(
+        std::vector<FrameRequest>{request(10, 2, false, p + "0.png"), request(50, 1, false, p + "1.png"),
+                                  request(90, 2, true, p + "2.png"), request(130, 1, false, p + "3.png")});
+    runInProcess(spec, 1 + 1 + 2);
+    for (int k = 0; k < 4; ++k) {
+      INFO("frame " << k);
+      const Image poster = readPng(p + std::to_string(k) + ".png");
+      if (budget == 0) {
+        reference.push_back(poster);
+        continue;
+      }
+      CHECK(test::differingPixels(poster, reference[size_t(k)]) == 0);
+    }
+  }
+  // Not trivially equal: the frames differ from each other.
+  CHECK(test::differingPixels(reference[0], reference[1]) > 0);
+  CHECK(test::differingPixels(reference[1], reference[2]) > 0);
+}
+
 TEST_CASE("a frame may switch the field: compute ranks reload and the TF follows the new range") {
   WallJobSpec spec = makeSpec(grid(2, 1, 70, 50, 0, 1));
   AirflowParams ap;
