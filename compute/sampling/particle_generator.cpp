@@ -172,7 +172,7 @@ ParticleGenerator::ViewCheck ParticleGenerator::check(const Partition& part, siz
   return v;
 }
 
-double ParticleGenerator::fullCount(const GatheredCell& g, GenerationStats& stats) const {
+CellCount ParticleGenerator::fullCount(const GatheredCell& g, GenerationStats& stats) const {
   const CellShape shape{g.type, g.nodes(), g.scalars(), g.origin};
   std::array<glm::dvec3, geom::kMaxNodes> corners;
   for (int i = 0; i < g.n; ++i) corners[size_t(i)] = g.origin + g.local[size_t(i)];
@@ -180,7 +180,7 @@ double ParticleGenerator::fullCount(const GatheredCell& g, GenerationStats& stat
   const CellCount c = countParticles(shape, cellMoments(shape), tau_, density_, b);
   countClamp(c.clamp_ratio, c.expected, settings_.level, stats);
   ++stats.cells_full_count;
-  return c.expected;
+  return c;
 }
 
 FrameCell ParticleGenerator::frameFromCheck(const Partition& part, size_t cell, const CellSummary& s,
@@ -229,7 +229,9 @@ FrameCell ParticleGenerator::frameFromCheck(const Partition& part, size_t cell, 
   if (!done) {
     GatheredCell g;
     g.gather(part, cell);
-    n = fullCount(g, stats);
+    const CellCount c = fullCount(g, stats);
+    n = c.expected;
+    f.subdivision = uint8_t(std::clamp(c.subdivision, 0, 255));
   }
   // N never exceeds the rigorous bound the early zero test of `plan` uses (capping can only reduce
   // an error: the true N is below the bound).
@@ -343,7 +345,7 @@ bool ParticleGenerator::planRepetition(const Partition& part, size_t cell, const
   const double measure = tet ? double(frame.jacobian) : geom::parametricVolume(g.type);
   if (frame.expected >= kMinAcceptance * measure * p.accept_max) return p.accept_max > 0;
   // A narrow feature: exact sampling from straight tetrahedra.
-  if (!planExact(p, shape, frame.expected)) return false;
+  if (!planExact(p, shape, frame.expected, frame.subdivision)) return false;
   ++stats.cells_exact;
   return true;
 }
@@ -463,7 +465,7 @@ bool ParticleGenerator::planSplit(CellPlan& p, const CellShape& shape, Generatio
   return true;
 }
 
-bool ParticleGenerator::planExact(CellPlan& p, const CellShape& shape, double expected) const {
+bool ParticleGenerator::planExact(CellPlan& p, const CellShape& shape, double expected, int subdivision) const {
   if (p.type == CellType::Tetra) {
     SubTet t;
     for (size_t v = 0; v < 4; ++v) {
@@ -473,8 +475,10 @@ bool ParticleGenerator::planExact(CellPlan& p, const CellShape& shape, double ex
     addPiece(p, t, expected);
     return !p.pieces.empty();
   }
-  // The straight tetrahedra of the split the refined count converges on, each with its share of N.
-  const int k = std::max(1, countParticles(shape, cellMoments(shape), tau_, density_, true).subdivision);
+  // The straight tetrahedra of the split the count converged on (else the refined count's), each
+  // with its share of N.
+  int k = subdivision;
+  if (k == 0) k = std::max(1, countParticles(shape, cellMoments(shape), tau_, density_, true).subdivision);
   std::vector<std::pair<SubTet, double>> tets;
   double total = 0;
   forEachSubTet(shape.type, shape.nodes, shape.values, k, [&](const SubTet& t) {

@@ -107,6 +107,9 @@ struct FrameCell {
   bool split = false;   // split into pieces near the eye (planned again when it draws particles)
   float tau_max = 0;    // the summary's, for the sampler's bound
   float jacobian = 0;   // likewise
+  // The split into straight tetrahedra the full count settled on (0: N came without one), which
+  // exact sampling takes its pieces from.
+  uint8_t subdivision = 0;
 };
 
 // Everything the sampling loop needs about one cell in one repetition, prepared once.
@@ -223,11 +226,11 @@ class ParticleGenerator {
                            GenerationStats& stats) const;
   // Counts a skipped cell's status; true if the summary is Ok.
   static bool countStatus(const CellSummary& s, GenerationStats& stats);
-  double fullCount(const GatheredCell& g, GenerationStats& stats) const;
+  CellCount fullCount(const GatheredCell& g, GenerationStats& stats) const;
   // The plan's cell (nodes, values, the view's density) with no pieces yet.
   void setUp(CellPlan& p, const GatheredCell& g) const;
   bool planSplit(CellPlan& p, const CellShape& shape, GenerationStats* stats) const;
-  bool planExact(CellPlan& p, const CellShape& shape, double expected) const;
+  bool planExact(CellPlan& p, const CellShape& shape, double expected, int subdivision) const;
   // Adds a straight tetrahedron (local coordinates) with expected count n as a piece of the plan.
   void addPiece(CellPlan& p, const SubTet& tet, double n) const;
   bool drawInPiece(const CellPlan& plan, const TetPiece& piece, CellRandom& rng, Particle& out,

@@ -33,7 +33,7 @@ void CellCache::prepare(std::span<const Partition> parts, const OpticalDepthTabl
 
 void FramePlan::reset(std::span<const Partition> parts) {
   cells_.resize(parts.size());
-  for (size_t p = 0; p < parts.size(); ++p) cells_[p].assign(parts[p].cellCount(), Packed{0, 0, 0});
+  for (size_t p = 0; p < parts.size(); ++p) cells_[p].assign(parts[p].cellCount(), Packed{0, 0, 0, 0});
   planned_ = false;
 }
 

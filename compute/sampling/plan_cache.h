@@ -62,10 +62,10 @@ class FramePlan {
 
   FrameCell get(size_t part, size_t cell) const {
     const Packed& p = cells_[part][cell];
-    return {std::abs(p.expected), std::signbit(p.expected), p.tau_max, p.jacobian};
+    return {std::abs(p.expected), std::signbit(p.expected), p.tau_max, p.jacobian, p.subdivision};
   }
   void set(size_t part, size_t cell, const FrameCell& f) {
-    cells_[part][cell] = {f.split ? -f.expected : f.expected, f.tau_max, f.jacobian};
+    cells_[part][cell] = {f.split ? -f.expected : f.expected, f.tau_max, f.jacobian, f.subdivision};
   }
   size_t bytes() const;
 
@@ -73,6 +73,7 @@ class FramePlan {
   struct Packed {
     double expected;  // N; negative: the cell is split near the eye
     float tau_max, jacobian;
+    uint8_t subdivision;
   };
   std::vector<std::vector<Packed>> cells_;
   bool planned_ = false;
