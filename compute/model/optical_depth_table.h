@@ -26,10 +26,13 @@ class OpticalDepthTable {
   // Optical depth used where alpha = 1: opacity 1 - e^-40, indistinguishable from 1 in 8-bit output.
   // (The density clamp of eq. 7 usually caps it far lower.)
   static constexpr double kOpaqueDepth = 40.0;
-  // |tau_table(s) - tau(s)| <= this * tau(s) everywhere on analytic segments (below). 1e-5 costs
-  // about 320 knots for an opacity ramp from 0 to 0.6 (1e-3 at midpoints only: 25); the count's own
-  // tolerance is 2e-3 (particle_count.h), so the table's error is negligible in every count.
-  static constexpr double kDefaultTolerance = 1e-5;
+  // |tau_table(s) - tau(s)| <= this * tau(s) everywhere on analytic segments (below). The count's own
+  // tolerance is 2e-3 (particle_count.h) and the summary's polynomial fits aim at 2e-4
+  // (cell_summary.cpp), so the table takes at most half of the latter and a twentieth of the former.
+  // Knots cost time wherever the table is walked (full counts, exact level sampling: O(knots in the
+  // range)): examples/tf/pressure.json has 181 (main's 1e-3 at midpoints: 63; 1e-5: 599, which made
+  // an R = 1 sequence with the spike TF 2.5x slower than main).
+  static constexpr double kDefaultTolerance = 1e-4;
 
   explicit OpticalDepthTable(const TransferFunction& tf, double relative_tolerance = kDefaultTolerance);
 
