@@ -39,7 +39,7 @@ struct ComputeRankSpec {
   std::string field;                              // the field loaded first
   int threads = 0;                                // worker threads (0: one per core)
   size_t buffer_budget_bytes = size_t(64) << 20;  // tile buffers held before they are sent
-  size_t cache_bytes = kDefaultCacheBytes;         // cell summaries kept across frames (0: none)
+  size_t cache_bytes = kDefaultCacheBytes;        // cell summaries kept across frames (0: none)
   double timeout_s = 1800;  // longest wait for the next frame spec (infinite for the live service)
 };
 

@@ -22,7 +22,7 @@ namespace tessera {
 struct GatheredCell {
   CellType type = CellType::Tetra;
   int n = 0;
-  glm::dvec3 origin{0};                           // the first node, absolute
+  glm::dvec3 origin{0};                             // the first node, absolute
   std::array<glm::dvec3, geom::kMaxNodes> local{};  // nodes relative to `origin`
   std::array<double, geom::kMaxNodes> values{};
   double lo = 0, hi = 0;  // scalar range over the nodes

@@ -42,8 +42,8 @@ constexpr Gauss1D kGauss[3] = {
 
 struct Integrals {
   double volume = 0;
-  double tau = 0;      // integral of P(s)
-  glm::dvec3 moment{0};  // integral of P(s) x (x relative to the first node)
+  double tau = 0;                 // integral of P(s)
+  glm::dvec3 moment{0};           // integral of P(s) x (x relative to the first node)
   glm::dvec3 centroid_moment{0};  // integral of x
 };
 

@@ -35,8 +35,8 @@ double chordRelativeError(double a, double b) {
 // Appends the knots of one linear-opacity piece (a, alpha_a) -> (b, alpha_b), excluding a, including
 // b, bisecting until the chord's proven relative error is within `tol` (or the depth limit, where
 // alpha reaches 1). Returns the largest bound of the sub-pieces.
-double refine(double a, double alpha_a, double b, double alpha_b, double tol, int depth, std::vector<double>& s,
-              std::vector<double>& tau) {
+double refine(double a, double alpha_a, double b, double alpha_b, double tol, int depth,
+              std::vector<double>& s, std::vector<double>& tau) {
   const bool finite = alpha_a < 1.0 && alpha_b < 1.0;
   // Opaque at both ends (alpha linear, so all through): tau is the constant kOpaqueDepth, exactly the
   // chord. Bisecting it would double the knots at every level.

@@ -18,11 +18,11 @@
 namespace tessera {
 
 struct TauPolynomial {
-  double mid = 0, half = 1;     // P is a polynomial in t = (s - mid) / half, t in [-1, 1] on the range
-  int degree = 0;               // at most kMaxDegree
-  std::array<double, 5> c{};    // P(t) = sum_k c[k] t^k
-  double cheb_error = 0;        // |tau(s) - P(s)| on [lo, hi], tau the exact optical depth
-  double table_relative = 0;    // |tau_table(s) - tau(s)| <= table_relative * tau(s)
+  double mid = 0, half = 1;   // P is a polynomial in t = (s - mid) / half, t in [-1, 1] on the range
+  int degree = 0;             // at most kMaxDegree
+  std::array<double, 5> c{};  // P(t) = sum_k c[k] t^k
+  double cheb_error = 0;      // |tau(s) - P(s)| on [lo, hi], tau the exact optical depth
+  double table_relative = 0;  // |tau_table(s) - tau(s)| <= table_relative * tau(s)
 
   static constexpr int kMaxDegree = 4;
 

@@ -465,7 +465,8 @@ bool ParticleGenerator::planSplit(CellPlan& p, const CellShape& shape, Generatio
   return true;
 }
 
-bool ParticleGenerator::planExact(CellPlan& p, const CellShape& shape, double expected, int subdivision) const {
+bool ParticleGenerator::planExact(CellPlan& p, const CellShape& shape, double expected,
+                                  int subdivision) const {
   if (p.type == CellType::Tetra) {
     SubTet t;
     for (size_t v = 0; v < 4; ++v) {

@@ -125,10 +125,10 @@ struct CellPlan {
   glm::dvec3 origin{0};
   std::array<glm::dvec3, geom::kMaxNodes> nodes{};
   std::array<double, geom::kMaxNodes> values{};
-  CellMap map;            // position and scalar as polynomials: no shape functions per candidate
-  double accept_max = 0;  // bound on rho |det J| over the cell
+  CellMap map;             // position and scalar as polynomials: no shape functions per candidate
+  double accept_max = 0;   // bound on rho |det J| over the cell
   double jacobian_hi = 1;  // bound on det J (1 for tetrahedra, whose uniform samples need none)
-  bool uniform = true;    // one density everywhere (orthographic): `density`
+  bool uniform = true;     // one density everywhere (orthographic): `density`
   PointDensity density{};
   // Perspective: 1/(A dt) and rho_max at most these in the cell, so a candidate whose tau and
   // det J alone fall below the acceptance test is rejected before its density is evaluated.
@@ -270,7 +270,8 @@ class ParticleGenerator {
 // ---- the sampler's inner loop ------------------------------------------------------------------
 
 template <CellType T, bool Uniform>
-bool ParticleGenerator::attempt(const CellPlan& p, CellRandom& rng, Particle& out, GenerationStats& stats) const {
+bool ParticleGenerator::attempt(const CellPlan& p, CellRandom& rng, Particle& out,
+                                GenerationStats& stats) const {
   const double r0 = rng.uniform(), r1 = rng.uniform(), r2 = rng.uniform(), u = rng.uniform();
   glm::dvec3 q;
   if constexpr (T == CellType::Tetra) {

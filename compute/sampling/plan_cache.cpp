@@ -13,8 +13,8 @@ void CellCache::clear() {
 }
 
 void CellCache::prepare(std::span<const Partition> parts, const OpticalDepthTable& tau) {
-  bool same = sizes_.size() == parts.size() && std::equal(knots_.begin(), knots_.end(), tau.knots().begin(),
-                                                          tau.knots().end()) &&
+  bool same = sizes_.size() == parts.size() &&
+              std::equal(knots_.begin(), knots_.end(), tau.knots().begin(), tau.knots().end()) &&
               std::equal(values_.begin(), values_.end(), tau.values().begin(), tau.values().end());
   for (size_t p = 0; same && p < parts.size(); ++p) same = sizes_[p] == parts[p].cellCount();
   if (same) return;

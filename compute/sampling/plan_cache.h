@@ -47,8 +47,8 @@ class CellCache {
  private:
   size_t budget_;
   size_t cells_ = 0;
-  std::vector<size_t> sizes_;                     // cell count per partition the slots were made for
-  std::vector<double> knots_, values_;            // the table the summaries belong to
+  std::vector<size_t> sizes_;                    // cell count per partition the slots were made for
+  std::vector<double> knots_, values_;           // the table the summaries belong to
   std::vector<std::vector<CellSummary>> slots_;  // per partition, its first cells
 };
 

@@ -155,10 +155,11 @@ int main(int argc, char** argv) {
       for (float d : depth) written += d < INFINITY;
     }
     const double g = median(t_gen), p = median(t_proj), mp = double(total) * 1e-6;
-    std::printf("%-8s generate %.3f s %6.1f M/s | project+depth %.3f s %6.1f M/s | both %6.1f M/s"
-                "  (%llu of %d^2 sub-pixels written)\n",
-                philox ? "philox" : "splitmix", g, mp / g, p, mp / p, mp / (g + p), (unsigned long long)written,
-                kSide);
+    std::printf(
+        "%-8s generate %.3f s %6.1f M/s | project+depth %.3f s %6.1f M/s | both %6.1f M/s"
+        "  (%llu of %d^2 sub-pixels written)\n",
+        philox ? "philox" : "splitmix", g, mp / g, p, mp / p, mp / (g + p), (unsigned long long)written,
+        kSide);
   }
   return 0;
 }

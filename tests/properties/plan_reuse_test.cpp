@@ -61,8 +61,9 @@ struct Frame {
 
 // An orbit with a close-up (cells split near the eye, cells culled), an orthographic frame, one and
 // several repetitions, and a switch to the spike TF and back.
-const std::vector<Frame> kFrames = {{0, 1, false, 1, false},  {40, 1, false, 3, false}, {80, 8, false, 2, false},
-                                    {120, 1, true, 1, false}, {160, 1, false, 2, true}, {200, 1, false, 1, false}};
+const std::vector<Frame> kFrames = {{0, 1, false, 1, false},  {40, 1, false, 3, false},
+                                    {80, 8, false, 2, false}, {120, 1, true, 1, false},
+                                    {160, 1, false, 2, true}, {200, 1, false, 1, false}};
 
 PbvrResult render(const Frame& f, CellCache* cache) {
   const Setup& s = airflow();
@@ -114,8 +115,8 @@ TEST_CASE("frames render the same bits with the cell cache off, on, and too smal
       const PbvrResult r = render(kFrames[k], &cache);
       const size_t differing = test::differingPixels(r.image, expected[k].image);
       if (differing)
-        test::saveImagesForInspection("plan-reuse-" + std::to_string(budget) + "-" + std::to_string(k), r.image,
-                                      expected[k].image);
+        test::saveImagesForInspection("plan-reuse-" + std::to_string(budget) + "-" + std::to_string(k),
+                                      r.image, expected[k].image);
       CHECK(differing == 0);
       CHECK(r.stats.particles == expected[k].stats.particles);
       CHECK(r.stats.cells_culled == expected[k].stats.cells_culled);

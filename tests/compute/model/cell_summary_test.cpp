@@ -7,8 +7,8 @@
 #include <random>
 #include <vector>
 
-#include "tests/support/catch.h"
 #include <glm/glm.hpp>
+#include "tests/support/catch.h"
 
 #include "compute/model/cell_geometry.h"
 #include "compute/model/density.h"
@@ -44,12 +44,14 @@ TEST_CASE("the optical-depth table is within its proven relative tolerance of -l
       const double s = u(rng);
       const double exact = opticalDepth(tf.alphaAt(s));
       const double table = tau(s);
-      if (exact > 0) worst = std::max(worst, std::abs(table - exact) / exact);
-      else CHECK(table == 0);
+      if (exact > 0)
+        worst = std::max(worst, std::abs(table - exact) / exact);
+      else
+        CHECK(table == 0);
       // The O(1) lookup agrees with the binary-search evaluation to rounding.
       CHECK(tau.at(s) == Approx(table).epsilon(1e-12).margin(1e-300));
-      CHECK(tau.upper(s) == size_t(std::upper_bound(tau.knots().begin(), tau.knots().end(), s) -
-                                   tau.knots().begin()));
+      CHECK(tau.upper(s) ==
+            size_t(std::upper_bound(tau.knots().begin(), tau.knots().end(), s) - tau.knots().begin()));
     }
     INFO("worst relative error " << worst << " with " << tau.knots().size() << " knots");
     CHECK(worst <= OpticalDepthTable::kDefaultTolerance);
@@ -157,7 +159,8 @@ TEST_CASE("the summary's integrals of tau match brute-force quadrature within th
   std::uniform_real_distribution<double> jitter(-0.12, 0.12), value(0.0, 1.0);
   const std::vector<std::pair<CellType, std::vector<glm::dvec3>>> shapes = {
       {CellType::Tetra, {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}}},
-      {CellType::Hexahedron, {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}}},
+      {CellType::Hexahedron,
+       {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}}},
       {CellType::Wedge, {{0, 0, 0}, {0, 1, 0}, {1, 0, 0}, {0, 0, 1}, {0, 1, 1}, {1, 0, 1}}},
       {CellType::Pyramid, {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0.5, 0.5, 1}}}};
   const auto tfs = someTfs();
@@ -165,9 +168,11 @@ TEST_CASE("the summary's integrals of tau match brute-force quadrature within th
   for (const auto& [type, base] : shapes)
     for (int trial = 0; trial < 5; ++trial) {
       Partition part;
-      for (const auto& x : base) part.points.push_back(x + glm::dvec3(jitter(rng), jitter(rng), jitter(rng)) + glm::dvec3(3, -2, 5));
+      for (const auto& x : base)
+        part.points.push_back(x + glm::dvec3(jitter(rng), jitter(rng), jitter(rng)) + glm::dvec3(3, -2, 5));
       const double lo = 0.8 * value(rng), width = trial == 0 ? 0.02 : 0.2 * value(rng) + 0.02 * trial;
-      for (size_t i = 0; i < base.size(); ++i) part.scalars.push_back(float(std::min(1.0, lo + width * value(rng))));
+      for (size_t i = 0; i < base.size(); ++i)
+        part.scalars.push_back(float(std::min(1.0, lo + width * value(rng))));
       std::vector<uint32_t> ids(base.size());
       for (size_t i = 0; i < ids.size(); ++i) ids[i] = uint32_t(i);
       part.addCell(type, ids);
