@@ -214,7 +214,7 @@ void summarizeIntegrals(const GatheredCell& cell, const OpticalDepthTable& tau, 
       // A transfer-function point, step or spike inside the range: no claim (the frame's count
       // subdivides with the view's density, particle_count.cpp). A view-independent T would need
       // the relative tolerance at every size, which costs refinement to the finest level (130 us a
-      // cell on the 10^6-cell airflow, 20x the count it would save): the count's own tolerance,
+      // cell on the 10^6-cell airflow, 8x the count it would save): the count's own tolerance,
       // 0.01 particles or 2e-3 of N, is met at a coarse level for the few particles a cell holds.
       out.integral = 0;
       out.integral_error = INFINITY;

@@ -312,6 +312,8 @@ bool ParticleGenerator::planRepetition(const Partition& part, size_t cell, const
   p.repetition = repetition;
   p.count = 0;
   p.expected = frame.expected;
+  p.pieces.clear();  // a plan that draws nothing has no pieces either
+  p.levels.clear();
   if (!(frame.expected > 0)) return false;
   CellRandom rng(settings_.seed, p.cell_id, repetition);  // the cell's own stream: its count
   p.count = drawCount(settings_.count_mode, frame.expected, rng);
