@@ -8,6 +8,7 @@
 #include "common/protocol/message_kind.h"
 #include "compute/model/optical_depth_table.h"
 #include "compute/sampling/particle_generator.h"
+#include "compute/sampling/plan_cache.h"
 
 namespace tessera {
 
@@ -46,7 +47,12 @@ void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutp
   std::vector<Partition> parts;
   std::vector<Bounds> bounds;  // per partition, for culling whole partitions
   double load_seconds = 0;     // reported with the next frame
+  // Cell summaries kept across frames (while the data and the TF stay), and each frame's plan kept
+  // across its repetitions: neither changes the image.
+  CellCache cell_cache(spec.cache_bytes);
+  FramePlan frame_plan;
   auto load = [&] {
+    cell_cache.clear();
     const auto t0 = Clock::now();
     DataSummary summary;
     summary.rank = comm.rank();
@@ -90,6 +96,12 @@ void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutp
     settings.count_mode = frame.count;
     const ParticleGenerator generator(tau, view, settings);
     ParticlePipeline pipeline(view, frame.level, frame.tf, layout, spec.threads, spec.buffer_budget_bytes);
+    cell_cache.prepare(parts, tau);
+    PlanReuse reuse{&cell_cache, nullptr};
+    if (frame.repetitions > 1) {
+      frame_plan.reset(parts);
+      reuse.frame = &frame_plan;
+    }
 
     output.beginFrame(frame);
     GenerationStats generation;
@@ -98,7 +110,7 @@ void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutp
       const uint64_t before = generation.particles;
       GenerationStats rep_stats;
       PipelineStats rep_times;
-      pipeline.run(parts, bounds, generator, uint32_t(rep), output, rep_stats, rep_times);
+      pipeline.run(parts, bounds, generator, uint32_t(rep), output, rep_stats, rep_times, reuse);
       times.generate += rep_times.generate;
       times.project += rep_times.project;
       times.merge += rep_times.merge;

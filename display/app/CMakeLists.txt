@@ -4,6 +4,7 @@ add_library(tessera_cli STATIC
   args.cpp
   bench.cpp
   bench_model.cpp
+  cache_options.cpp
   frame_options.cpp
   gnuplot.cpp
   scene_options.cpp
