@@ -17,6 +17,7 @@
 #include "common/base/timing.h"
 #include "common/io/dataset.h"
 #include "compute/reference/reference_raycaster.h"
+#include "display/app/cache_options.h"
 #include "display/app/gnuplot.h"
 #include "display/app/scene_options.h"
 #include "display/app/wall_render.h"
@@ -645,7 +646,8 @@ class BenchFrames final : public FrameSource {
 std::vector<std::string> wallJobArgv(const Args& args, const SweepSetup& s) {
   std::vector<std::string> a = {"tessera", "bench"};
   for (const std::string& d : args.getAll("data")) a.insert(a.end(), {"--data", d});
-  for (const char* opt : {"field", "tf", "camera", "azimuth", "elevation", "zoom", "dt", "background"})
+  for (const char* opt :
+       {"field", "tf", "camera", "azimuth", "elevation", "zoom", "dt", "background", "cache-mb"})
     if (args.has(opt)) a.insert(a.end(), {std::string("--") + opt, args.get(opt)});
   for (const char* flag : {"allow-nonfinite", "ortho"})
     if (args.has(flag)) a.push_back(std::string("--") + flag);
@@ -658,6 +660,7 @@ int runWallSweep(const Args& args, int argc, char** argv, const SweepSetup& s) {
   Args job_args("bench", "", "");
   addSceneOptions(job_args, false);
   addWallOptions(job_args);
+  addCacheOption(job_args);
   job_args.option("threads", "N", "", "0").flag("quiet", "");
   std::vector<std::string> words = wallJobArgv(args, s);
   std::vector<char*> job_argv;

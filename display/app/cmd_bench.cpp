@@ -5,6 +5,7 @@
 #include "display/app/args.h"
 #include "display/app/bench.h"
 #include "display/app/bench_model.h"
+#include "display/app/cache_options.h"
 #include "display/app/commands.h"
 #include "display/app/scene_options.h"
 
@@ -27,6 +28,7 @@ int runBench(int argc, char** argv) {
       "over\n"
       "compute-rank counts, the least-squares fit of T(n, D), and the predicted optimal rank counts.");
   addSceneOptions(args, false);
+  addCacheOption(args);  // the wall sweep's compute ranks (render --wall reads it)
   args.option("size", "WxH", "image size in pixels (without --wall)", "512x512")
       .option("levels", "LIST", "sub-pixel levels to sweep", "1,2,3,4,6,8")
       .option("repeats", "LIST", "repetition counts to sweep", "1,4,16,64")
