@@ -69,6 +69,18 @@ struct CellMap {
     for (size_t k = 1; k < 8; ++k) r += m[k] * s[k];
     return r;
   }
+  // The polynomial with coefficients c (x or s) at q, with only the terms a cell of type T has (a
+  // tetrahedron's map is affine, a wedge's has no uv or uvw term): the sampler's inner loop.
+  template <CellType T, class V>
+  static V evaluate(const std::array<V, 8>& c, const glm::dvec3& q) {
+    if constexpr (T == CellType::Tetra)
+      return c[0] + q.x * c[1] + q.y * c[2] + q.z * c[3];
+    else if constexpr (T == CellType::Wedge)
+      return c[0] + q.x * c[1] + q.y * c[2] + q.z * (c[3] + q.x * c[5] + q.y * c[6]);
+    else
+      return c[0] + q.x * c[1] + q.y * c[2] + q.z * c[3] + (q.x * q.y) * (c[4] + q.z * c[7]) +
+             q.z * (q.x * c[5] + q.y * c[6]);
+  }
   // det J at p (the columns dx/du, dx/dv, dx/dw are bilinear in the other two variables).
   double jacobian(const glm::dvec3& p) const {
     const glm::dvec3 du = x[1] + p.y * x[4] + p.z * x[5] + (p.y * p.z) * x[7];

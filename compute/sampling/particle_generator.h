@@ -285,15 +285,7 @@ bool ParticleGenerator::attempt(const CellPlan& p, CellRandom& rng, Particle& ou
   } else {
     q = {r0, r1, r2};
   }
-  const auto& s = p.map.s;
-  double scalar;
-  if constexpr (T == CellType::Tetra)
-    scalar = s[0] + q.x * s[1] + q.y * s[2] + q.z * s[3];
-  else if constexpr (T == CellType::Wedge)
-    scalar = s[0] + q.x * s[1] + q.y * s[2] + q.z * (s[3] + q.x * s[5] + q.y * s[6]);
-  else
-    scalar = s[0] + q.x * s[1] + q.y * s[2] + q.z * s[3] + (q.x * q.y) * (s[4] + q.z * s[7]) +
-             q.z * (q.x * s[5] + q.y * s[6]);
+  const double scalar = CellMap::evaluate<T>(p.map.s, q);
   const double tau = tauAt(scalar);
   const double bound = u * p.accept_max;
   // The density with the cell's largest 1/(A dt), rho_max and det J already fails: reject.
@@ -304,16 +296,7 @@ bool ParticleGenerator::attempt(const CellPlan& p, CellRandom& rng, Particle& ou
     j = std::abs(p.map.jacobian(q));
     if (!(bound < rho_hi * j)) return false;
   }
-  const auto& c = p.map.x;
-  glm::dvec3 local;
-  if constexpr (T == CellType::Tetra)
-    local = c[0] + q.x * c[1] + q.y * c[2] + q.z * c[3];
-  else if constexpr (T == CellType::Wedge)
-    local = c[0] + q.x * c[1] + q.y * c[2] + q.z * (c[3] + q.x * c[5] + q.y * c[6]);
-  else
-    local = c[0] + q.x * c[1] + q.y * c[2] + q.z * c[3] + (q.x * q.y) * (c[4] + q.z * c[7]) +
-            q.z * (q.x * c[5] + q.y * c[6]);
-  const glm::dvec3 x = p.origin + local;
+  const glm::dvec3 x = p.origin + CellMap::evaluate<T>(p.map.x, q);
   double weight = rho_hi * j;
   if constexpr (!Uniform) {
     weight = density_.at(x)(tau) * j;
