@@ -12,8 +12,6 @@
 
 namespace tessera {
 
-namespace {
-
 std::vector<std::vector<WorkUnit>> workTable(const WallJobSpec& spec, int compute_count) {
   if (spec.partition_map.empty())
     return spec.balance == WallJobSpec::Balance::Spread ? spreadWork(spec.partition_cells, compute_count)
@@ -23,8 +21,6 @@ std::vector<std::vector<WorkUnit>> workTable(const WallJobSpec& spec, int comput
                      " compute ranks, but the job has " + std::to_string(compute_count));
   return wholePartitions(spec.partition_map);
 }
-
-}  // namespace
 
 WallJobReport runWallRank(Communicator& comm, const WallJobSpec& spec) {
   const wall::RankLayout ranks = wall::RankLayout::forJob(spec.wall, comm.size());

@@ -17,6 +17,7 @@
 #include "common/model/mesh.h"
 #include "common/scene/scene.h"
 #include "compute/sampling/plan_cache.h"
+#include "compute/work/work_assignment.h"
 #include "display/frame_source.h"
 #include "display/master.h"
 #include "display/presenters/tile_presenter.h"
@@ -63,5 +64,9 @@ struct WallJobSpec {
 // same spec. Returns the report on the master (empty elsewhere). Throws on errors: the caller prints
 // the message and aborts the communicator, which ends every rank.
 WallJobReport runWallRank(Communicator& comm, const WallJobSpec& spec);
+
+// The work of each of `compute_count` compute ranks under `spec` (its partition map, or its balance):
+// what runWallRank deals out, for tools that account per rank (tessera bench --model).
+std::vector<std::vector<WorkUnit>> workTable(const WallJobSpec& spec, int compute_count);
 
 }  // namespace tessera

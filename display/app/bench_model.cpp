@@ -292,7 +292,7 @@ std::vector<FrameRecord> measureWall(const ModelWall& w, int computes, const std
     runWallRank(comm, spec);
   });
 
-  const auto work = assignWork(spec.partition_cells, computes);
+  const auto work = workTable(spec, computes);  // what the job dealt out (spread by default)
   const wall::TileLayout layout(spec.wall);
   std::vector<FrameRecord> out;
   for (const ModelFrames::Result& res : frames->results) {
