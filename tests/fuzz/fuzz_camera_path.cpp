@@ -19,8 +19,9 @@ bool finite(const glm::dvec3& v) {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string source = "fuzz-path.json";
   std::optional<CameraPath> path;
-  if (!fuzz::expectInputError(
-          source, [&] { path.emplace(CameraPath::fromJson(fuzz::text(data, size), source, fuzz::scratchDir().string())); }))
+  if (!fuzz::expectInputError(source, [&] {
+        path.emplace(CameraPath::fromJson(fuzz::text(data, size), source, fuzz::scratchDir().string()));
+      }))
     return 0;
   const double t0 = path->startTime(), t1 = path->endTime();
   for (double t : {t0, t1, 0.5 * (t0 + t1), t0 + 0.37 * (t1 - t0), t0 - 1, t1 + 2.5}) {
@@ -43,7 +44,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
     for (size_t i = 1; i < times.size(); ++i)
       if (!(times[i - 1] < times[i])) fuzz::finding("frame times not increasing");
-    if (!times.empty() && times.front() != t0) fuzz::finding("the first frame is not the first keyframe's time");
+    if (!times.empty() && times.front() != t0)
+      fuzz::finding("the first frame is not the first keyframe's time");
   }
   return 0;
 }

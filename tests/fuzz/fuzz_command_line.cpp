@@ -26,7 +26,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const std::string again = control::formatCommand(*command);
     const control::ParsedLine back = control::parseLine(again);
     const auto* same = std::get_if<control::Command>(&back);
-    if (!same || !(*same == *command)) fuzz::finding("formatCommand gives '" + again + "', which does not parse back");
+    if (!same || !(*same == *command))
+      fuzz::finding("formatCommand gives '" + again + "', which does not parse back");
   }
   return 0;
 }

@@ -35,15 +35,18 @@ void roundTrip(std::span<const uint8_t> bytes, const char* name, Decode decode) 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::span<const uint8_t> bytes(data, size);
   fuzz::expectMalformed([&] { peekMessageKind(bytes); });
-  const auto plain = [](auto tag) { return [](std::span<const uint8_t> b) { return decltype(tag)::decode(b); }; };
+  const auto plain = [](auto tag) {
+    return [](std::span<const uint8_t> b) { return decltype(tag)::decode(b); };
+  };
   roundTrip<EndOfRepetition>(bytes, "end-of-repetition", plain(EndOfRepetition{}));
   roundTrip<TileDone>(bytes, "tile-done", plain(TileDone{}));
   roundTrip<Swap>(bytes, "swap", plain(Swap{}));
   roundTrip<FrameStats>(bytes, "frame-stats", plain(FrameStats{}));
   roundTrip<PosterRequest>(bytes, "poster-request", plain(PosterRequest{}));
   roundTrip<PosterRows>(bytes, "poster-rows", plain(PosterRows{}));
-  roundTrip<PosterRows>(bytes, "preview-rows",
-                        [](std::span<const uint8_t> b) { return PosterRows::decode(b, MessageKind::PreviewRows); });
+  roundTrip<PosterRows>(bytes, "preview-rows", [](std::span<const uint8_t> b) {
+    return PosterRows::decode(b, MessageKind::PreviewRows);
+  });
   roundTrip<KeyPress>(bytes, "key-press", plain(KeyPress{}));
   roundTrip<DataRequest>(bytes, "data-request", plain(DataRequest{}));
   roundTrip<DataSummary>(bytes, "data-summary", plain(DataSummary{}));

@@ -11,8 +11,8 @@
 #include <cmath>
 #include <vector>
 
-#include "support/catch.h"
 #include <glm/geometric.hpp>
+#include "support/catch.h"
 
 #include "common/model/camera.h"
 #include "compute/reference/reference_raycaster.h"

@@ -52,9 +52,9 @@ TEST_CASE(
   close.eye = {0.55, 0.45, 1.3};
   close.fovy_deg = 45;
   const NearEyeScene scenes[] = {{"camera inside", inside, false},
-                          {"camera inside, trilinear field", inside, true},
-                          {"camera close to the volume", close, false},
-                          {"camera close, trilinear field", close, true}};
+                                 {"camera inside, trilinear field", inside, true},
+                                 {"camera close to the volume", close, false},
+                                 {"camera close, trilinear field", close, true}};
   const int pixels = 48, block = 6, level = 4, reps = 4;
   for (const NearEyeScene& sc : scenes) {
     // Coarse hexahedra (edge 1/4) so that cells near the eye span depth ratios of 1.5 to 3 and more.
