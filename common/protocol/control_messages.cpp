@@ -50,6 +50,31 @@ bool validSeconds(const StageSeconds& s) {
   return true;
 }
 
+// The header PosterRows, PreviewRows and PosterSegments share: frame, tile and the rectangle of the
+// canvas the rows cover (x, y0, width, rows), checked on reading.
+template <class M>
+void writeTileRect(WireWriter& w, const M& m) {
+  w.u64(m.frame_id);
+  w.u32(m.tile);
+  w.i32(m.x);
+  w.i32(m.y0);
+  w.i32(m.width);
+  w.i32(m.rows);
+}
+template <class M>
+void readTileRect(WireReader& r, MessageKind kind, M& m) {
+  m.frame_id = r.u64();
+  m.tile = r.u32();
+  m.x = r.i32();
+  m.y0 = r.i32();
+  m.width = r.i32();
+  m.rows = r.i32();
+  if (m.x < 0 || m.y0 < 0 || m.width < 1 || m.rows < 1)
+    invalid(kind, "rectangle at (" + std::to_string(m.x) + ", " + std::to_string(m.y0) + ") of " +
+                      std::to_string(m.width) + " x " + std::to_string(m.rows) +
+                      " pixels, expected x, y0 >= 0 and width, rows >= 1");
+}
+
 }  // namespace
 
 std::vector<uint8_t> EndOfRepetition::encode() const {
@@ -191,12 +216,7 @@ std::vector<uint8_t> PosterRows::encode() const {
   TESSERA_CHECK_EQ(rgb.size(), size_t(width) * size_t(rows) * 3);
   WireWriter w =
       start(preview ? MessageKind::PreviewRows : MessageKind::PosterRows, kHeaderBytes + rgb.size());
-  w.u64(frame_id);
-  w.u32(tile);
-  w.i32(x);
-  w.i32(y0);
-  w.i32(width);
-  w.i32(rows);
+  writeTileRect(w, *this);
   w.raw(rgb.data(), rgb.size());
   return w.take();
 }
@@ -206,16 +226,7 @@ PosterRows PosterRows::decode(std::span<const uint8_t> message, MessageKind kind
   WireReader r = open(message, kind);
   PosterRows m;
   m.preview = kind == MessageKind::PreviewRows;
-  m.frame_id = r.u64();
-  m.tile = r.u32();
-  m.x = r.i32();
-  m.y0 = r.i32();
-  m.width = r.i32();
-  m.rows = r.i32();
-  if (m.x < 0 || m.y0 < 0 || m.width < 1 || m.rows < 1)
-    invalid(kind, "rectangle at (" + std::to_string(m.x) + ", " + std::to_string(m.y0) + ") of " +
-                      std::to_string(m.width) + " x " + std::to_string(m.rows) +
-                      " pixels, expected x, y0 >= 0 and width, rows >= 1");
+  readTileRect(r, kind, m);
   // Both factors are < 2^31, so the product fits in 64 bits.
   const uint64_t n = uint64_t(m.width) * uint64_t(m.rows) * 3;
   if (n != r.remaining())
@@ -302,12 +313,7 @@ std::vector<uint8_t> PosterSegments::encode() const {
   for (uint32_t n : sizes) total += n;
   TESSERA_CHECK_EQ(total, uint64_t(data.size()));
   WireWriter w = start(MessageKind::PosterSegments, kHeaderBytes + 8 * size_t(rows) + data.size());
-  w.u64(frame_id);
-  w.u32(tile);
-  w.i32(x);
-  w.i32(y0);
-  w.i32(width);
-  w.i32(rows);
+  writeTileRect(w, *this);
   for (int i = 0; i < rows; ++i) w.u32(sizes[size_t(i)]), w.u32(adlers[size_t(i)]);
   w.raw(data.data(), data.size());
   return w.take();
@@ -317,16 +323,7 @@ PosterSegments PosterSegments::decode(std::span<const uint8_t> message) {
   constexpr MessageKind kind = MessageKind::PosterSegments;
   WireReader r = open(message, kind);
   PosterSegments m;
-  m.frame_id = r.u64();
-  m.tile = r.u32();
-  m.x = r.i32();
-  m.y0 = r.i32();
-  m.width = r.i32();
-  m.rows = r.i32();
-  if (m.x < 0 || m.y0 < 0 || m.width < 1 || m.rows < 1)
-    invalid(kind, "rectangle at (" + std::to_string(m.x) + ", " + std::to_string(m.y0) + ") of " +
-                      std::to_string(m.width) + " x " + std::to_string(m.rows) +
-                      " pixels, expected x, y0 >= 0 and width, rows >= 1");
+  readTileRect(r, kind, m);
   if (uint64_t(m.rows) * 8 > r.remaining())
     invalid(kind, std::to_string(m.rows) + " rows need " + std::to_string(uint64_t(m.rows) * 8) +
                       " bytes of sizes, the message has " + std::to_string(r.remaining()));
