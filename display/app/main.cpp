@@ -1,10 +1,12 @@
 // The tessera command-line front end: dispatches to a command and converts exceptions to exit codes
 // (the one place where that happens).
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <string>
+#include <thread>
 
 #include "common/base/error.h"
 #include "display/app/commands.h"
@@ -12,10 +14,24 @@
 namespace {
 
 // Under mpirun every rank parses the same command line: an error in it is printed by rank 0 only.
-bool quietRank() {
+const char* launcherRank() {
   for (const char* var : {"OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK"})
-    if (const char* v = std::getenv(var)) return std::strcmp(v, "0") != 0;
-  return false;
+    if (const char* v = std::getenv(var)) return v;
+  return nullptr;
+}
+
+// An input error found before MPI starts. mpirun ends the whole job as soon as one rank exits with an
+// error, so a quiet rank that exits first can take rank 0 down before its message is out (seen about
+// once in 30 runs on 2 oversubscribed cores). The other ranks therefore wait for rank 0 to end the job;
+// one still running after the wait met an error of its own, and prints it.
+void reportInputError(const char* what) {
+  const char* rank = launcherRank();
+  if (rank && std::strcmp(rank, "0") != 0) {
+    std::this_thread::sleep_for(std::chrono::seconds(3));
+    std::fprintf(stderr, "tessera: error (rank %s): %s\n", rank, what);
+    return;
+  }
+  std::fprintf(stderr, "tessera: error: %s\n", what);
 }
 
 struct Command {
@@ -55,7 +71,7 @@ int main(int argc, char** argv) {
     try {
       return c.run(argc, argv);
     } catch (const tessera::InputError& e) {
-      if (!quietRank()) std::fprintf(stderr, "tessera: error: %s\n", e.what());
+      reportInputError(e.what());
       return tessera::kExitInputError;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "tessera: error: %s\n", e.what());
