@@ -10,10 +10,12 @@ add_library(tessera_compute STATIC
   model/cell_geometry.cpp
   model/cell_map.cpp
   model/cell_subdivision.cpp
+  model/adaptive_count.cpp
   model/cell_summary.cpp
   model/optical_depth_table.cpp
   model/particle_count.cpp
   model/poisson.cpp
+  model/tau_pieces.cpp
   model/tau_polynomial.cpp
   model/tet_integral.cpp
   model/view_density.cpp

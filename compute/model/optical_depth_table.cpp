@@ -6,6 +6,7 @@
 
 #include "common/base/error.h"
 #include "compute/model/density.h"
+#include "compute/model/tau_pieces.h"
 
 namespace tessera {
 
@@ -102,6 +103,7 @@ OpticalDepthTable::OpticalDepthTable(const TransferFunction& tf, double relative
     const double at = last > first ? first + double(b) / grid_inv_ : first;
     grid_[b] = uint32_t(std::upper_bound(s_.begin(), s_.end(), at) - s_.begin());
   }
+  pieces_ = std::make_shared<const TauPieces>(segments_);
 }
 
 double OpticalDepthTable::operator()(double s) const {

@@ -14,12 +14,15 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
 #include "common/model/transfer_function.h"
 
 namespace tessera {
+
+class TauPieces;
 
 class OpticalDepthTable {
  public:
@@ -71,8 +74,12 @@ class OpticalDepthTable {
   // The piece containing all of [lo, hi] (lo < hi), if one does: null if a point of the transfer
   // function lies strictly inside, or the piece is not analytic.
   const Segment* segmentOver(double lo, double hi) const;
+  // Every piece, in increasing s, covering (-inf, inf) (the outer ones constant).
+  std::span<const Segment> segments() const { return segments_; }
   // The exact tau of a piece at s (what the table approximates), for tests and fits.
   static double exactTau(const Segment& seg, double s);
+  // tau as a piecewise quartic with a proven error (tau_pieces.h), built with the table.
+  const TauPieces& pieces() const { return *pieces_; }
 
  private:
   size_t upperFast(double s) const {
@@ -95,6 +102,7 @@ class OpticalDepthTable {
   std::vector<Segment> segments_;      // in increasing s, covering (-inf, inf)
   std::vector<uint32_t> point_knots_;  // indices of knots that are transfer-function points
   std::vector<uint32_t> grid_;         // grid_[b] = upper(grid_lo_ + b / grid_inv_); last: knot count
+  std::shared_ptr<const TauPieces> pieces_;
   double grid_lo_ = 0, grid_inv_ = 0, grid_max_ = 0;
 };
 

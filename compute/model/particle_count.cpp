@@ -5,9 +5,11 @@
 
 #include <glm/glm.hpp>
 
+#include "compute/model/adaptive_count.h"
 #include "compute/model/cell_geometry.h"
 #include "compute/model/cell_subdivision.h"
 #include "compute/model/poisson.h"
+#include "compute/model/tau_pieces.h"
 #include "compute/model/tet_integral.h"
 
 namespace tessera {
@@ -23,10 +25,6 @@ uint64_t drawCount(CountMode mode, double expected, CellRandom& rng) {
 }
 
 namespace {
-
-double tolerance(double n) {
-  return std::max(kCountTolerance, kRelativeCountTolerance * n);
-}
 
 // Largest deviation of min(tau, cap) from its chord between lo and hi (at the knots and the cap
 // crossings inside: the function is piecewise linear, so that is its maximum). A jump inside counts
@@ -62,40 +60,31 @@ double chordDeviation(const OpticalDepthTable& tau, const PiecewiseLinear& g, do
   return dev;
 }
 
-// The density of one straight tetrahedron of a split: at its centroid (perspective) or everywhere.
-struct DensitySource {
-  const ViewDensity* view = nullptr;  // null: `uniform` everywhere
-  PointDensity uniform{};
-  glm::dvec3 origin{0};
-  const DensityBounds* bounds = nullptr;  // over the cell, if known
-  PointDensity at(const glm::dvec3& local) const { return view ? view->at(origin + local) : uniform; }
-};
-
 // N from the level-k split: sum over the straight tetrahedra of volume x 1/(A dt) x E[min(tau, cap)]
 // with the density at each centroid, rescaled to the cell's exact volume (faces that are not planar
 // make the tetrahedra's union differ from the cell by O(1/k^2)).
-double splitCount(const CellShape& cell, double volume, const PiecewiseLinear& g,
-                  const DensitySource& density, int k) {
+double splitCount(const CellShape& cell, double volume, const OpticalDepthTable& tau,
+                  const CountDensity& density, int k) {
   double sum = 0, tet_volume = 0;
   forEachSubTet(cell.type, cell.nodes, cell.values, k, [&](const SubTet& t) {
     const double v = geom::tetVolume(t.x[0], t.x[1], t.x[2], t.x[3]);
     if (!(v > 0)) return;
     const PointDensity d = density.at(0.25 * (t.x[0] + t.x[1] + t.x[2] + t.x[3]));
     tet_volume += v;
-    sum += v * d.inv_area_dt * tetMean(t.s.data(), g, d.cap());
+    sum += v * d.inv_area_dt * cappedTetMean(tau, t.s.data(), d.cap());
   });
   return tet_volume > 0 ? sum * (volume / tet_volume) : 0.0;
 }
 
 // Levels k = 1, 2, 4, 8 until two agree within tolerance; piecewise-linear approximations converge
 // as 1/k^2, so between levels the finer one is extrapolated (Richardson) for the next comparison.
-CellCount refine(const CellShape& cell, double volume, const PiecewiseLinear& g,
-                 const DensitySource& density) {
-  double prev = splitCount(cell, volume, g, density, 1);
+CellCount refine(const CellShape& cell, double volume, const OpticalDepthTable& tau,
+                 const CountDensity& density) {
+  double prev = splitCount(cell, volume, tau, density, 1);
   double n = prev;
   for (int k = 2; k <= kMaxSubdivision; k *= 2) {
-    n = splitCount(cell, volume, g, density, k);
-    if (std::abs(n - prev) <= tolerance(n)) return {std::max(n, 0.0), k, 0};
+    n = splitCount(cell, volume, tau, density, k);
+    if (std::abs(n - prev) <= countTolerance(n)) return {std::max(n, 0.0), k, 0};
     const double extrapolated = (4.0 * n - prev) / 3.0;
     prev = n;
     n = extrapolated;
@@ -104,7 +93,7 @@ CellCount refine(const CellShape& cell, double volume, const PiecewiseLinear& g,
 }
 
 CellCount countWith(const CellShape& cell, const CellMoments& m, const OpticalDepthTable& tau,
-                    const DensitySource& density, bool refined) {
+                    const CountDensity& density, bool refined) {
   const PiecewiseLinear g{tau.knots(), tau.values()};
   const int n = nodeCount(cell.type);
   double lo = cell.values[0], hi = cell.values[0];
@@ -121,7 +110,7 @@ CellCount countWith(const CellShape& cell, const CellMoments& m, const OpticalDe
     const double cap = d.cap(), to_particles = m.volume * d.inv_area_dt;
     result.clamp_ratio = tau_max / cap;
     if (cell.type == CellType::Tetra) {
-      result.expected = to_particles * tetMean(cell.values.data(), g, cap);
+      result.expected = to_particles * cappedTetMean(tau, cell.values.data(), cap);
       return result;
     }
     if (!(hi > lo)) {
@@ -135,12 +124,13 @@ CellCount countWith(const CellShape& cell, const CellMoments& m, const OpticalDe
       double glo, ghi;
       const double dev = chordDeviation(tau, g, lo, hi, cap, glo, ghi);
       const double linear = std::max(0.0, glo + (m.mean_scalar - lo) / (hi - lo) * (ghi - glo));
-      if (dev * to_particles <= tolerance(linear * to_particles)) {
+      if (dev * to_particles <= countTolerance(linear * to_particles)) {
         result.expected = linear * to_particles;
         return result;
       }
     }
-    const CellCount r = refine(cell, m.volume, g, density);
+    const CellCount r = refined || cell.type == CellType::Wedge ? refine(cell, m.volume, tau, density)
+                                                                : adaptiveCount(cell, tau, density, cap);
     result.expected = r.expected;
     result.subdivision = r.subdivision;
     return result;
@@ -184,7 +174,7 @@ CellCount countWith(const CellShape& cell, const CellMoments& m, const OpticalDe
         inv_integral += w;
         linear += w * (glo + (p.s - lo) * slope);
       }
-      if (dev * inv_integral <= tolerance(linear)) {
+      if (dev * inv_integral <= countTolerance(linear)) {
         result.expected = std::max(0.0, linear);
         return result;
       }
@@ -192,17 +182,19 @@ CellCount countWith(const CellShape& cell, const CellMoments& m, const OpticalDe
         // The tetrahedron's remainder mean is exact (tetMean of tau minus the chord at the mean s).
         const double inv_mean = inv_integral / m.volume;
         const double remainder =
-            tetMean(cell.values.data(), g, INFINITY) - (glo + (m.mean_scalar - lo) * slope);
+            cappedTetMean(tau, cell.values.data(), INFINITY) - (glo + (m.mean_scalar - lo) * slope);
         const double n_tet = linear + inv_integral * remainder;
         const double spread = std::max(b.inv_hi - inv_mean, inv_mean - b.inv_lo);
-        if (m.volume * dev * spread <= tolerance(n_tet)) {
+        if (m.volume * dev * spread <= countTolerance(n_tet)) {
           result.expected = std::max(0.0, n_tet);
           return result;
         }
       }
     }
   }
-  const CellCount r = refine(cell, m.volume, g, density);
+  const CellCount r = refined || cell.type == CellType::Tetra || cell.type == CellType::Wedge
+                          ? refine(cell, m.volume, tau, density)
+                          : adaptiveCount(cell, tau, density, b.cap_lo);
   result.expected = r.expected;
   result.subdivision = r.subdivision;
   return result;
@@ -249,7 +241,7 @@ CellMoments cellMoments(const CellShape& cell) {
 
 CellCount countParticles(const CellShape& cell, const CellMoments& moments, const OpticalDepthTable& tau,
                          const ViewDensity& density, bool refined) {
-  DensitySource source;
+  CountDensity source;
   source.view = &density;
   source.origin = cell.origin;
   return countWith(cell, moments, tau, source, refined);
@@ -257,7 +249,7 @@ CellCount countParticles(const CellShape& cell, const CellMoments& moments, cons
 
 CellCount countParticles(const CellShape& cell, const CellMoments& moments, const OpticalDepthTable& tau,
                          const ViewDensity& density, const DensityBounds& bounds, bool refined) {
-  DensitySource source;
+  CountDensity source;
   source.view = &density;
   source.origin = cell.origin;
   source.bounds = &bounds;
@@ -266,7 +258,7 @@ CellCount countParticles(const CellShape& cell, const CellMoments& moments, cons
 
 CellCount countParticles(const CellShape& cell, const CellMoments& moments, const OpticalDepthTable& tau,
                          const PointDensity& density, bool refined) {
-  DensitySource source;
+  CountDensity source;
   source.uniform = density;
   return countWith(cell, moments, tau, source, refined);
 }

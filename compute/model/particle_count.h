@@ -3,20 +3,23 @@
 // N = integral over the cell of rho(x) dV with rho = min(tau(s(x)) / (A(x) dt), rho_max(x)) (eqs. 4-7
 // at each point: view_density.h). Closed forms where they are exact or provably within tolerance:
 // - one density everywhere (orthographic views): tetrahedra exactly (s linear, tau piecewise linear:
-//   tet_integral.h); other cells exactly when min(tau, cap) is linear over the cell's scalar range;
+//   tet_integral.h) or, where the range spans many table knots, within 2e-4 from tau's piecewise
+//   quartic (tau_pieces.h); other cells exactly when min(tau, cap) is linear over the cell's range;
 // - perspective cells of small depth range: fully clamped (rho = rho_max) or never clamped with tau
 //   linear, by Gauss quadrature of the product with the volume rule; tetrahedra whose density varies
 //   so little that the product's error bound is within tolerance.
-// Otherwise the cell is split into straight tetrahedra (cell_subdivision.h) at levels k = 1, 2, 4, 8
-// until two levels agree, each tetrahedron with its own density at its centroid: this integrates the
-// product of min(tau, cap) and the perspective weight (not the product of their means), and refines
-// wedges and pyramids as it does hexahedra.
+// Otherwise hexahedra and pyramids are subdivided adaptively where the feature is (adaptive_count.h);
+// wedges, perspective tetrahedra and the `refined` counts are split into straight tetrahedra
+// (cell_subdivision.h) at levels k = 1, 2, 4, 8 until two levels agree. Either way each piece has its
+// own density: this integrates the product of min(tau, cap) and the perspective weight (not the
+// product of their means).
 //
 // The count drawn for a cell (CountMode) is Poisson with mean N by default: the opacity law of eq. 4
 // is that of a Poisson process, and the paper's rounding (eq. 9) makes images too opaque where cells
 // cover few sub-pixels (+39 % coverage at one sub-pixel per cell and opacity 0.5).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <span>
@@ -47,6 +50,9 @@ inline uint64_t roundStochastically(double n, double u) {
 // kRelativeCountTolerance of the count, is accepted.
 inline constexpr double kCountTolerance = 0.01;
 inline constexpr double kRelativeCountTolerance = 2e-3;
+inline double countTolerance(double n) {
+  return std::max(kCountTolerance, kRelativeCountTolerance * n);
+}
 // Perspective cells whose far corner is at most this much deeper than the near one use the volume
 // rule for the perspective weight (2-point Gauss per axis of z^-2: error below 2e-4 of the count).
 inline constexpr double kGaussDepthRatio = 1.25;

@@ -20,17 +20,32 @@ TauPolynomial fitTau(const OpticalDepthTable::Segment& piece, double lo, double 
   // Chebyshev nodes t_i = cos((2i + 1) pi / (2n + 2)); coefficients a_k = 2/(n+1) sum f_i T_k(t_i)
   // (a_0 halved), then T_k expanded into monomials.
   const int n = p.degree;
-  constexpr double kPi = 3.14159265358979323846;
+  // cos((2i + 1) pi / (2n + 2)) for n = 0 .. 4.
+  static constexpr double kNodes[5][5] = {
+      {6.123233995736766e-17},
+      {0.7071067811865476, -0.7071067811865475},
+      {0.8660254037844387, 6.123233995736766e-17, -0.8660254037844387},
+      {0.9238795325112867, 0.38268343236508984, -0.3826834323650897, -0.9238795325112867},
+      {0.9510565162951535, 0.5877852522924731, 6.123233995736766e-17, -0.587785252292473,
+       -0.9510565162951535}};
   double f[TauPolynomial::kMaxDegree + 1], t[TauPolynomial::kMaxDegree + 1];
   for (int i = 0; i <= n; ++i) {
-    t[i] = std::cos((2 * i + 1) * kPi / (2 * n + 2));
+    t[i] = kNodes[n][i];
     f[i] = OpticalDepthTable::exactTau(piece, p.mid + p.half * t[i]);
   }
   double a[TauPolynomial::kMaxDegree + 1] = {};
-  for (int k = 0; k <= n; ++k) {
-    for (int i = 0; i <= n; ++i) a[k] += f[i] * std::cos(k * std::acos(t[i]));
-    a[k] *= 2.0 / (n + 1);
+  for (int i = 0; i <= n; ++i) {
+    // T_k(t_i) by the recurrence T_(k+1) = 2 t T_k - T_(k-1).
+    double t0 = 1.0, t1 = t[i];
+    a[0] += f[i];
+    for (int k = 1; k <= n; ++k) {
+      a[k] += f[i] * t1;
+      const double t2 = 2.0 * t[i] * t1 - t0;
+      t0 = t1;
+      t1 = t2;
+    }
   }
+  for (int k = 0; k <= n; ++k) a[k] *= 2.0 / (n + 1);
   a[0] *= 0.5;
   // Monomial coefficients of T_0 .. T_4.
   constexpr double kT[5][5] = {

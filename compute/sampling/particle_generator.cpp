@@ -8,6 +8,7 @@
 
 #include "compute/model/cell_subdivision.h"
 #include "compute/model/density.h"
+#include "compute/model/tau_pieces.h"
 #include "compute/sampling/cell_sampler.h"
 #include "compute/sampling/tet_slice_sampler.h"
 
@@ -73,10 +74,6 @@ void countClamp(double ratio, double expected, int level, GenerationStats& stats
   stats.expected_particles_clamped += expected;
   const double lift = std::ceil(ratio * level * (1.0 + 1e-12));
   stats.level_unclamped = std::max(stats.level_unclamped, lift >= 4294967295.0 ? UINT32_MAX : uint32_t(lift));
-}
-
-double countTolerance(double n) {
-  return std::max(kCountTolerance, kRelativeCountTolerance * n);
 }
 
 SubTet sortedByValue(const SubTet& t) {
@@ -490,7 +487,7 @@ bool ParticleGenerator::planExact(CellPlan& p, const CellShape& shape, double ex
         tau_.zeroOver(std::min({t.s[0], t.s[1], t.s[2], t.s[3]}), std::max({t.s[0], t.s[1], t.s[2], t.s[3]})))
       return;
     const PointDensity d = density_.at(p.origin + 0.25 * (t.x[0] + t.x[1] + t.x[2] + t.x[3]));
-    const double w = v * d.inv_area_dt * tetMean(t.s.data(), g_, d.cap());
+    const double w = v * d.inv_area_dt * cappedTetMean(tau_, t.s.data(), d.cap());
     if (!(w > 0)) return;
     tets.push_back({t, w});
     total += w;

@@ -1,0 +1,42 @@
+// The full count (eq. 8) of a hexahedron or pyramid whose scalar range holds a feature of tau (a
+// transfer-function point, the hard-core cap, or a flank too steep for one polynomial), by adaptive
+// subdivision of its parametric cube (issue 8: subdivide only where the feature is).
+//
+// The cube is cut into octants recursively. The scalar is trilinear, so its range over a sub-cube is
+// the range of the sub-cube's 8 corner values, exactly. A sub-cube whose range lies inside one analytic
+// piece of tau, below the cap, is integrated with a polynomial P of tau (tau_polynomial.h) by a tensor
+// Gauss rule that is exact for P(s) det J (degree 2 per axis with 3 points, degree 4 with 4), each such
+// sub-cube within 2e-4 of its share (or 1e-3 particles over the whole cell), proven; with the view's
+// density at each Gauss point in perspective. Only sub-cubes across the feature are split further;
+// at each depth they are integrated as the uniform split does (6 straight tetrahedra with linear
+// fields, tetMean exact for the piecewise-linear table, the density at each centroid), and the depths
+// are refined until two agree within the count's tolerance. The feature's sub-cubes shrink in number
+// as 4^d instead of 8^d, and their share of the error with their volume, so the count settles at a
+// coarser depth than the uniform split at a fraction of its tetrahedra.
+#pragma once
+
+#include <glm/vec3.hpp>
+
+#include "compute/model/optical_depth_table.h"
+#include "compute/model/particle_count.h"
+#include "compute/model/view_density.h"
+
+namespace tessera {
+
+// The density as a count sees it: the view's at each point (relative to `origin`), or one everywhere.
+struct CountDensity {
+  const ViewDensity* view = nullptr;  // null: `uniform` everywhere
+  PointDensity uniform{};
+  glm::dvec3 origin{0};
+  const DensityBounds* bounds = nullptr;  // over the cell, if known
+  PointDensity at(const glm::dvec3& local) const { return view ? view->at(origin + local) : uniform; }
+  bool constant() const { return !view || view->uniform(); }
+};
+
+// N of a hexahedron or pyramid (cell.type), nodes relative to cell.origin. `cap_lo` is a lower bound
+// of the cap over the cell (where tau stays below it, min(tau, cap) = tau). The result's subdivision
+// is 0: no uniform level was found (exact sampling asks the uniform split for its own).
+CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, const CountDensity& density,
+                        double cap_lo);
+
+}  // namespace tessera

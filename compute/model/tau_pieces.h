@@ -1,0 +1,58 @@
+// tau as a piecewise quartic with a proven error, for the means of the count (eq. 8) over straight
+// tetrahedra in O(pieces in the range) instead of O(table knots in the range).
+//
+// The optical-depth table (optical_depth_table.h) is piecewise linear, so its knots crowd where tau
+// curves (295 for a 10 %-wide opacity spike): a tetrahedron whose scalar range spans the spike walks
+// every knot inside (tetMean). On each analytic piece of the transfer function (alpha linear, tau =
+// -ln(1 - alpha) smooth) tau is cut instead into intervals on which its degree-4 Chebyshev interpolant
+// (tau_polynomial.h) is within kRelativeError of tau; on a tetrahedron's range a few such intervals
+// and the level density's three quadratic pieces (tet_integral.h) give E[tau(s)] as a sum of
+// polynomial integrals, each exact with 4 Gauss points, and a bound on its error.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "compute/model/optical_depth_table.h"
+#include "compute/model/tau_polynomial.h"
+
+namespace tessera {
+
+// The accuracy cappedTetMean asks of the pieces by default: a tenth of the count's tolerance.
+inline constexpr double kPiecesRelative = 2e-4;
+
+class TauPieces {
+ public:
+  // An interval's fit is within this fraction of tau's largest value on it.
+  static constexpr double kRelativeError = 1e-5;
+
+  // From the table's pieces of the transfer function (OpticalDepthTable::segments()).
+  explicit TauPieces(std::span<const OpticalDepthTable::Segment> segments);
+
+  struct Mean {
+    double value = 0;  // E[P(s)] over the tetrahedron
+    double error = 0;  // >= |E[P(s)] - E[tau(s)]| (tau the exact optical depth); infinite: no claim
+  };
+  // E[tau(s)] for s linear on a tetrahedron with vertex values `values` (any order), uncapped. No
+  // claim (error infinite) where the range reaches a piece that is not analytic (alpha = 1).
+  Mean tetMean(const double values[4]) const;
+
+  size_t size() const { return pieces_.size(); }
+
+ private:
+  struct Piece {
+    double s0, s1;  // [s0, s1]; the first and last reach -inf and +inf
+    TauPolynomial p;
+    double error;  // >= |P - tau| on the piece; infinite: no claim
+  };
+  void addSegment(const OpticalDepthTable::Segment& seg, double lo, double hi, int depth);
+  std::vector<Piece> pieces_;
+};
+
+// E[min(tau(s), cap)] over a tetrahedron with vertex values `values`: from the table's pieces where
+// tau stays below the cap and their error is within `relative` of the result, else exactly for the
+// table (tetMean's walk of its knots).
+double cappedTetMean(const OpticalDepthTable& tau, const double values[4], double cap,
+                     double relative = kPiecesRelative);
+
+}  // namespace tessera

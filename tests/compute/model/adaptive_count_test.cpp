@@ -1,0 +1,149 @@
+// The adaptive full count of hexahedra and pyramids (compute/model/adaptive_count.h) and the
+// piecewise-quartic optical depth it and the tetrahedral counts use (compute/model/tau_pieces.h).
+#include "compute/model/adaptive_count.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include <glm/glm.hpp>
+#include "support/catch.h"
+
+#include "common/base/counter_rng.h"
+#include "compute/model/cell_geometry.h"
+#include "compute/model/tau_pieces.h"
+#include "compute/model/tet_integral.h"
+#include "tests/support/test_tf.h"
+
+using namespace tessera;
+
+namespace {
+
+// A distorted hexahedron (non-planar faces) with a trilinear field that has strong bilinear terms.
+const std::vector<glm::dvec3> kHex = {{0, 0, 0},     {1.2, 0.1, 0},    {1.0, 1.1, 0.2}, {-0.1, 0.9, 0},
+                                      {0.1, 0, 1.0}, {1.0, -0.1, 1.2}, {1.3, 1.2, 1.1}, {0, 1, 0.9}};
+const std::vector<double> kHexValues = {0.0, 0.9, 0.2, 0.7, 0.4, 1.0, 0.1, 0.6};
+const std::vector<glm::dvec3> kPyramid = {
+    {0, 0, 0}, {1.1, 0.1, 0}, {1.0, 1.2, 0.1}, {0, 0.9, -0.1}, {0.6, 0.5, 1.3}};
+const std::vector<double> kPyramidValues = {0.1, 0.8, 0.3, 0.55, 0.95};
+
+// Midpoint rule over m^3 parametric sub-cubes (the pyramid is the collapsed hexahedron, its apex node
+// repeated) of min(tau(s), cap) |det J| / (A dt), with tau the exact optical depth of the transfer
+// function (`exact`). Its error is O(1/m^2) for a continuous tau.
+template <class Tau>
+double midpoint(std::span<const glm::dvec3> x, std::span<const double> s, Tau&& exact, double cap, double inv,
+                int m) {
+  std::vector<glm::dvec3> hx(x.begin(), x.end());
+  std::vector<double> hs(s.begin(), s.end());
+  while (hx.size() < 8) {
+    hx.push_back(x.back());
+    hs.push_back(s.back());
+  }
+  double sum = 0;
+  for (int a = 0; a < m; ++a)
+    for (int b = 0; b < m; ++b)
+      for (int c = 0; c < m; ++c) {
+        const glm::dvec3 p((a + 0.5) / m, (b + 0.5) / m, (c + 0.5) / m);
+        const double j = std::abs(glm::determinant(geom::jacobian(CellType::Hexahedron, hx, p)));
+        sum += std::min(exact(geom::interpolate(CellType::Hexahedron, hs, p)), cap) * j;
+      }
+  return sum / (double(m) * m * m) * inv;
+}
+
+// The exact tau of a piecewise-linear opacity (no steps).
+struct ExactTau {
+  std::vector<TfOpacityPoint> pts;
+  double operator()(double s) const {
+    if (s <= pts.front().s) return -std::log1p(-pts.front().alpha);
+    for (size_t i = 1; i < pts.size(); ++i)
+      if (s <= pts[i].s) {
+        const double t = (s - pts[i - 1].s) / (pts[i].s - pts[i - 1].s);
+        return -std::log1p(-(pts[i - 1].alpha + t * (pts[i].alpha - pts[i - 1].alpha)));
+      }
+    return -std::log1p(-pts.back().alpha);
+  }
+};
+
+}  // namespace
+
+TEST_CASE("the adaptive count across transfer-function points and the cap meets the count's tolerance") {
+  // The reference: the midpoint rule at m = 64 and 128, extrapolated (error O(1/m^2)), its own error
+  // taken as the change between the two. The count's tolerance (0.01 particles or 2e-3 of N) is what
+  // its convergence test aims at, not a proven bound: the check allows twice it plus the reference's
+  // error (deterministic, no false alarms). The worst case here is the narrow spike across the whole
+  // hexahedron (N = 570: the sub-cubes reach the depth limit; -0.31 % with a finer reference); the
+  // uniform split used before missed the clamped case by 2.3 times the tolerance (+0.46 %).
+  const std::vector<std::vector<TfOpacityPoint>> tfs = {
+      {{0.0, 0.0}, {0.5, 0.3}, {1.0, 0.05}},                           // a kink
+      {{0.0, 0.0}, {0.45, 0.0}, {0.5, 0.8}, {0.55, 0.0}, {1.0, 0.0}},  // a narrow spike
+      {{0.0, 0.02}, {0.3, 0.6}, {0.62, 0.1}, {1.0, 0.9}},              // three pieces, steep
+  };
+  struct Shape {
+    CellType type;
+    const std::vector<glm::dvec3>& x;
+    const std::vector<double>& s;
+  };
+  const Shape shapes[] = {{CellType::Hexahedron, kHex, kHexValues},
+                          {CellType::Pyramid, kPyramid, kPyramidValues}};
+  const double inv = 2000.0;  // 1/(A dt): N of a few hundred to a few thousand particles
+  for (const auto& pts : tfs)
+    for (const Shape& shape : shapes)
+      for (const double cap : {1e9, 0.5}) {  // never clamped; clamped over part of the cell
+        const OpticalDepthTable tau(test::makeTf(pts));
+        const ExactTau exact{pts};
+        CountDensity density;
+        density.uniform = {inv, cap * inv};
+        const CellShape cell{shape.type, shape.x, shape.s, glm::dvec3(0)};
+        const double n = adaptiveCount(cell, tau, density, cap).expected;
+        const double r128 = midpoint(shape.x, shape.s, exact, cap, inv, 64);
+        const double r256 = midpoint(shape.x, shape.s, exact, cap, inv, 128);
+        const double ref = (4 * r256 - r128) / 3, ref_error = std::abs(r256 - r128);
+        INFO("tf points " << pts.size() << ", type " << int(shape.type) << ", cap " << cap << ": count " << n
+                          << ", reference " << ref << " +- " << ref_error);
+        REQUIRE(ref > 100);
+        CHECK(std::abs(n - ref) <= 2 * countTolerance(ref) + ref_error);
+      }
+}
+
+TEST_CASE(
+    "piecewise-quartic tau gives tetrahedral means within its bound, with far fewer pieces than knots") {
+  // Against the table's exact walk (tetMean), which is within the table's relative tolerance of the
+  // exact tau: |pieces - walk| <= pieces' bound + tolerance x walk. Random tetrahedra of every width.
+  for (const auto& pts : std::vector<std::vector<TfOpacityPoint>>{
+           {{0.0, 0.0}, {0.45, 0.0}, {0.5, 0.8}, {0.55, 0.0}, {1.0, 0.0}},
+           {{0.0, 0.0}, {0.2, 0.1}, {0.5, 0.95}, {0.7, 0.3}, {1.0, 0.6}}}) {
+    const OpticalDepthTable tau(test::makeTf(pts));
+    const TauPieces& pieces = tau.pieces();
+    INFO("table knots " << tau.knots().size() << ", pieces " << pieces.size());
+    CHECK(pieces.size() * 3 < tau.knots().size());
+    const PiecewiseLinear g{tau.knots(), tau.values()};
+    CellRandom rng(7, 1, 0);
+    int claimed = 0;
+    for (int t = 0; t < 20000; ++t) {
+      const double centre = 1.2 * rng.uniform() - 0.1, width = std::pow(10.0, -4.0 * rng.uniform());
+      double v[4];
+      for (double& x : v) x = centre + width * (rng.uniform() - 0.5);
+      const TauPieces::Mean m = pieces.tetMean(v);
+      if (!(m.error < INFINITY)) continue;
+      ++claimed;
+      const double walk = tetMean(v, g, INFINITY);
+      CHECK(m.error <= TauPieces::kRelativeError * 3.0);  // alpha <= 0.95: tau <= 3
+      CHECK(std::abs(m.value - walk) <=
+            m.error + 1.0001 * OpticalDepthTable::kDefaultTolerance * walk + 1e-15);
+    }
+    CHECK(claimed == 20000);  // every piece of these transfer functions is analytic
+  }
+}
+
+TEST_CASE("cappedTetMean uses the pieces only where they are accurate enough, else walks the table") {
+  const OpticalDepthTable tau(test::makeTf({{0.0, 0.0}, {0.45, 0.0}, {0.5, 0.8}, {0.55, 0.0}, {1.0, 0.0}}));
+  const PiecewiseLinear g{tau.knots(), tau.values()};
+  const double wide[4] = {0.40, 0.47, 0.52, 0.60};  // many knots inside
+  const double walk = tetMean(wide, g, INFINITY);
+  CHECK(cappedTetMean(tau, wide, INFINITY) == Approx(walk).epsilon(2e-4));
+  // Below the cap's reach the pieces are not used: the walk is exact with the cap too.
+  CHECK(cappedTetMean(tau, wide, 0.3) == tetMean(wide, g, 0.3));
+  // A range at zero opacity: the walk (the pieces' relative bound cannot hold at zero).
+  const double clear[4] = {0.1, 0.2, 0.3, 0.4};
+  CHECK(cappedTetMean(tau, clear, INFINITY) == 0.0);
+}
