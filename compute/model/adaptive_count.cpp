@@ -272,6 +272,7 @@ CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, con
   double value = 0;
   if (counter.smooth(root, rc, value)) {
     result.expected = std::max(value, 0.0);
+    result.subdivision = 1;
     return result;
   }
   // Sub-cubes still across the feature, and the integral of the others so far.
@@ -298,12 +299,14 @@ CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, con
     const double n = settled + split;
     if (std::abs(n - previous) <= countTolerance(std::max(n, 0.0)) || next.empty()) {
       result.expected = std::max(n, 0.0);
+      result.subdivision = std::min(1 << depth, kMaxSubdivision);
       return result;
     }
     previous = n;
     across.swap(next);
   }
   result.expected = std::max(previous, 0.0);
+  result.subdivision = kMaxSubdivision;
   return result;
 }
 

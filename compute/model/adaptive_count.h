@@ -35,7 +35,8 @@ struct CountDensity {
 
 // N of a hexahedron or pyramid (cell.type), nodes relative to cell.origin. `cap_lo` is a lower bound
 // of the cap over the cell (where tau stays below it, min(tau, cap) = tau). The result's subdivision
-// is 0: no uniform level was found (exact sampling asks the uniform split for its own).
+// is the uniform split with the finest sub-cubes' size, 2^depth (at most kMaxSubdivision): what exact
+// sampling decomposes the cell with.
 CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, const CountDensity& density,
                         double cap_lo);
 
