@@ -213,23 +213,38 @@ class Counter {
         each_point = true;
       }
     }
-    for (int i = 0; i < rule.n; ++i)
-      for (int j = 0; j < rule.n; ++j)
-        for (int k = 0; k < rule.n; ++k) {
-          const glm::dvec3 p = b.p0 + b.h * glm::dvec3(rule.x[i], rule.x[j], rule.x[k]);
-          const auto m = CellMap::monomials(p);
-          double w = rule.w[i] * rule.w[j] * rule.w[k] * h3 * std::abs(map_.jacobian(p));
+    // Along u, for fixed (v, w), the scalar and position are linear and det J quadratic in u: each
+    // line of points costs one set of coefficients, each point a few multiply-adds.
+    const auto& X = map_.x;
+    const auto& S = map_.s;
+    for (int j = 0; j < rule.n; ++j)
+      for (int k = 0; k < rule.n; ++k) {
+        const double v = b.p0.y + b.h * rule.x[j], w = b.p0.z + b.h * rule.x[k], vw = v * w;
+        const double s0 = S[0] + v * S[2] + w * S[3] + vw * S[6], s1 = S[1] + v * S[4] + w * S[5] + vw * S[7];
+        const glm::dvec3 x0 = X[0] + v * X[2] + w * X[3] + vw * X[6],
+                         x1 = X[1] + v * X[4] + w * X[5] + vw * X[7];
+        // dx/du is x1; dx/dv = a0 + u a1 and dx/dw = c0 + u c1.
+        const glm::dvec3 a0 = X[2] + w * X[6], a1 = X[4] + w * X[7];
+        const glm::dvec3 c0 = X[3] + v * X[6], c1 = X[5] + v * X[7];
+        const double j0 = glm::dot(x1, glm::cross(a0, c0));
+        const double j1 = glm::dot(x1, glm::cross(a0, c1) + glm::cross(a1, c0));
+        const double j2 = glm::dot(x1, glm::cross(a1, c1));
+        const double wjk = rule.w[j] * rule.w[k] * h3;
+        for (int i = 0; i < rule.n; ++i) {
+          const double u = b.p0.x + b.h * rule.x[i];
+          double weight = rule.w[i] * wjk * std::abs(j0 + u * (j1 + u * j2));
           if (constant) {
-            w *= inv;
+            weight *= inv;
           } else {
-            const glm::dvec3 x = map_.position(m);
-            w *= each_point ? density_.at(x).inv_area_dt : inv + glm::dot(gradient, x - centre);
+            const glm::dvec3 x = x0 + u * x1;
+            weight *= each_point ? density_.at(x).inv_area_dt : inv + glm::dot(gradient, x - centre);
           }
-          q.s[size_t(q.count)] = map_.scalar(m);
-          q.w[size_t(q.count)] = w;
-          q.total += w;
+          q.s[size_t(q.count)] = s0 + u * s1;
+          q.w[size_t(q.count)] = weight;
+          q.total += weight;
           ++q.count;
         }
+      }
     return q;
   }
 
