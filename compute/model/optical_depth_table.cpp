@@ -116,23 +116,30 @@ double OpticalDepthTable::operator()(double s) const {
   return tau_[k - 1] + t * (tau_[k] - tau_[k - 1]);
 }
 
+std::span<const uint32_t> OpticalDepthTable::pointsInside(double lo, double hi) const {
+  // The transfer-function points strictly inside (lo, hi): point_knots_ is ordered by s.
+  auto below = [this](uint32_t k, double s) { return s_[k] <= s; };
+  const auto first = std::lower_bound(point_knots_.begin(), point_knots_.end(), lo, below);
+  auto last = first;
+  while (last != point_knots_.end() && s_[*last] < hi) ++last;
+  return {point_knots_.data() + (first - point_knots_.begin()), size_t(last - first)};
+}
+
 double OpticalDepthTable::maxOver(double lo, double hi) const {
   double m = std::max((*this)(lo), (*this)(hi));
-  for (const uint32_t k : point_knots_)
-    if (s_[k] > lo && s_[k] < hi) {
-      m = std::max(m, tau_[k]);
-      if (k > 0 && s_[k - 1] == s_[k]) m = std::max(m, tau_[k - 1]);  // the jump's other value
-    }
+  for (const uint32_t k : pointsInside(lo, hi)) {
+    m = std::max(m, tau_[k]);
+    if (k > 0 && s_[k - 1] == s_[k]) m = std::max(m, tau_[k - 1]);  // the jump's other value
+  }
   return m;
 }
 
 double OpticalDepthTable::minOver(double lo, double hi) const {
   double m = std::min((*this)(lo), (*this)(hi));
-  for (const uint32_t k : point_knots_)
-    if (s_[k] > lo && s_[k] < hi) {
-      m = std::min(m, tau_[k]);
-      if (k > 0 && s_[k - 1] == s_[k]) m = std::min(m, tau_[k - 1]);
-    }
+  for (const uint32_t k : pointsInside(lo, hi)) {
+    m = std::min(m, tau_[k]);
+    if (k > 0 && s_[k - 1] == s_[k]) m = std::min(m, tau_[k - 1]);
+  }
   return m;
 }
 

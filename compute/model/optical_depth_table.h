@@ -82,6 +82,8 @@ class OpticalDepthTable {
   const TauPieces& pieces() const { return *pieces_; }
 
  private:
+  // Indices of the knots that are transfer-function points strictly inside (lo, hi).
+  std::span<const uint32_t> pointsInside(double lo, double hi) const;
   size_t upperFast(double s) const {
     double f = (s - grid_lo_) * grid_inv_;
     if (!(f >= 0.0)) f = 0.0;  // also NaN

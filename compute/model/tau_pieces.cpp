@@ -69,21 +69,22 @@ TauPieces::Mean TauPieces::tetMean(const double values[4]) const {
     return m;
   }
   // Intervals between the pieces' ends and the inner vertex values a1, a2: on each, one polynomial
-  // and one quadratic level density.
+  // and one quadratic of the level density.
+  const LevelQuadratics f = levelQuadratics(a);
   double s = a[0];
+  int part = 0;  // the level density's interval: [a[part], a[part + 1]]
   for (; it != pieces_.end() && s < a[3]; ++it) {
     if (!(it->error < INFINITY)) return {0.0, INFINITY};
     m.error = std::max(m.error, it->error);
     const double end = std::min(it->s1, a[3]);
     while (s < end) {
-      double e = end;
-      if (a[1] > s && a[1] < e) e = a[1];
-      if (a[2] > s && a[2] < e) e = a[2];
+      while (part < 2 && !(s < a[part + 1])) ++part;
+      const double e = std::min(end, a[part + 1]);
       const double w = e - s;
       double sum = 0;
       for (int q = 0; q < 4; ++q) {
         const double t = s + w * kX[q];
-        sum += kW[q] * it->p(t) * levelDensity(a, t);
+        sum += kW[q] * it->p(t) * f.at(part, t - a[part]);
       }
       m.value += w * sum;
       s = e;

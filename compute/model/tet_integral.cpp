@@ -90,6 +90,31 @@ double levelDensity(const double a[4], double t) {
   return 3.0 * num / (q20 * q30 * q21 * q31);
 }
 
+LevelQuadratics levelQuadratics(const double a[4]) {
+  LevelQuadratics q;
+  const double q30 = a[3] - a[0];
+  if (!(q30 > 0)) return q;
+  if (a[1] > a[0]) q.c[0][2] = 3.0 / ((a[1] - a[0]) * (a[2] - a[0]) * q30);  // 3 d^2 / (...)
+  if (a[3] > a[2]) {
+    // 3 (a3 - t)^2 / (...) with a3 - t = (a3 - a2) - d.
+    const double k = 3.0 / ((a[3] - a[2]) * (a[3] - a[1]) * q30), w = a[3] - a[2];
+    q.c[2][0] = k * w * w;
+    q.c[2][1] = -2.0 * k * w;
+    q.c[2][2] = k;
+  }
+  const double q21 = a[2] - a[1];
+  if (q21 > 0) {
+    // levelDensity's two-below-two-above form expanded in p1 = t - a1:
+    // num = delta q21 q31 + 2 q21 q31 p1 - (q21 + q31 + delta) p1^2.
+    const double q31 = a[3] - a[1], q20 = a[2] - a[0], delta = a[1] - a[0];
+    const double k = 3.0 / (q20 * q30 * q21 * q31);
+    q.c[1][0] = k * delta * q21 * q31;
+    q.c[1][1] = k * 2.0 * q21 * q31;
+    q.c[1][2] = -k * (q21 + q31 + delta);
+  }
+  return q;
+}
+
 namespace {
 
 // Gauss-Legendre, 2 points on [0, 1] (exact for cubics).

@@ -28,6 +28,15 @@ ClipMoments clipMoments(const double sorted[4], double t);
 // `sorted` (ascending, sorted[3] > sorted[0]); 0 outside.
 double levelDensity(const double sorted[4], double t);
 
+// The same density as three quadratics, one per interval between the sorted vertex values: on
+// [sorted[i], sorted[i+1]], f(t) = c[i][0] + c[i][1] d + c[i][2] d^2 with d = t - sorted[i] (what a
+// quadrature over many points of one tetrahedron evaluates). Intervals of zero width have zeros.
+struct LevelQuadratics {
+  double c[3][3] = {};
+  double at(int piece, double d) const { return c[piece][0] + d * (c[piece][1] + d * c[piece][2]); }
+};
+LevelQuadratics levelQuadratics(const double sorted[4]);
+
 // A piecewise-linear function of s given by points (s_i, g_i) with s non-decreasing; equal
 // consecutive s give a jump. Constant outside the first/last point.
 struct PiecewiseLinear {

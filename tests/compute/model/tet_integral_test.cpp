@@ -217,3 +217,24 @@ TEST_CASE("levels drawn from the weighted level distribution follow it (chi-squa
     CHECK(chi2 < 48.6);
   }
 }
+
+TEST_CASE("the level density's quadratics equal levelDensity inside each interval") {
+  CellRandom rng(11, 2, 0);
+  for (int trial = 0; trial < 2000; ++trial) {
+    double a[4];
+    for (double& x : a) x = rng.uniform();
+    if (trial % 4 == 1) a[1] = a[0] + 1e-9 * a[0];  // nearly equal values
+    if (trial % 4 == 2) a[3] = a[2];                // two equal values
+    std::sort(a, a + 4);
+    if (!(a[3] > a[0])) continue;
+    const LevelQuadratics q = levelQuadratics(a);
+    for (int part = 0; part < 3; ++part) {
+      if (!(a[part + 1] > a[part])) continue;
+      for (const double f : {0.1, 0.5, 0.9}) {
+        const double t = a[part] + f * (a[part + 1] - a[part]);
+        const double want = levelDensity(a, t);
+        CHECK(std::abs(q.at(part, t - a[part]) - want) <= 1e-9 * (1.0 + want));
+      }
+    }
+  }
+}
