@@ -65,6 +65,8 @@ class ViewDensity {
   double dt() const { return dt_; }
 
  private:
+  DensityBounds perspectiveBounds(double ze_lo, double ze_hi, double lat_lo, double lat_hi) const;
+
   glm::dvec3 eye_, forward_;
   double k_ = 1;  // pixels per unit of view-plane coordinate / depth (per object unit, orthographic)
   double near_ = 0, dt_ = 1;
