@@ -11,6 +11,7 @@
 #include "compute/model/cell_geometry.h"
 #include "compute/model/cell_map.h"
 #include "compute/model/cell_subdivision.h"
+#include "compute/model/gauss_rules.h"
 #include "compute/model/tau_pieces.h"
 #include "compute/model/tau_polynomial.h"
 #include "compute/model/tet_integral.h"
@@ -29,18 +30,6 @@ constexpr double kAbsoluteShare = 0.1 * kCountTolerance;
 
 constexpr int kCorner[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
                                {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
-
-struct Gauss1D {
-  int n;
-  double x[4], w[4];
-};
-constexpr Gauss1D kGauss2{2, {0.21132486540518711775, 0.78867513459481288225}, {0.5, 0.5}};
-constexpr Gauss1D kGauss3{
-    3, {0.11270166537925831148, 0.5, 0.88729833462074168852}, {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0}};
-constexpr Gauss1D kGauss4{
-    4,
-    {0.06943184420297371239, 0.33000947820757186760, 0.66999052179242813240, 0.93056815579702628761},
-    {0.17392742256872692869, 0.32607257743127307131, 0.32607257743127307131, 0.17392742256872692869}};
 
 // A sub-cube [p0, p0 + h]^3 of the parametric unit cube.
 struct Box {
@@ -129,7 +118,7 @@ class Counter {
     // with one over the sub-cube's own range. After the first integral, a candidate whose error bound
     // (from its fit's error and that integral) is far above the budget is not evaluated.
     double estimate = -1, weight = 0;
-    for (const Gauss1D* rule : {&kGauss2, &kGauss3, &kGauss4}) {
+    for (const GaussRule* rule : {&kGauss2, &kGauss3, &kGauss4}) {
       const int degree = rule->n == 2 ? 1 : rule->n == 3 ? 2 : 4;
       for (int local = 0; local < 2; ++local) {
         const TauPolynomial& p = local ? fitTau(*piece, c.lo, c.hi, degree) : pieceFit(*piece, degree);
@@ -182,7 +171,7 @@ class Counter {
   double hi() const { return hi_; }
 
  private:
-  const Samples& samples(const Box& b, const Gauss1D& rule) {
+  const Samples& samples(const Box& b, const GaussRule& rule) {
     Samples& q = rule.n == 2 ? s2_ : rule.n == 3 ? s3_ : s4_;
     if (q.count > 0 && sampled_p0_[rule.n - 2] == b.p0 && sampled_h_[rule.n - 2] == b.h) return q;
     sampled_p0_[rule.n - 2] = b.p0;

@@ -6,6 +6,7 @@
 
 #include <glm/geometric.hpp>
 
+#include "compute/model/gauss_rules.h"
 #include "compute/model/particle_count.h"
 #include "compute/model/tau_polynomial.h"
 #include "compute/model/tet_integral.h"
@@ -28,18 +29,6 @@ constexpr double kFloatUlp = 0x1p-24;
 // integral (a tenth of the count's tolerance, which the view-dependent part must also meet).
 constexpr double kFitTolerance = 2e-4;
 
-// Gauss-Legendre nodes and weights on [0, 1] with n = 2, 3, 4 points (exact to degree 2n - 1).
-struct Gauss1D {
-  int n;
-  double x[4], w[4];
-};
-constexpr Gauss1D kGauss[3] = {
-    {2, {0.21132486540518711775, 0.78867513459481288225}, {0.5, 0.5}},
-    {3, {0.11270166537925831148, 0.5, 0.88729833462074168852}, {5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0}},
-    {4,
-     {0.06943184420297371239, 0.33000947820757186760, 0.66999052179242813240, 0.93056815579702628761},
-     {0.17392742256872692869, 0.32607257743127307131, 0.32607257743127307131, 0.17392742256872692869}}};
-
 struct Integrals {
   double volume = 0;
   double tau = 0;                 // integral of P(s)
@@ -54,7 +43,7 @@ struct Integrals {
 // d + 3 in b and w), so n = 3 is exact for d <= 2 and n = 4 for d <= 4 (2n - 1 >= degree).
 template <class Fn>
 Integrals gaussIntegrals(CellType type, const CellMap& map, int n, Fn&& p_of_s) {
-  const Gauss1D& g = kGauss[n - 2];
+  const GaussRule& g = n == 2 ? kGauss2 : n == 3 ? kGauss3 : kGauss4;
   const bool wedge = type == CellType::Wedge;
   Integrals r;
   for (int i = 0; i < n; ++i)

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "compute/model/gauss_rules.h"
 #include "compute/model/tet_integral.h"
 
 namespace tessera {
@@ -15,13 +16,6 @@ namespace {
 constexpr int kMaxDepth = 24;
 // cappedTetMean walks the table where its range holds at most this many knots.
 constexpr size_t kWalkKnots = 4;
-
-// Gauss-Legendre, 4 points on [0, 1]: exact for the degree-6 product of a quartic and the quadratic
-// level density.
-constexpr double kX[4] = {0.06943184420297371239, 0.33000947820757186760, 0.66999052179242813240,
-                          0.93056815579702628761};
-constexpr double kW[4] = {0.17392742256872692869, 0.32607257743127307131, 0.32607257743127307131,
-                          0.17392742256872692869};
 
 }  // namespace
 
@@ -83,8 +77,9 @@ TauPieces::Mean TauPieces::tetMean(const double values[4]) const {
       const double w = e - s;
       double sum = 0;
       for (int q = 0; q < 4; ++q) {
-        const double t = s + w * kX[q];
-        sum += kW[q] * it->p(t) * f.at(part, t - a[part]);
+        // 4 points: exact for the degree-6 product of a quartic and the quadratic level density.
+        const double t = s + w * kGauss4.x[q];
+        sum += kGauss4.w[q] * it->p(t) * f.at(part, t - a[part]);
       }
       m.value += w * sum;
       s = e;
