@@ -36,6 +36,9 @@ void printSummary(const std::string& path, int w, int h, const Scene& scene, con
     std::printf("cells split near the eye %llu, sampled exactly %llu, clamped %llu, extreme %llu\n",
                 (unsigned long long)s.cells_split, (unsigned long long)s.cells_exact,
                 (unsigned long long)s.cells_clamped, (unsigned long long)s.cells_extreme);
+  if (s.cells_full_count || s.cells_bounded)
+    std::printf("cells counted in full %llu, settled as empty by their bound %llu\n",
+                (unsigned long long)s.cells_full_count, (unsigned long long)s.cells_bounded);
   std::printf("particles %llu (expected per repetition %.0f), given up %llu\n",
               (unsigned long long)s.particles, s.expected_particles,
               (unsigned long long)s.particles_given_up);
