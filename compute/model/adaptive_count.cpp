@@ -14,7 +14,6 @@
 #include "compute/model/gauss_rules.h"
 #include "compute/model/tau_pieces.h"
 #include "compute/model/tau_polynomial.h"
-#include "compute/model/tet_integral.h"
 
 namespace tessera {
 
@@ -53,7 +52,7 @@ struct Samples {
 class Counter {
  public:
   Counter(const CellShape& cell, const OpticalDepthTable& tau, const CountDensity& density, double cap_lo)
-      : tau_(tau), density_(density), cap_lo_(cap_lo), g_{tau.knots(), tau.values()} {
+      : tau_(tau), density_(density), cap_lo_(cap_lo) {
     GatheredCell gathered;
     gathered.type = cell.type;
     gathered.n = nodeCount(cell.type);
@@ -167,9 +166,6 @@ class Counter {
     return sum * (volume * b.h * b.h * b.h / tet_volume);
   }
 
-  double lo() const { return lo_; }
-  double hi() const { return hi_; }
-
  private:
   const Samples& samples(const Box& b, const GaussRule& rule) {
     Samples& q = rule.n == 2 ? s2_ : rule.n == 3 ? s3_ : s4_;
@@ -255,7 +251,6 @@ class Counter {
   const OpticalDepthTable& tau_;
   const CountDensity& density_;
   double cap_lo_;
-  PiecewiseLinear g_;
   CellMap map_;
   double lo_ = 0, hi_ = 0;
   bool depth_ok_ = true;
