@@ -106,7 +106,7 @@ class Counter {
     const double absolute = kAbsoluteShare * h3;  // the parametric cube has volume 1
     if (!(c.hi > c.lo)) {
       // A constant scalar: tau is one value (the rule is exact for det J; the weight is smooth).
-      const Samples& q = samples(b, kGauss2);
+      const Samples& q = samples(b, c, kGauss2);
       value = tau_(c.lo) * q.total;
       return true;
     }
@@ -126,7 +126,7 @@ class Counter {
               p.cheb_error * weight * (1.0 + p.table_relative) + p.table_relative * estimate;
           if (predicted > 1.5 * std::max(kFitShare * estimate, absolute)) continue;
         }
-        const Samples& q = samples(b, *rule);
+        const Samples& q = samples(b, c, *rule);
         double integral = 0;
         for (int i = 0; i < q.count; ++i) integral += q.w[size_t(i)] * p(q.s[size_t(i)]);
         if (p.integralError(q.total, integral) <= std::max(kFitShare * std::abs(integral), absolute)) {
@@ -167,7 +167,8 @@ class Counter {
   }
 
  private:
-  const Samples& samples(const Box& b, const GaussRule& rule) {
+  // `c`: the sub-cube's corners (their positions bound the ball the perspective expansion needs).
+  const Samples& samples(const Box& b, const Corners& c, const GaussRule& rule) {
     Samples& q = rule.n == 2 ? s2_ : rule.n == 3 ? s3_ : s4_;
     if (q.count > 0 && sampled_p0_[rule.n - 2] == b.p0 && sampled_h_[rule.n - 2] == b.h) return q;
     sampled_p0_[rule.n - 2] = b.p0;
@@ -185,10 +186,7 @@ class Counter {
     if (!constant) {
       centre = map_.position(CellMap::monomials(b.p0 + glm::dvec3(0.5 * b.h)));
       double radius = 0;
-      for (const auto& o : kCorner) {
-        const glm::dvec3 p = b.p0 + b.h * glm::dvec3(o[0], o[1], o[2]);
-        radius = std::max(radius, glm::length(map_.position(CellMap::monomials(p)) - centre));
-      }
+      for (const glm::dvec3& x : c.x) radius = std::max(radius, glm::length(x - centre));
       ViewDensity::Expansion e;
       if (density_.view->expand(density_.origin + centre, radius, e) &&
           0.5 * e.hessian * radius * radius <= 1e-5 * e.value) {

@@ -190,24 +190,6 @@ double tetMean(const double values[4], const PiecewiseLinear& g, double cap) {
   double a[4] = {values[0], values[1], values[2], values[3]};
   std::sort(a, a + 4);
   if (!(a[3] > a[0])) return evaluateCapped(g, a[0], cap);
-  // No knot strictly inside (a0, a3): g is one linear piece there, and where min(g, cap) is too (the
-  // cap not crossed), its mean is its value at the mean of s, exactly. Subdivided cells meet this in
-  // most of their small tetrahedra.
-  const auto& xs = g.s;
-  const size_t k = size_t(std::upper_bound(xs.begin(), xs.end(), a[0]) - xs.begin());
-  if (k == xs.size() || !(xs[k] < a[3])) {
-    double v0, v3;
-    const double mean = 0.25 * (a[0] + a[1] + a[2] + a[3]);
-    if (k == 0 || k == xs.size()) {
-      v0 = v3 = k == 0 ? g.g.front() : g.g.back();
-    } else {
-      const double slope = (g.g[k] - g.g[k - 1]) / (xs[k] - xs[k - 1]);
-      v0 = g.g[k - 1] + (a[0] - xs[k - 1]) * slope;
-      v3 = g.g[k - 1] + (a[3] - xs[k - 1]) * slope;
-    }
-    if (std::max(v0, v3) <= cap) return std::max(0.0, v0 + (v3 - v0) * ((mean - a[0]) / (a[3] - a[0])));
-    if (std::min(v0, v3) >= cap) return cap;
-  }
   double sum = 0;
   forEachPiece(a, g, cap, [&](double s0, double v0, double s1, double v1) {
     sum += pieceMass(a, s0, s1 - s0, v0, v1, 1.0);
