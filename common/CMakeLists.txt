@@ -8,6 +8,7 @@
 #   scene/     the one set of rules that turns options and data into a scene
 #   mpi/       the Communicator over MPI: tessera_mpi, the only target that links MPI
 add_library(tessera_common STATIC
+  base/chunk_pool.cpp
   base/error.cpp
   base/json_input.cpp
   comm/communicator.cpp

@@ -2,13 +2,17 @@
 
 #include <cstring>
 
+#include "common/base/chunk_pool.h"
+
 #include "common/base/error.h"
 
 namespace tessera {
 
 namespace {
 constexpr size_t kBlockBytes = SubpixelBuffer::kBlock * SubpixelBuffer::kBlock * sizeof(Subpixel);
-}
+constexpr size_t kChunkBlocks = chunk_pool::kChunkBytes / kBlockBytes;
+static_assert(kChunkBlocks * kBlockBytes == chunk_pool::kChunkBytes);
+}  // namespace
 
 SubpixelBuffer::SubpixelBuffer(int64_t x0, int64_t y0, int64_t width, int64_t height, size_t* allocated_bytes)
     : x0_(x0),
@@ -40,6 +44,7 @@ SubpixelBuffer::SubpixelBuffer(SubpixelBuffer&& o) noexcept
       groups_(std::move(o.groups_)),
       allocated_(o.allocated_),
       allocated_groups_(o.allocated_groups_),
+      chunks_(std::move(o.chunks_)),
       allocated_bytes_(o.allocated_bytes_),
       last_key_(o.last_key_),
       last_block_(o.last_block_) {
@@ -47,6 +52,7 @@ SubpixelBuffer::SubpixelBuffer(SubpixelBuffer&& o) noexcept
   o.last_block_ = nullptr;
   o.groups_ = std::vector<std::unique_ptr<Group>>(groups_.size());
   o.allocated_ = o.allocated_groups_ = 0;
+  o.chunks_.clear();
 }
 
 void SubpixelBuffer::allocateGroup(std::unique_ptr<Group>& g) {
@@ -55,13 +61,18 @@ void SubpixelBuffer::allocateGroup(std::unique_ptr<Group>& g) {
   if (allocated_bytes_) *allocated_bytes_ += sizeof(Group);
 }
 
-void SubpixelBuffer::allocate(std::unique_ptr<Subpixel[]>& b) {
+Subpixel* SubpixelBuffer::allocate() {
+  if (allocated_ == chunks_.size() * kChunkBlocks) {
+    chunks_.reserve(chunks_.size() + 1);  // before acquiring: a throw here loses no chunk
+    chunks_.push_back(chunk_pool::acquire());
+    if (allocated_bytes_) *allocated_bytes_ += chunk_pool::kChunkBytes;
+  }
+  Subpixel* b = static_cast<Subpixel*>(chunks_.back()) + (allocated_ % kChunkBlocks) * kBlock * kBlock;
   // A new block is a copy of an empty one: one memcpy instead of a loop of stores.
   static const std::vector<Subpixel> empty(kBlock * kBlock, Subpixel{kEmpty, 0});
-  b = std::make_unique_for_overwrite<Subpixel[]>(kBlock * kBlock);
-  std::memcpy(b.get(), empty.data(), kBlockBytes);
+  std::memcpy(b, empty.data(), kBlockBytes);
   ++allocated_;
-  if (allocated_bytes_) *allocated_bytes_ += kBlockBytes;
+  return b;
 }
 
 void SubpixelBuffer::mergeFrom(const SubpixelBuffer& other) {
@@ -72,10 +83,10 @@ void SubpixelBuffer::mergeFrom(const SubpixelBuffer& other) {
     if (!groups_[gi]) allocateGroup(groups_[gi]);
     Group& dst_group = *groups_[gi];
     for (int k = 0; k < kGroup * kGroup; ++k) {
-      const Subpixel* src = src_group->blocks[k].get();
+      const Subpixel* src = src_group->blocks[k];
       if (!src) continue;
-      if (!dst_group.blocks[k]) allocate(dst_group.blocks[k]);
-      Subpixel* dst = dst_group.blocks[k].get();
+      if (!dst_group.blocks[k]) dst_group.blocks[k] = allocate();
+      Subpixel* dst = dst_group.blocks[k];
       for (int j = 0; j < kBlock * kBlock; ++j)
         if (closer(src[j], dst[j])) dst[j] = src[j];
     }
@@ -87,7 +98,10 @@ void SubpixelBuffer::clear() {
   last_block_ = nullptr;
   if (allocated_groups_ == 0) return;
   for (auto& g : groups_) g.reset();
-  if (allocated_bytes_) *allocated_bytes_ -= allocated_ * kBlockBytes + allocated_groups_ * sizeof(Group);
+  for (void* c : chunks_) chunk_pool::release(c);
+  if (allocated_bytes_)
+    *allocated_bytes_ -= chunks_.size() * chunk_pool::kChunkBytes + allocated_groups_ * sizeof(Group);
+  chunks_.clear();
   allocated_ = allocated_groups_ = 0;
 }
 
@@ -98,7 +112,8 @@ uint64_t SubpixelBuffer::activeCount() const {
 }
 
 size_t SubpixelBuffer::memoryBytes() const {
-  return groups_.size() * sizeof(groups_[0]) + allocated_groups_ * sizeof(Group) + allocated_ * kBlockBytes;
+  return groups_.size() * sizeof(groups_[0]) + allocated_groups_ * sizeof(Group) +
+         chunks_.size() * chunk_pool::kChunkBytes;
 }
 
 }  // namespace tessera

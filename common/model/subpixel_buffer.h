@@ -68,11 +68,18 @@ class SubpixelBuffer {
   void splat(int64_t sx, int64_t sy, float depth, uint32_t rgb) {
     const int64_t x = sx - x0_, y = sy - y0_;
     if (x < 0 || y < 0 || x >= width_ || y >= height_) return;
-    splatLocal(x, y, depth, rgb);
+    depthTest(slotLocal(x, y), {depth, rgb});
   }
   // The same for a sub-pixel the caller knows is inside the rectangle (the projection checked it).
   void splatInside(int64_t sx, int64_t sy, float depth, uint32_t rgb) {
-    splatLocal(sx - x0_, sy - y0_, depth, rgb);
+    depthTest(slotLocal(sx - x0_, sy - y0_), {depth, rgb});
+  }
+  // The storage of canvas sub-pixel (sx, sy), inside the rectangle (its block allocated if need be): a
+  // batch can look its slots up, prefetch them, and depth-test them once they are in cache.
+  Subpixel& slotInside(int64_t sx, int64_t sy) { return slotLocal(sx - x0_, sy - y0_); }
+  // The depth test at one slot.
+  static void depthTest(Subpixel& s, const Subpixel& candidate) {
+    if (closer(candidate, s)) s = candidate;
   }
 
   // Depth-tests the n sub-pixels src[0, n) against local coordinates (x, y) .. (x + n - 1, y), which the
@@ -109,7 +116,7 @@ class SubpixelBuffer {
       if (!g) continue;
       const int64_t gx = gi % groups_x_, gy = gi / groups_x_;
       for (int k = 0; k < kGroup * kGroup; ++k) {
-        const Subpixel* b = g->blocks[k].get();
+        const Subpixel* b = g->blocks[k];
         if (!b) continue;
         const int64_t bx = (gx << kGroupShift) + (k & (kGroup - 1)),
                       by = (gy << kGroupShift) + (k >> kGroupShift);
@@ -136,7 +143,7 @@ class SubpixelBuffer {
         const Group* g = groups_[size_t(gy * groups_x_ + gx)].get();
         if (!g) continue;
         for (int i = 0; i < kGroup; ++i) {
-          const Subpixel* b = g->blocks[((by & (kGroup - 1)) << kGroupShift) | i].get();
+          const Subpixel* b = g->blocks[((by & (kGroup - 1)) << kGroupShift) | i];
           if (b) row_blocks.push_back(b), row_bx.push_back((gx << kGroupShift) + i);
         }
       }
@@ -162,39 +169,40 @@ class SubpixelBuffer {
 
  private:
   struct Group {
-    std::unique_ptr<Subpixel[]> blocks[kGroup * kGroup];
+    Subpixel* blocks[kGroup * kGroup] = {};  // in chunks_
   };
-  void splatLocal(int64_t x, int64_t y, float depth, uint32_t rgb) {
+  Subpixel& slotLocal(int64_t x, int64_t y) {
     // Particles come cell by cell, so most land in the block of the one before: try it first.
     const int64_t key = ((y >> kBlockShift) << 32) | (x >> kBlockShift);
     Subpixel* block = key == last_key_ ? last_block_ : blockFor(x, y);
     last_key_ = key;
     last_block_ = block;
-    Subpixel& s = block[((y & (kBlock - 1)) << kBlockShift) | (x & (kBlock - 1))];
-    const Subpixel candidate{depth, rgb};
-    if (closer(candidate, s)) s = candidate;
+    return block[((y & (kBlock - 1)) << kBlockShift) | (x & (kBlock - 1))];
   }
 
   const Subpixel* block(int64_t bx, int64_t by) const {
     const Group* g = groups_[size_t((by >> kGroupShift) * groups_x_ + (bx >> kGroupShift))].get();
-    return g ? g->blocks[((by & (kGroup - 1)) << kGroupShift) | (bx & (kGroup - 1))].get() : nullptr;
+    return g ? g->blocks[((by & (kGroup - 1)) << kGroupShift) | (bx & (kGroup - 1))] : nullptr;
   }
   Subpixel* blockFor(int64_t x, int64_t y) {
     const int64_t bx = x >> kBlockShift, by = y >> kBlockShift;
     auto& g = groups_[size_t((by >> kGroupShift) * groups_x_ + (bx >> kGroupShift))];
     if (!g) allocateGroup(g);
     auto& b = g->blocks[((by & (kGroup - 1)) << kGroupShift) | (bx & (kGroup - 1))];
-    if (!b) allocate(b);
-    return b.get();
+    if (!b) b = allocate();
+    return b;
   }
   void allocateGroup(std::unique_ptr<Group>& g);
-  void allocate(std::unique_ptr<Subpixel[]>& b);
+  Subpixel* allocate();  // an empty block
 
   int64_t x0_, y0_, width_, height_, blocks_x_, blocks_y_, groups_x_, groups_y_;
   std::vector<std::unique_ptr<Group>> groups_;
   size_t allocated_ = 0, allocated_groups_ = 0;
+  // Blocks are carved from pooled 2 MiB chunks (common/base/chunk_pool.h), in the order they are
+  // first touched; the last chunk has blocks left from allocated_ % kChunkBlocks on.
+  std::vector<void*> chunks_;
   size_t* allocated_bytes_ = nullptr;
-  int64_t last_key_ = -1;  // the block splatLocal used last (reset when blocks are released)
+  int64_t last_key_ = -1;  // the block slotLocal used last (reset when blocks are released)
   Subpixel* last_block_ = nullptr;
 };
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "common/model/camera.h"
@@ -25,18 +26,35 @@ class TileRouter {
   TileRouter(const TileRouter&) = delete;
   TileRouter& operator=(const TileRouter&) = delete;
 
-  void route(const Particle& p) {
-    ProjectedParticle q;
-    if (!projector_.locate(p, canvas_, q)) return;
-    const int px = pixelOf(q.sx), py = pixelOf(q.sy);
-    if (!overlaps_) {
-      const int owner = layout_.ownerIndex(px, py);
-      if (owner >= 0) bufferFor(owner).splatInside(q.sx, q.sy, q.depth, q.rgb);
+  void route(const Particle& p) { route(std::span<const Particle>(&p, 1)); }
+  // The same for a batch. The depth test is memory-bound (a 1280x720 canvas at L = 4 is 118 MB of
+  // sub-pixels, touched almost at random): particles are located kAhead at a time, their slots
+  // prefetched, and only then depth-tested, so the cache misses overlap instead of queueing. The
+  // result does not depend on the order (SubpixelBuffer's total order).
+  void route(std::span<const Particle> particles) {
+    if (overlaps_) {
+      for (const Particle& p : particles) routeOverlapping(p);
       return;
     }
-    // Overlapping tiles (projector blend zones): every tile covering the pixel shows the particle.
-    for (wall::TileId t : layout_.tilesCoveringPixel(px, py))
-      bufferFor(t.value).splatInside(q.sx, q.sy, q.depth, q.rgb);
+    struct Pending {
+      Subpixel* slot;
+      Subpixel candidate;
+    };
+    Pending pending[kAhead];
+    for (size_t begin = 0; begin < particles.size(); begin += kAhead) {
+      const size_t end = std::min(particles.size(), begin + kAhead);
+      int n = 0;
+      for (size_t i = begin; i < end; ++i) {
+        ProjectedParticle q;
+        if (!projector_.locate(particles[i], canvas_, q)) continue;
+        const int owner = layout_.ownerIndex(pixelOf(q.sx), pixelOf(q.sy));
+        if (owner < 0) continue;
+        Subpixel& slot = bufferFor(owner).slotInside(q.sx, q.sy);
+        __builtin_prefetch(&slot, 1);
+        pending[n++] = {&slot, {q.depth, q.rgb}};
+      }
+      for (int k = 0; k < n; ++k) SubpixelBuffer::depthTest(*pending[k].slot, pending[k].candidate);
+    }
   }
 
   // Bytes the tile buffers hold now (a running total, no scan).
@@ -59,6 +77,16 @@ class TileRouter {
   // sub-pixel / L without a division: multiplied by ceil(2^40 / L), which is exact for the
   // coordinates of any canvas (below 2^27 sub-pixels: the error sx (2^40 mod L) / 2^40 stays below 1/L).
   int pixelOf(int64_t s) const { return int((uint64_t(s) * reciprocal_) >> 40); }
+
+  // Particles located before the first of them is depth-tested: enough to cover a memory latency.
+  static constexpr size_t kAhead = 64;
+  // Overlapping tiles (projector blend zones): every tile covering the pixel shows the particle.
+  void routeOverlapping(const Particle& p) {
+    ProjectedParticle q;
+    if (!projector_.locate(p, canvas_, q)) return;
+    for (wall::TileId t : layout_.tilesCoveringPixel(pixelOf(q.sx), pixelOf(q.sy)))
+      bufferFor(t.value).splatInside(q.sx, q.sy, q.depth, q.rgb);
+  }
 
   SubpixelBuffer& bufferFor(int tile) {
     auto& b = buffers_[size_t(tile)];

@@ -86,7 +86,7 @@ void ParticlePipeline::run(std::span<const Partition> parts, std::span<const Bou
   };
   auto route_batch = [](Worker& w) {
     const auto t0 = Clock::now();
-    for (const Particle& p : w.batch) w.router.route(p);
+    w.router.route(w.batch);
     w.times.project += secondsSince(t0);
     w.batch.clear();
   };

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdio>
 #include <random>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -27,8 +28,14 @@ __attribute__((noinline)) void projectAll(const std::vector<Particle>& particles
                                           SubpixelBuffer& buffer) {
   for (const Particle& p : particles) projector.project(p, buffer);
 }
-__attribute__((noinline)) void routeAll(const std::vector<Particle>& particles, TileRouter& router) {
+// One particle at a time, and in batches of 8192 as the pipeline routes them (prefetched slots).
+__attribute__((noinline)) void routeEach(const std::vector<Particle>& particles, TileRouter& router) {
   for (const Particle& p : particles) router.route(p);
+}
+__attribute__((noinline)) void routeAll(const std::vector<Particle>& particles, TileRouter& router) {
+  constexpr size_t kBatch = 8192;
+  for (size_t i = 0; i < particles.size(); i += kBatch)
+    router.route(std::span<const Particle>(particles).subspan(i, std::min(kBatch, particles.size() - i)));
 }
 
 int main(int argc, char** argv) {
@@ -68,17 +75,22 @@ int main(int argc, char** argv) {
     std::printf("projector (one canvas %dx%d, L=%d): %.1f M particles/s\n", wall.canvas_width,
                 wall.canvas_height, level, double(n) / median(t) * 1e-6);
   }
-  {
-    const wall::TileLayout layout(wall);
-    std::vector<double> t;
-    for (int r = 0; r < runs; ++r) {
-      TileRouter router(view, level, tf, layout);
+  // The router as a compute rank keeps it: its buffers drained after each run (a repetition), so the
+  // runs after the first reuse freed memory. The two forms alternate, run by run.
+  const wall::TileLayout layout(wall);
+  TileRouter router(view, level, tf, layout);
+  std::vector<double> each, batched;
+  for (int r = 0; r < runs; ++r) {
+    for (int form = 0; form < 2; ++form) {
       const auto t0 = Clock::now();
-      routeAll(particles, router);
-      t.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+      form == 0 ? routeEach(particles, router) : routeAll(particles, router);
+      (form == 0 ? each : batched).push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+      router.drain([](int, const SubpixelBuffer&) {});
     }
-    std::printf("tile router (%d tiles, L=%d): %.1f M particles/s\n", layout.tileCount(), level,
-                double(n) / median(t) * 1e-6);
   }
+  std::printf("tile router (%d tiles, L=%d), one at a time: %.1f M particles/s\n", layout.tileCount(), level,
+              double(n) / median(each) * 1e-6);
+  std::printf("tile router (%d tiles, L=%d), batches of 8192: %.1f M particles/s\n", layout.tileCount(),
+              level, double(n) / median(batched) * 1e-6);
   return 0;
 }

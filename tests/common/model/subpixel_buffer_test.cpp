@@ -2,6 +2,8 @@
 // count of several buffers, and the depth test's order independence.
 #include "common/model/subpixel_buffer.h"
 
+#include "common/base/chunk_pool.h"
+
 #include "support/catch.h"
 
 #include <random>
@@ -23,7 +25,8 @@ TEST_CASE("a huge tile costs a small directory until particles land, then a bloc
   const size_t block = SubpixelBuffer::kBlock * SubpixelBuffer::kBlock * sizeof(Subpixel);
   CHECK(counted == b.memoryBytes() - empty);
   CHECK(counted >= 2 * block);
-  CHECK(counted < 2 * block + 2 * 8 * 1024);  // two groups of 256 block pointers
+  // Both blocks come from the first pooled chunk; two groups of 256 block pointers.
+  CHECK(counted <= chunk_pool::kChunkBytes + 2 * 8 * 1024);
   CHECK(b.activeCount() == 2);
   CHECK(b.at(65535, 65535).rgb == 0x123456);
   b.clear();
@@ -45,9 +48,41 @@ TEST_CASE("the running count follows allocations and releases across buffers, mo
     CHECK(counted == after);
     a.mergeFrom(moved);
     CHECK(a.activeCount() == 3);
-    CHECK(counted > after);
+    CHECK(a.allocatedBlocks() == 3);
+    // Everything the two buffers hold but their directories (which their owner counts).
+    const size_t directory = SubpixelBuffer(0, 0, 100, 100).memoryBytes();
+    CHECK(counted == a.memoryBytes() + moved.memoryBytes() - 2 * directory);
   }
   CHECK(counted == 0);  // destroyed buffers give their bytes back
+}
+
+TEST_CASE("blocks fill pooled chunks in turn, and a refilled buffer reuses the chunks it released") {
+  // 1024^2 sub-pixels: 32 x 32 = 1024 blocks of 8 KiB, four chunks of 256 blocks.
+  size_t counted = 0;
+  SubpixelBuffer b(0, 0, 1024, 1024, &counted);
+  const size_t chunk = chunk_pool::kChunkBytes;
+  auto fill = [&](int dx) {  // one sub-pixel in every block, dx from its corner
+    for (int y = 0; y < 1024; y += SubpixelBuffer::kBlock)
+      for (int x = 0; x < 1024; x += SubpixelBuffer::kBlock)
+        b.splat(x + dx, y + 5, float(x + y), uint32_t(x));
+  };
+  fill(4);
+  CHECK(b.allocatedBlocks() == 1024);
+  const size_t groups = counted - 4 * chunk;
+  CHECK(counted >= 4 * chunk);
+  CHECK(groups <= 4 * 8 * 1024);  // four groups of 256 block pointers
+  CHECK(b.at(1024 - 32 + 4, 1024 - 32 + 5).rgb == uint32_t(1024 - 32));
+  b.clear();
+  CHECK(counted == 0);
+  const size_t idle = chunk_pool::idleBytes();
+  CHECK(idle >= 4 * chunk);
+  fill(3);
+  CHECK(chunk_pool::idleBytes() == idle - 4 * chunk);  // the same four chunks, no new memory
+  CHECK(b.activeCount() == 1024);
+  CHECK(b.at(3, 5).depth == 0.0f);
+  for (int y = 0; y < 1024; y += SubpixelBuffer::kBlock)  // reused chunks' blocks start empty
+    for (int x = 0; x < 1024; x += SubpixelBuffer::kBlock)
+      REQUIRE(b.at(x + 4, y + 5).depth == SubpixelBuffer::kEmpty);
 }
 
 TEST_CASE("splats in any order leave the same content, and row-major order visits every active sub-pixel") {
