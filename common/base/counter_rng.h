@@ -53,7 +53,16 @@ class CellRandom {
       ++ctr_[3];
       lane_ = 0;
     }
-    return (double(block_[lane_++] >> 12) + 0.5) * (1.0 / 4503599627370496.0);
+    return toUniform(block_[lane_++]);
+  }
+  // The uniform a lane of a block gives.
+  static double toUniform(uint64_t bits) { return (double(bits >> 12) + 0.5) * (1.0 / 4503599627370496.0); }
+  // The first block of sample `sample`'s stream (its first four uniforms, by toUniform), without a
+  // stream object: a loop over samples can draw their first candidates together and continue only
+  // the streams that need more (CellRandom(seed, cell, repetition, sample) then seekBlock(1)).
+  static std::array<uint64_t, 4> firstBlock(uint64_t seed, uint64_t cell_id, uint32_t repetition,
+                                            uint64_t sample) {
+    return philox4x64({cell_id, uint64_t(repetition) | (kSampleStream << 32), sample, 0}, {seed, 0});
   }
   // Number of 4-lane blocks drawn so far from this stream.
   uint64_t blocksDrawn() const { return ctr_[3]; }

@@ -37,19 +37,6 @@ ViewDensity::ViewDensity(const View& view, int level, double dt)
   }
 }
 
-PointDensity ViewDensity::at(const glm::dvec3& x) const {
-  if (orthographic_) return ortho_;
-  const glm::dvec3 d = x - eye_;
-  const double z = glm::dot(d, forward_);
-  // Behind the near plane the point is seen as on it (View::pixelFootprint): depth near, the same
-  // distance from the view axis.
-  const double lateral2 = std::max(0.0, glm::dot(d, d) - z * z);
-  const double ze = std::max(z, near_);
-  const double dist = std::sqrt(lateral2 + ze * ze);
-  const double inv_z = 1.0 / ze, inv_z3 = inv_z * inv_z * inv_z;
-  return {inv_scale_ * dist * inv_z3, rho_scale_ * inv_z3};
-}
-
 DensityBounds ViewDensity::over(std::span<const glm::dvec3> points) const {
   DensityBounds b;
   // Depth is linear: its range over the hull is the corners' range. The distance from the view axis

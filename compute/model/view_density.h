@@ -12,8 +12,11 @@
 // distance ranges of the cell's corners.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <span>
 
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 #include "common/model/camera.h"
@@ -42,7 +45,18 @@ class ViewDensity {
  public:
   ViewDensity(const View& view, int level, double dt);
 
-  PointDensity at(const glm::dvec3& x) const;
+  PointDensity at(const glm::dvec3& x) const {
+    if (orthographic_) return ortho_;
+    const glm::dvec3 d = x - eye_;
+    const double z = glm::dot(d, forward_);
+    // Behind the near plane the point is seen as on it (View::pixelFootprint): depth near, the same
+    // distance from the view axis.
+    const double lateral2 = std::max(0.0, glm::dot(d, d) - z * z);
+    const double ze = std::max(z, near_);
+    const double dist = std::sqrt(lateral2 + ze * ze);
+    const double inv_z = 1.0 / ze, inv_z3 = inv_z * inv_z * inv_z;
+    return {inv_scale_ * dist * inv_z3, rho_scale_ * inv_z3};
+  }
   // Rigorous bounds over the convex hull of `points` (absolute coordinates).
   DensityBounds over(std::span<const glm::dvec3> points) const;
   // Rigorous bounds over the ball |x - center| <= radius (a cell inside its bounding sphere).

@@ -240,21 +240,62 @@ class ParticleGenerator {
 
   // One candidate of the whole-cell rejection sampler: a point uniform in the parametric domain and
   // the acceptance test rho(x) |det J| / accept_max, cheapest tests first. 4 uniforms (one block).
+  // The rejection test of one candidate from the uniforms r (three for the point, one for the test):
+  // the point and scalar in `out`, its weight rho |det J| in `weight`; true if accepted. Everything is
+  // evaluated whatever the outcome, so a loop over candidates has no data-dependent branch.
   template <CellType T, bool Uniform>
-  bool attempt(const CellPlan& p, CellRandom& rng, Particle& out, GenerationStats& stats) const;
+  bool test(const CellPlan& p, const std::array<double, 4>& r, Particle& out, double& weight) const;
+  // Attempts from attempt `first_attempt` on, with the stream positioned there.
   template <CellType T, bool Uniform>
-  bool drawOne(const CellPlan& p, uint64_t sample, Particle& out, GenerationStats& stats) const {
-    CellRandom rng(settings_.seed, p.cell_id, p.repetition, sample);
-    for (uint32_t a = 0; a < settings_.max_attempts_per_particle; ++a)
-      if (attempt<T, Uniform>(p, rng, out, stats)) return true;
+  bool drawOne(const CellPlan& p, CellRandom& rng, uint32_t first_attempt, Particle& out,
+               GenerationStats& stats) const {
+    for (uint32_t a = first_attempt; a < settings_.max_attempts_per_particle; ++a) {
+      const std::array<double, 4> r = {rng.uniform(), rng.uniform(), rng.uniform(), rng.uniform()};
+      double weight;
+      if (test<T, Uniform>(p, r, out, weight)) return accepted(p, weight, stats);
+    }
     ++stats.particles_given_up;
     return false;
   }
+  template <CellType T, bool Uniform>
+  bool drawOne(const CellPlan& p, uint64_t sample, Particle& out, GenerationStats& stats) const {
+    CellRandom rng(settings_.seed, p.cell_id, p.repetition, sample);
+    return drawOne<T, Uniform>(p, rng, 0, out, stats);
+  }
+  static bool accepted(const CellPlan& p, double weight, GenerationStats& stats) {
+    if (weight > p.accept_max) ++stats.bound_exceeded;  // would mean a bound is not rigorous
+    ++stats.particles;
+    return true;
+  }
+  // The samples' first candidates kLanes at a time, from their streams' first blocks, in a loop with
+  // no data-dependent branch (the candidates' latency chains overlap); then, in sample order, the
+  // accepted ones are emitted and the others continue their streams one attempt at a time. The same
+  // particles as drawOne for each sample.
   template <CellType T, bool Uniform, class Sink>
   void drawRange(const CellPlan& p, uint64_t first, uint64_t last, GenerationStats& stats, Sink& sink) const {
-    Particle particle;
-    for (uint64_t k = first; k < last; ++k)
-      if (drawOne<T, Uniform>(p, k, particle, stats)) sink(particle);
+    constexpr uint64_t kLanes = 16;
+    Particle candidates[kLanes];
+    double weights[kLanes];
+    bool ok[kLanes];
+    for (uint64_t k0 = first; k0 < last; k0 += std::min(kLanes, last - k0)) {
+      const uint64_t n = std::min(kLanes, last - k0);
+      for (uint64_t i = 0; i < n; ++i) {
+        const auto b = CellRandom::firstBlock(settings_.seed, p.cell_id, p.repetition, k0 + i);
+        const std::array<double, 4> r = {CellRandom::toUniform(b[0]), CellRandom::toUniform(b[1]),
+                                         CellRandom::toUniform(b[2]), CellRandom::toUniform(b[3])};
+        ok[i] = test<T, Uniform>(p, r, candidates[i], weights[i]);
+      }
+      for (uint64_t i = 0; i < n; ++i) {
+        if (ok[i]) {
+          accepted(p, weights[i], stats);
+          sink(candidates[i]);
+          continue;
+        }
+        CellRandom rng(settings_.seed, p.cell_id, p.repetition, k0 + i);
+        rng.seekBlock(1);
+        if (drawOne<T, Uniform>(p, rng, 1, candidates[i], stats)) sink(candidates[i]);
+      }
+    }
   }
 
   const OpticalDepthTable& tau_;
@@ -270,43 +311,32 @@ class ParticleGenerator {
 // ---- the sampler's inner loop ------------------------------------------------------------------
 
 template <CellType T, bool Uniform>
-bool ParticleGenerator::attempt(const CellPlan& p, CellRandom& rng, Particle& out,
-                                GenerationStats& stats) const {
-  const double r0 = rng.uniform(), r1 = rng.uniform(), r2 = rng.uniform(), u = rng.uniform();
+bool ParticleGenerator::test(const CellPlan& p, const std::array<double, 4>& r, Particle& out,
+                             double& weight) const {
   glm::dvec3 q;
   if constexpr (T == CellType::Tetra) {
-    // Uniform in the reference tetrahedron: the spacings of three sorted uniforms.
-    const double lo = std::min(r0, r1), hi = std::max(r0, r1);
-    const double a = std::min(lo, r2), c = std::max(hi, r2), b = std::max(lo, std::min(hi, r2));
+    // Uniform in the tetrahedron: the spacings of three sorted uniforms (branch-free min/max sort).
+    const double lo = std::min(r[0], r[1]), hi = std::max(r[0], r[1]);
+    const double a = std::min(lo, r[2]), c = std::max(hi, r[2]), b = std::max(lo, std::min(hi, r[2]));
     q = {a, b - a, c - b};
   } else if constexpr (T == CellType::Wedge) {
-    // Uniform in the triangle u, v >= 0, u + v <= 1 (fold the unit square), w uniform.
-    q = r0 + r1 > 1.0 ? glm::dvec3(1.0 - r0, 1.0 - r1, r2) : glm::dvec3(r0, r1, r2);
+    // Uniform in the triangle by folding the unit square, times a uniform w.
+    q = r[0] + r[1] > 1.0 ? glm::dvec3(1.0 - r[0], 1.0 - r[1], r[2]) : glm::dvec3(r[0], r[1], r[2]);
   } else {
-    q = {r0, r1, r2};
+    q = {r[0], r[1], r[2]};
   }
   const double scalar = CellMap::evaluate<T>(p.map.s, q);
   const double tau = tauAt(scalar);
-  const double bound = u * p.accept_max;
-  // The density with the cell's largest 1/(A dt), rho_max and det J already fails: reject.
+  const double bound = r[3] * p.accept_max;
+  // Perspective: first against the density's upper bound in the cell (what the acceptance test's
+  // bound was made from), then against the density at the point.
   const double rho_hi = Uniform ? p.density(tau) : std::min(tau * p.inv_hi, p.rho_max_hi);
-  if (!(bound < rho_hi * p.jacobian_hi)) return false;
   double j = 1.0;
-  if constexpr (T != CellType::Tetra) {
-    j = std::abs(p.map.jacobian(q));
-    if (!(bound < rho_hi * j)) return false;
-  }
-  const glm::dvec3 x = p.origin + CellMap::evaluate<T>(p.map.x, q);
-  double weight = rho_hi * j;
-  if constexpr (!Uniform) {
-    weight = density_.at(x)(tau) * j;
-    if (!(bound < weight)) return false;
-  }
-  if (weight > p.accept_max) ++stats.bound_exceeded;  // would mean a bound is not rigorous
-  out.position = x;
+  if constexpr (T != CellType::Tetra) j = std::abs(p.map.jacobian(q));
+  out.position = p.origin + CellMap::evaluate<T>(p.map.x, q);
   out.scalar = scalar;
-  ++stats.particles;
-  return true;
+  weight = Uniform ? rho_hi * j : density_.at(out.position)(tau) * j;
+  return (bound < rho_hi * p.jacobian_hi) & (bound < rho_hi * j) & (bound < weight);
 }
 
 }  // namespace tessera
