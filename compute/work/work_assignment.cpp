@@ -72,14 +72,20 @@ std::vector<std::vector<WorkUnit>> spreadWork(const std::vector<uint64_t>& cell_
   const uint64_t total = std::accumulate(cell_counts.begin(), cell_counts.end(), uint64_t(0));
   const uint64_t piece = std::max<uint64_t>(1, total / (uint64_t(compute_ranks) * uint64_t(pieces_per_rank)));
   std::vector<std::vector<WorkUnit>> out(static_cast<size_t>(compute_ranks));
-  size_t next = 0;
+  const uint64_t ranks = out.size();
+  uint64_t dealt = 0;
   for (uint32_t p = 0; p < cell_counts.size(); ++p) {
     const uint64_t n = cell_counts[p];
     const uint64_t pieces = std::max<uint64_t>(1, (n + piece / 2) / piece);
-    for (uint64_t k = 0; k < pieces && n > 0; ++k) {
+    for (uint64_t k = 0; k < pieces && n > 0; ++k, ++dealt) {
       const uint64_t first = n * k / pieces, last = n * (k + 1) / pieces;
-      out[next].push_back({p, first, last - first});
-      next = (next + 1) % out.size();
+      // Dealt back and forth (0, 1, .., R-1, R-1, .., 0, 0, ..): every round of R pieces gives each
+      // rank one, and where the files share a pattern (each file's first half lit, say), dealing always
+      // in the same direction would give one rank every file's first half. (10^6-cell airflow, 4 files,
+      // 2 ranks: 2.34 M and 0.32 M particles dealt in one direction, 2.20 M and 0.46 M back and forth,
+      // the ranks' generation times then within 1.2-1.6x instead of 1.4-2.3x: docs/BENCHMARKS.md.)
+      const uint64_t round = dealt / ranks, seat = dealt % ranks;
+      out[round % 2 == 0 ? seat : ranks - 1 - seat].push_back({p, first, last - first});
     }
   }
   return out;

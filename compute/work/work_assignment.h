@@ -29,7 +29,8 @@ std::vector<std::vector<uint32_t>> balancePartitions(const std::vector<uint64_t>
 std::vector<std::vector<WorkUnit>> assignWork(const std::vector<uint64_t>& cell_counts, int compute_ranks);
 
 // The default table: work spread evenly. Partitions are cut into pieces of about total / (ranks x
-// pieces_per_rank) consecutive cells, and the pieces, in dataset order, are dealt to the ranks in turn:
+// pieces_per_rank) consecutive cells, and the pieces, in dataset order, are dealt to the ranks in turn
+// (back and forth, so that a pattern shared by the files does not fall to one rank):
 // every rank gets the same number of cells (within one piece) from all over the dataset, so whatever
 // the view and the transfer function light up, its particles and plan work are shared about evenly.
 // (Balancing whole partitions by cell count left one rank 7 times the particles of another on the

@@ -89,3 +89,20 @@ TEST_CASE("spread work gives every rank the same cells, within a piece, from all
   }
   CHECK(spreadWork(cells, 3) == spreadWork(cells, 3));  // deterministic
 }
+
+TEST_CASE("the spread deals back and forth: a pattern every file shares is shared by the ranks") {
+  // Four files of two pieces each, two ranks: dealt in one direction, rank 0 would get every file's
+  // first half (where, in a synthetic flow, all the particles may be).
+  const std::vector<uint64_t> cells = {1000, 1000, 1000, 1000};
+  const auto table = spreadWork(cells, 2, 4);
+  checkCoversExactly(table, cells);
+  for (const auto& rank : table) {
+    REQUIRE(rank.size() == 4);
+    int first_halves = 0;
+    for (const WorkUnit& u : rank) first_halves += u.first_cell == 0;
+    CHECK(first_halves == 2);
+  }
+  // Three ranks, nine pieces: each round of three gives each rank one piece.
+  const auto three = spreadWork({900, 900, 900}, 3, 3);
+  for (const auto& rank : three) CHECK(rank.size() == 3);
+}
