@@ -110,6 +110,7 @@ void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutp
       const uint64_t before = generation.particles;
       GenerationStats rep_stats;
       PipelineStats rep_times;
+      output.beginRepetition(uint32_t(rep));
       pipeline.run(parts, bounds, generator, uint32_t(rep), output, rep_stats, rep_times, reuse);
       times.generate += rep_times.generate;
       times.project += rep_times.project;

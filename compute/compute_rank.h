@@ -25,6 +25,9 @@ class ComputeOutput : public TileSink {
  public:
   // Before the first repetition of a frame.
   virtual void beginFrame(const FrameSpec& frame) = 0;
+  // Before each repetition: may wait until the repetitions before it are far enough along downstream
+  // (flow control: a bound on the repetitions in flight).
+  virtual void beginRepetition(uint32_t repetition) = 0;
   // After every buffer of the repetition went to take() and poll() ran.
   virtual void endRepetition(uint32_t repetition, uint64_t particles) = 0;
   // Adds the output's share of the frame's statistics (encode and send seconds, active sub-pixels).

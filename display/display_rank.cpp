@@ -84,8 +84,7 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
       }
       level = frame.level;
     }
-    receiveDirectSend(comm, layout, tiles, spec.ranks->computeCount(), frame, accumulators, spec.timeout_s,
-                      stats);
+    receiveDirectSend(comm, layout, tiles, *spec.ranks, frame, accumulators, spec.timeout_s, stats);
 
     auto t0 = Clock::now();
     const uint32_t background = packRgb(frame.background);

@@ -62,7 +62,7 @@ WallJobReport runWallRank(Communicator& comm, const WallJobSpec& spec) {
   c.buffer_budget_bytes = spec.compute_buffer_bytes;
   c.cache_bytes = spec.cache_bytes;
   c.timeout_s = spec.live ? INFINITY : spec.timeout_s;
-  DirectSendOutput output(comm, spec.wall, ranks);
+  DirectSendOutput output(comm, spec.wall, ranks, spec.timeout_s);
   runComputeRank(comm, c, output);
   return {};
 }

@@ -169,6 +169,7 @@ tessera_test(tile_router_test compute/projection/tile_router_test.cpp LIBS tesse
 tessera_test(particle_pipeline_test compute/work/particle_pipeline_test.cpp LIBS tessera_compute)
 tessera_test(frame_source_test display/frame_source_test.cpp LIBS tessera_display)
 tessera_test(pixel_accumulator_test display/compositing/pixel_accumulator_test.cpp LIBS tessera_display)
+tessera_test(direct_send_test display/compositing/direct_send_test.cpp LIBS tessera_display)
 
 # Frame lock, measured: a camera path played on the 2x2 wall with windows under Xvfb and mpirun.
 add_test(NAME wall_play_windows COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/wall_play_windows.sh $<TARGET_FILE:tessera>

@@ -99,6 +99,22 @@ EndOfRepetition EndOfRepetition::decode(std::span<const uint8_t> message) {
   return m;
 }
 
+std::vector<uint8_t> RepetitionResolved::encode() const {
+  WireWriter w = start(MessageKind::RepetitionResolved, kBytes);
+  w.u64(frame_id);
+  w.u32(repetition);
+  return w.take();
+}
+
+RepetitionResolved RepetitionResolved::decode(std::span<const uint8_t> message) {
+  WireReader r = open(message, MessageKind::RepetitionResolved);
+  RepetitionResolved m;
+  m.frame_id = r.u64();
+  m.repetition = r.u32();
+  r.expectEnd();
+  return m;
+}
+
 std::vector<uint8_t> TileDone::encode() const {
   WireWriter w = start(MessageKind::TileDone, kBytes);
   w.u64(frame_id);

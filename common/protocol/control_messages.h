@@ -30,6 +30,21 @@ struct EndOfRepetition {
   bool operator==(const EndOfRepetition&) const = default;
 };
 
+// Sent by a display rank to every compute rank once it has resolved repetition `repetition` of a frame
+// (flow control, docs/PROTOCOL.md): a compute rank starts a repetition only when every display rank has
+// resolved the one kRepetitionsInFlight before it, so a display rank holds the buffers of at most that
+// many repetitions, however far one compute rank would run ahead of another.
+struct RepetitionResolved {
+  uint64_t frame_id = 0;
+  uint32_t repetition = 0;
+
+  static constexpr size_t kBytes = 1 + 8 + 4;
+  std::vector<uint8_t> encode() const;
+  static RepetitionResolved decode(std::span<const uint8_t> message);
+  bool operator==(const RepetitionResolved&) const = default;
+};
+inline constexpr uint32_t kRepetitionsInFlight = 4;
+
 // Sent by a display rank to the master when all its tiles have resolved all repetitions of a frame.
 struct TileDone {
   uint64_t frame_id = 0;

@@ -15,23 +15,26 @@
 namespace tessera {
 
 enum class MessageKind : uint8_t {
-  TileRuns = 1,         // compute -> display, kTagTileData
-  EndOfRepetition = 2,  // compute -> display, kTagTileData
-  TileDone = 3,         // display -> master, kTagToMaster
-  Swap = 4,             // master -> display, kTagToDisplay
-  PosterRequest = 5,    // master -> display, kTagToDisplay
-  PosterRows = 6,       // display -> master, kTagToMaster
-  FrameStats = 7,       // every rank -> master, kTagToMaster
-  DataSummary = 8,      // compute -> master, kTagToMaster, once after loading
-  FrameSpec = 9,        // master -> every other rank, kTagFrame, once per frame (and the quit)
-  DataRequest = 10,     // master -> compute, kTagFrame: load the share again with another field
-  PreviewRows = 11,     // display -> master, kTagToMaster: a scaled copy of a tile (the control window)
-  KeyPress = 12,        // display -> master, kTagKeys: a key pressed in a tile window
-  PosterSegments = 13,  // display -> master, kTagToMaster: a tile's poster rows, compressed
+  TileRuns = 1,             // compute -> display, kTagTileData
+  EndOfRepetition = 2,      // compute -> display, kTagTileData
+  TileDone = 3,             // display -> master, kTagToMaster
+  Swap = 4,                 // master -> display, kTagToDisplay
+  PosterRequest = 5,        // master -> display, kTagToDisplay
+  PosterRows = 6,           // display -> master, kTagToMaster
+  FrameStats = 7,           // every rank -> master, kTagToMaster
+  DataSummary = 8,          // compute -> master, kTagToMaster, once after loading
+  FrameSpec = 9,            // master -> every other rank, kTagFrame, once per frame (and the quit)
+  DataRequest = 10,         // master -> compute, kTagFrame: load the share again with another field
+  PreviewRows = 11,         // display -> master, kTagToMaster: a scaled copy of a tile (the control window)
+  KeyPress = 12,            // display -> master, kTagKeys: a key pressed in a tile window
+  PosterSegments = 13,      // display -> master, kTagToMaster: a tile's poster rows, compressed
+  RepetitionResolved = 14,  // display -> compute, kTagCredit: a repetition is resolved (flow control)
 };
 
-// kTagKeys has its own tag because key presses come at any time, also between frames.
-inline constexpr int kTagTileData = 1, kTagToMaster = 2, kTagToDisplay = 3, kTagFrame = 4, kTagKeys = 5;
+// kTagKeys has its own tag because key presses come at any time, also between frames; kTagCredit
+// because a compute rank waits for it between repetitions, with tile data and frame specs queued.
+inline constexpr int kTagTileData = 1, kTagToMaster = 2, kTagToDisplay = 3, kTagFrame = 4, kTagKeys = 5,
+                     kTagCredit = 6;
 
 // Human-readable name used in error messages ("tile runs", "end-of-repetition", ...).
 constexpr const char* messageKindName(MessageKind kind) {
@@ -62,12 +65,14 @@ constexpr const char* messageKindName(MessageKind kind) {
       return "key-press";
     case MessageKind::PosterSegments:
       return "poster-segments";
+    case MessageKind::RepetitionResolved:
+      return "repetition-resolved";
   }
   return "unknown";
 }
 
 constexpr bool isMessageKind(uint8_t byte) {
-  return byte >= uint8_t(MessageKind::TileRuns) && byte <= uint8_t(MessageKind::PosterSegments);
+  return byte >= uint8_t(MessageKind::TileRuns) && byte <= uint8_t(MessageKind::RepetitionResolved);
 }
 
 // The kind of a received message, for dispatching on a tag that carries several kinds. Throws

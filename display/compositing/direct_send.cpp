@@ -1,5 +1,6 @@
 #include "display/compositing/direct_send.h"
 
+#include <algorithm>
 #include <map>
 #include <memory>
 #include <string>
@@ -15,14 +16,43 @@ namespace tessera {
 // Compute side.
 
 DirectSendOutput::DirectSendOutput(Communicator& comm, const wall::WallConfig& wall,
-                                   const wall::RankLayout& ranks)
-    : comm_(comm), wall_(wall), ranks_(ranks) {}
+                                   const wall::RankLayout& ranks, double timeout_s)
+    : comm_(comm), wall_(wall), ranks_(ranks), timeout_s_(timeout_s) {}
 
 void DirectSendOutput::beginFrame(const FrameSpec& frame) {
   std::lock_guard lock(mutex_);
   frame_id_ = frame.frame_id;
+  first_repetition_ = uint32_t(frame.first_repetition);
+  resolved_.assign(size_t(ranks_.displayCount()), 0);
   encode_s_ = send_s_ = 0;
   active_ = 0;
+}
+
+void DirectSendOutput::beginRepetition(uint32_t repetition) {
+  // Repetition first + i waits for every display rank's resolution of first + i - K. A display rank
+  // resolves a frame's repetitions in increasing order (each compute rank ends them in order, and a
+  // repetition is resolved by the last of its ends), so counting them suffices.
+  const uint32_t i = repetition - first_repetition_;
+  if (i < kRepetitionsInFlight) return;
+  const uint32_t needed = i - kRepetitionsInFlight + 1;
+  const int first_display = ranks_.displayRank(wall::DisplayIndex{0}).value;
+  for (int d = 0; d < ranks_.displayCount(); ++d) {
+    while (resolved_[size_t(d)] < needed) {
+      const Message m = receiveOrThrow(comm_, kTagCredit, timeout_s_,
+                                       "display ranks to resolve repetition " +
+                                           std::to_string(first_repetition_ + needed - 1) + " of frame " +
+                                           std::to_string(frame_id_));
+      const RepetitionResolved r = RepetitionResolved::decode(m.payload);
+      const int from = m.source - first_display;
+      if (from < 0 || from >= ranks_.displayCount() || r.frame_id != frame_id_ ||
+          r.repetition != first_repetition_ + resolved_[size_t(from)])
+        throw RuntimeError("compute rank " + std::to_string(comm_.rank()) + " received the resolution of " +
+                           "repetition " + std::to_string(r.repetition) + " of frame " +
+                           std::to_string(r.frame_id) + " from rank " + std::to_string(m.source) +
+                           " while waiting for frame " + std::to_string(frame_id_) + "'s");
+      ++resolved_[size_t(from)];
+    }
+  }
 }
 
 void DirectSendOutput::take(uint32_t repetition, int tile, const SubpixelBuffer& buffer) {
@@ -75,8 +105,9 @@ void DirectSendOutput::addStats(FrameStats& stats) const {
 // Display side.
 
 void receiveDirectSend(Communicator& comm, const wall::TileLayout& layout,
-                       std::span<const wall::TileId> tiles, int compute_ranks, const FrameSpec& frame,
-                       std::vector<PixelAccumulator>& accumulators, double timeout_s, FrameStats& stats) {
+                       std::span<const wall::TileId> tiles, const wall::RankLayout& ranks,
+                       const FrameSpec& frame, std::vector<PixelAccumulator>& accumulators, double timeout_s,
+                       FrameStats& stats) {
   TESSERA_CHECK_EQ(tiles.size(), accumulators.size());
   const int L = frame.level;
   std::map<int, size_t> slot;  // tile id -> position in `tiles`
@@ -84,8 +115,9 @@ void receiveDirectSend(Communicator& comm, const wall::TileLayout& layout,
   auto unexpected = [&](const Message& m, const std::string& what) {
     return RuntimeError("display rank " + std::to_string(comm.rank()) + " received " + what + " from rank " +
                         std::to_string(m.source) + " while rendering frame " +
-                        std::to_string(frame.frame_id) + " (repetitions " + std::to_string(frame.first_repetition) +
-                        " to " + std::to_string(frame.first_repetition + frame.repetitions - 1) + ")");
+                        std::to_string(frame.frame_id) + " (repetitions " +
+                        std::to_string(frame.first_repetition) + " to " +
+                        std::to_string(frame.first_repetition + frame.repetitions - 1) + ")");
   };
 
   // Per repetition in flight: one buffer per tile (created when runs arrive) and how many compute ranks
@@ -95,7 +127,10 @@ void receiveDirectSend(Communicator& comm, const wall::TileLayout& layout,
     int ends = 0;
   };
   std::map<uint32_t, Pending> pending;
+  const int compute_ranks = ranks.computeCount();
   const uint32_t first = uint32_t(frame.first_repetition), end = first + uint32_t(frame.repetitions);
+  // The repetitions compute ranks wait for (DirectSendOutput::beginRepetition): all but the last K.
+  const uint32_t credited_end = end - std::min<uint32_t>(uint32_t(frame.repetitions), kRepetitionsInFlight);
   std::vector<bool> complete(size_t(frame.repetitions), false);
   for (int resolved = 0; resolved < frame.repetitions;) {
     const Message m = receiveOrThrow(comm, kTagTileData, timeout_s,
@@ -138,6 +173,10 @@ void receiveDirectSend(Communicator& comm, const wall::TileLayout& layout,
       }
       pending.erase(e.repetition);
       complete[e.repetition - first] = true;
+      if (e.repetition < credited_end) {
+        const std::vector<uint8_t> credit = RepetitionResolved{frame.frame_id, e.repetition}.encode();
+        for (int c = 0; c < compute_ranks; ++c) comm.send(ranks.computeRank(c).value, kTagCredit, credit);
+      }
       ++resolved;
       stats.seconds.resolve += secondsSince(t0);
     } else {

@@ -145,6 +145,20 @@ TEST_CASE("the poster is bit-identical to the single-process render for 1, 2, 3 
   }
 }
 
+TEST_CASE("more repetitions than may be in flight: compute ranks wait for the display ranks, same bits") {
+  // 2 display ranks, 3 compute ranks whose shares differ (one holds most of the lit cells), 9
+  // repetitions: every compute rank waits for resolutions from repetition kRepetitionsInFlight on.
+  WallJobSpec spec = makeSpec(grid(2, 1, 80, 96, 0, 2), 1, 9);
+  spec.partition_map = {{0, 1, 2}, {3}, {4}};
+  const Image expected = oracle(spec);
+  const std::string dir = tempDir("wall-flow");
+  outputs(spec, dir + "/poster.png");
+  const WallJobReport report = runInProcess(spec, 6);
+  CHECK(test::differingPixels(readPng(dir + "/poster.png"), expected) == 0);
+  REQUIRE(report.frames.size() == 1);
+  CHECK(report.frames[0].particles > 0);
+}
+
 TEST_CASE("different partition-to-rank tables give the same bits") {
   WallJobSpec spec = makeSpec(grid(2, 1, 80, 96, 0, 1));
   const Image expected = oracle(spec);

@@ -39,6 +39,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return [](std::span<const uint8_t> b) { return decltype(tag)::decode(b); };
   };
   roundTrip<EndOfRepetition>(bytes, "end-of-repetition", plain(EndOfRepetition{}));
+  roundTrip<RepetitionResolved>(bytes, "repetition-resolved", plain(RepetitionResolved{}));
   roundTrip<TileDone>(bytes, "tile-done", plain(TileDone{}));
   roundTrip<Swap>(bytes, "swap", plain(Swap{}));
   roundTrip<FrameStats>(bytes, "frame-stats", plain(FrameStats{}));

@@ -71,6 +71,7 @@ int main(int argc, char** argv) {
 
   const fs::path control = corpus / "fuzz_control_messages";
   save(control, "end_of_repetition", EndOfRepetition{5, 1, 3, 123456}.encode());
+  save(control, "repetition_resolved", RepetitionResolved{5, 2}.encode());
   save(control, "tile_done", TileDone{5, 2, 4}.encode());
   save(control, "swap", Swap{5}.encode());
   FrameStats stats;

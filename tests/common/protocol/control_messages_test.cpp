@@ -91,6 +91,9 @@ TEST_CASE("Every control message round-trips and rejects truncated, padded and r
   SECTION("end of repetition") {
     checkWireContract(sampleEnd(), MessageKind::EndOfRepetition);
   }
+  SECTION("repetition resolved") {
+    checkWireContract(RepetitionResolved{0x0102030405060708ull, 77}, MessageKind::RepetitionResolved);
+  }
   SECTION("tile done") {
     checkWireContract(sampleDone(), MessageKind::TileDone);
   }
@@ -216,10 +219,11 @@ TEST_CASE("The poster end marker is an empty strip and round-trips") {
 TEST_CASE("The kind of a message is read from its first byte") {
   CHECK(peekMessageKind(sampleRows().encode()) == MessageKind::PosterRows);
   CHECK(peekMessageKind(encodeFrameSpec(FrameSpec{})) == MessageKind::FrameSpec);
-  const std::vector<uint8_t> empty, zero{0}, ten{14};
+  CHECK(peekMessageKind(RepetitionResolved{}.encode()) == MessageKind::RepetitionResolved);
+  const std::vector<uint8_t> empty, zero{0}, past{15};
   CHECK_THROWS_WITH(peekMessageKind(empty), Catch::Contains("empty"));
   CHECK_THROWS_WITH(peekMessageKind(zero), Catch::Contains("unknown kind byte 0"));
-  CHECK_THROWS_WITH(peekMessageKind(ten), Catch::Contains("unknown kind byte 14"));
+  CHECK_THROWS_WITH(peekMessageKind(past), Catch::Contains("unknown kind byte 15"));
 }
 
 TEST_CASE("A data summary round-trips and rejects a wrong size") {
