@@ -43,7 +43,7 @@ class CellRandom {
       : ctr_{cell_id, uint64_t(repetition) | (kCellStream << 32), 0, 0}, key_{seed, 0} {}
   // The stream of sample (particle) `sample` of the cell.
   CellRandom(uint64_t seed, uint64_t cell_id, uint32_t repetition, uint64_t sample)
-      : ctr_{cell_id, uint64_t(repetition) | (kSampleStream << 32), sample, 0}, key_{seed, 0} {}
+      : ctr_(sampleCounter(cell_id, repetition, sample)), key_{seed, 0} {}
 
   // Uniform in the open interval (0, 1) with 52 bits of resolution: (m + 1/2) 2^-52, m < 2^52, so both
   // ends are excluded exactly (1 - 2^-53 is representable).
@@ -62,12 +62,13 @@ class CellRandom {
   // the streams that need more (CellRandom(seed, cell, repetition, sample) then seekBlock(1)).
   static std::array<uint64_t, 4> firstBlock(uint64_t seed, uint64_t cell_id, uint32_t repetition,
                                             uint64_t sample) {
-    return philox4x64({cell_id, uint64_t(repetition) | (kSampleStream << 32), sample, 0}, {seed, 0});
+    return philox4x64(sampleCounter(cell_id, repetition, sample), {seed, 0});
   }
   // Number of 4-lane blocks drawn so far from this stream.
   uint64_t blocksDrawn() const { return ctr_[3]; }
   // Continues the stream at block `block` (draw 4 * block): a random access that the counter design
-  // makes free, used to check that a stream never repeats.
+  // makes free (the sampler continues a stream whose first block firstBlock() drew; the tests check
+  // that a stream never repeats).
   void seekBlock(uint64_t block) {
     ctr_[3] = block;
     lane_ = 4;
@@ -75,6 +76,10 @@ class CellRandom {
 
  private:
   static constexpr uint64_t kSampleStream = 0, kCellStream = 1;
+  // The counter of a sample stream's first block.
+  static std::array<uint64_t, 4> sampleCounter(uint64_t cell_id, uint32_t repetition, uint64_t sample) {
+    return {cell_id, uint64_t(repetition) | (kSampleStream << 32), sample, 0};
+  }
   std::array<uint64_t, 4> ctr_;
   std::array<uint64_t, 2> key_;
   std::array<uint64_t, 4> block_{};

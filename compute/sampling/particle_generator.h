@@ -238,11 +238,10 @@ class ParticleGenerator {
   bool drawFromPieces(const CellPlan& plan, uint64_t sample, Particle& out, GenerationStats& stats) const;
   double tauAt(double s) const { return tau_.at(s); }
 
-  // One candidate of the whole-cell rejection sampler: a point uniform in the parametric domain and
-  // the acceptance test rho(x) |det J| / accept_max, cheapest tests first. 4 uniforms (one block).
-  // The rejection test of one candidate from the uniforms r (three for the point, one for the test):
-  // the point and scalar in `out`, its weight rho |det J| in `weight`; true if accepted. Everything is
-  // evaluated whatever the outcome, so a loop over candidates has no data-dependent branch.
+  // One candidate of the whole-cell rejection sampler from 4 uniforms r (one block): a point uniform in
+  // the parametric domain (r[0..2]) and the acceptance test rho(x) |det J| / accept_max (r[3]). The
+  // point and scalar go to `out`, rho |det J| to `weight`; true if accepted. Everything is evaluated
+  // whatever the outcome, so a loop over candidates has no data-dependent branch.
   template <CellType T, bool Uniform>
   bool test(const CellPlan& p, const std::array<double, 4>& r, Particle& out, double& weight) const;
   // Attempts from attempt `first_attempt` on, with the stream positioned there.
@@ -277,8 +276,8 @@ class ParticleGenerator {
     Particle candidates[kLanes];
     double weights[kLanes];
     bool ok[kLanes];
-    for (uint64_t k0 = first; k0 < last; k0 += std::min(kLanes, last - k0)) {
-      const uint64_t n = std::min(kLanes, last - k0);
+    for (uint64_t k0 = first, n; k0 < last; k0 += n) {
+      n = std::min(kLanes, last - k0);
       for (uint64_t i = 0; i < n; ++i) {
         const auto b = CellRandom::firstBlock(settings_.seed, p.cell_id, p.repetition, k0 + i);
         const std::array<double, 4> r = {CellRandom::toUniform(b[0]), CellRandom::toUniform(b[1]),
@@ -328,8 +327,10 @@ bool ParticleGenerator::test(const CellPlan& p, const std::array<double, 4>& r, 
   const double scalar = CellMap::evaluate<T>(p.map.s, q);
   const double tau = tauAt(scalar);
   const double bound = r[3] * p.accept_max;
-  // Perspective: first against the density's upper bound in the cell (what the acceptance test's
-  // bound was made from), then against the density at the point.
+  // Three tests, all of which must pass: the density's bound in the cell times det J's bound (what
+  // accept_max was made from), times det J at the point, and the density at the point (perspective).
+  // With rigorous bounds the last implies the others; they stop a weight that rounding lifts above a
+  // bound from being accepted.
   const double rho_hi = Uniform ? p.density(tau) : std::min(tau * p.inv_hi, p.rho_max_hi);
   double j = 1.0;
   if constexpr (T != CellType::Tetra) j = std::abs(p.map.jacobian(q));
