@@ -22,9 +22,11 @@ namespace tessera {
 struct GatheredCell {
   CellType type = CellType::Tetra;
   int n = 0;
-  glm::dvec3 origin{0};                             // the first node, absolute
-  std::array<glm::dvec3, geom::kMaxNodes> local{};  // nodes relative to `origin`
-  std::array<double, geom::kMaxNodes> values{};
+  glm::dvec3 origin{0};  // the first node, absolute
+  // Nodes relative to `origin` and their values: the first n are set by gather (not zeroed first: a
+  // cell is gathered several times per frame, and zeroing 256 bytes cost more than the gather).
+  std::array<glm::dvec3, geom::kMaxNodes> local;
+  std::array<double, geom::kMaxNodes> values;
   double lo = 0, hi = 0;  // scalar range over the nodes
   bool finite = true;     // every node value finite
 

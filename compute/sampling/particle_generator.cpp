@@ -277,7 +277,8 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
   // A cell whose count's random number already gives no particle under the upper bound of N draws
   // none under N either (N <= n_hi): Poisson inversion gives 0 iff u <= exp(-N) (means below 10),
   // eq. 9 gives 0 iff N < 1 and u > N. Such a cell skips the integrals and the count; its share of
-  // the expected count in the statistics is the one-point estimate. Cells that may be clamped or split
+  // the expected count in the statistics is T w(centre) from a cached summary that claims T, else the
+  // one-point estimate. Cells that may be clamped or split
   // are always counted (their statistics are reported).
   if (!v.culled && !v.split && !v.may_clamp) {
     CellRandom rng(settings_.seed, part.cellId(cell).value, repetition);
@@ -286,6 +287,12 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
                           ? v.n_hi < 10.0 && u <= std::exp(-v.n_hi) * (1.0 - 1e-12)
                           : v.n_hi < 1.0 && u > v.n_hi;
     if (zero) {
+      ++stats.cells_bounded;
+      // A cached summary is complete: where it claims T, T w(centre) (no gather, no map).
+      if (cached && std::isfinite(s.integral_error)) {
+        stats.expected_particles += double(s.integral) * density_.at(v.center).inv_area_dt;
+        return false;
+      }
       if (!gathered) g.gather(part, cell);
       double mean = 0;
       for (int i = 0; i < g.n; ++i) mean += g.values[size_t(i)];
@@ -294,7 +301,6 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
       const double volume = g.type == CellType::Tetra
                                 ? double(s.jacobian)
                                 : std::abs(makeCellMap(g).jacobian(pc)) * geom::parametricVolume(g.type);
-      ++stats.cells_bounded;
       stats.expected_particles += tau_.at(mean) * volume * density_.at(v.center).inv_area_dt;
       return false;
     }

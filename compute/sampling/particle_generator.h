@@ -66,7 +66,8 @@ struct GenerationStats {
   uint64_t cells_clamped = 0;    // the hard-core clamp (eq. 7) may limit the density somewhere inside
   uint64_t cells_extreme = 0;    // drawn count above kExtremeCellParticles
   // Cells whose count was settled as zero by an upper bound of N before N was computed (`plan` without
-  // a frame plan); their share of expected_particles is the one-point estimate, not the integral.
+  // a frame plan); their share of expected_particles is an estimate (the summary's integral T times
+  // the density at the centre, or without T the one-point estimate), not the count.
   uint64_t cells_bounded = 0;
   // Cells whose N needed the full count (subdivision): a feature of the TF inside the cell's range,
   // the clamp, or a view too close for the summary's expansion.
