@@ -56,7 +56,10 @@ class CellRandom {
     return toUniform(block_[lane_++]);
   }
   // The uniform a lane of a block gives.
-  static double toUniform(uint64_t bits) { return (double(bits >> 12) + 0.5) * (1.0 / 4503599627370496.0); }
+  // (m < 2^52 converts exactly through int64_t, one instruction; an unsigned conversion is several.)
+  static double toUniform(uint64_t bits) {
+    return (double(int64_t(bits >> 12)) + 0.5) * (1.0 / 4503599627370496.0);
+  }
   // The first block of sample `sample`'s stream (its first four uniforms, by toUniform), without a
   // stream object: a loop over samples can draw their first candidates together and continue only
   // the streams that need more (CellRandom(seed, cell, repetition, sample) then seekBlock(1)).

@@ -244,7 +244,19 @@ class ParticleGenerator {
   // point and scalar go to `out`, rho |det J| to `weight`; true if accepted. Everything is evaluated
   // whatever the outcome, so a loop over candidates has no data-dependent branch.
   template <CellType T, bool Uniform>
-  bool test(const CellPlan& p, const std::array<double, 4>& r, Particle& out, double& weight) const;
+  bool test(const CellPlan& p, const std::array<double, 4>& r, Particle& out, double& weight) const {
+    const glm::dvec3 q = candidatePoint<T>(r[0], r[1], r[2]);
+    const double scalar = CellMap::evaluate<T>(p.map.s, q);
+    return judge<T, Uniform>(p, q, r[3], scalar, tauAt(scalar), out, weight);
+  }
+  // The candidate's parts, which the staged loop of drawRange runs lane by lane (the same expressions,
+  // so the same bits): the point in the parametric domain from three uniforms, and the acceptance
+  // test at it with uniform r3, its scalar and tau.
+  template <CellType T>
+  static glm::dvec3 candidatePoint(double r0, double r1, double r2);
+  template <CellType T, bool Uniform>
+  bool judge(const CellPlan& p, const glm::dvec3& q, double r3, double scalar, double tau, Particle& out,
+             double& weight) const;
   // Attempts from attempt `first_attempt` on, with the stream positioned there.
   template <CellType T, bool Uniform>
   bool drawOne(const CellPlan& p, CellRandom& rng, uint32_t first_attempt, Particle& out,
@@ -267,24 +279,30 @@ class ParticleGenerator {
     ++stats.particles;
     return true;
   }
-  // The samples' first candidates kLanes at a time, from their streams' first blocks, in a loop with
-  // no data-dependent branch (the candidates' latency chains overlap); then, in sample order, the
-  // accepted ones are emitted and the others continue their streams one attempt at a time. The same
-  // particles as drawOne for each sample.
+  // The samples' first candidates kLanes at a time, from their streams' first blocks, in stages that
+  // each run over all lanes (random numbers, points and scalars, tau, the test), so no stage waits on
+  // one candidate's latency chain; then, in sample order, the accepted ones are emitted and the others
+  // continue their streams one attempt at a time. The same particles as drawOne for each sample.
   template <CellType T, bool Uniform, class Sink>
   void drawRange(const CellPlan& p, uint64_t first, uint64_t last, GenerationStats& stats, Sink& sink) const {
     constexpr uint64_t kLanes = 16;
+    double r[4][kLanes], scalar[kLanes], tau[kLanes], weights[kLanes];
+    glm::dvec3 q[kLanes];
     Particle candidates[kLanes];
-    double weights[kLanes];
     bool ok[kLanes];
     for (uint64_t k0 = first, n; k0 < last; k0 += n) {
       n = std::min(kLanes, last - k0);
       for (uint64_t i = 0; i < n; ++i) {
         const auto b = CellRandom::firstBlock(settings_.seed, p.cell_id, p.repetition, k0 + i);
-        const std::array<double, 4> r = {CellRandom::toUniform(b[0]), CellRandom::toUniform(b[1]),
-                                         CellRandom::toUniform(b[2]), CellRandom::toUniform(b[3])};
-        ok[i] = test<T, Uniform>(p, r, candidates[i], weights[i]);
+        for (size_t j = 0; j < 4; ++j) r[j][i] = CellRandom::toUniform(b[j]);
       }
+      for (uint64_t i = 0; i < n; ++i) {
+        q[i] = candidatePoint<T>(r[0][i], r[1][i], r[2][i]);
+        scalar[i] = CellMap::evaluate<T>(p.map.s, q[i]);
+      }
+      for (uint64_t i = 0; i < n; ++i) tau[i] = tauAt(scalar[i]);
+      for (uint64_t i = 0; i < n; ++i)
+        ok[i] = judge<T, Uniform>(p, q[i], r[3][i], scalar[i], tau[i], candidates[i], weights[i]);
       for (uint64_t i = 0; i < n; ++i) {
         if (ok[i]) {
           accepted(p, weights[i], stats);
@@ -310,24 +328,25 @@ class ParticleGenerator {
 
 // ---- the sampler's inner loop ------------------------------------------------------------------
 
-template <CellType T, bool Uniform>
-bool ParticleGenerator::test(const CellPlan& p, const std::array<double, 4>& r, Particle& out,
-                             double& weight) const {
-  glm::dvec3 q;
+template <CellType T>
+glm::dvec3 ParticleGenerator::candidatePoint(double r0, double r1, double r2) {
   if constexpr (T == CellType::Tetra) {
     // Uniform in the tetrahedron: the spacings of three sorted uniforms (branch-free min/max sort).
-    const double lo = std::min(r[0], r[1]), hi = std::max(r[0], r[1]);
-    const double a = std::min(lo, r[2]), c = std::max(hi, r[2]), b = std::max(lo, std::min(hi, r[2]));
-    q = {a, b - a, c - b};
+    const double lo = std::min(r0, r1), hi = std::max(r0, r1);
+    const double a = std::min(lo, r2), c = std::max(hi, r2), b = std::max(lo, std::min(hi, r2));
+    return {a, b - a, c - b};
   } else if constexpr (T == CellType::Wedge) {
     // Uniform in the triangle by folding the unit square, times a uniform w.
-    q = r[0] + r[1] > 1.0 ? glm::dvec3(1.0 - r[0], 1.0 - r[1], r[2]) : glm::dvec3(r[0], r[1], r[2]);
+    return r0 + r1 > 1.0 ? glm::dvec3(1.0 - r0, 1.0 - r1, r2) : glm::dvec3(r0, r1, r2);
   } else {
-    q = {r[0], r[1], r[2]};
+    return {r0, r1, r2};
   }
-  const double scalar = CellMap::evaluate<T>(p.map.s, q);
-  const double tau = tauAt(scalar);
-  const double bound = r[3] * p.accept_max;
+}
+
+template <CellType T, bool Uniform>
+bool ParticleGenerator::judge(const CellPlan& p, const glm::dvec3& q, double r3, double scalar, double tau,
+                              Particle& out, double& weight) const {
+  const double bound = r3 * p.accept_max;
   // Three tests, all of which must pass: the density's bound in the cell times det J's bound (what
   // accept_max was made from), times det J at the point, and the density at the point (perspective).
   // With rigorous bounds the last implies the others; they stop a weight that rounding lifts above a
