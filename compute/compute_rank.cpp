@@ -99,7 +99,7 @@ void runComputeRank(Communicator& comm, const ComputeRankSpec& spec, ComputeOutp
     cell_cache.prepare(parts, tau);
     PlanReuse reuse{&cell_cache, nullptr};
     if (frame.repetitions > 1) {
-      frame_plan.reset(parts);
+      frame_plan.reset(parts, uint32_t(frame.first_repetition), uint32_t(frame.repetitions));
       reuse.frame = &frame_plan;
     }
 

@@ -55,7 +55,7 @@ PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& 
     reuse.cells = cells;
   }
   if (options.repetitions > 1) {
-    frame_plan.reset(parts);
+    frame_plan.reset(parts, 0, uint32_t(options.repetitions));
     reuse.frame = &frame_plan;
   }
   PbvrResult result;

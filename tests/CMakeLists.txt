@@ -67,6 +67,7 @@ tessera_test(particle_count_test compute/model/particle_count_test.cpp LIBS tess
 tessera_test(adaptive_count_test compute/model/adaptive_count_test.cpp LIBS tessera_compute)
 tessera_test(cell_summary_test compute/model/cell_summary_test.cpp LIBS tessera_compute)
 tessera_test(particle_generator_test compute/sampling/particle_generator_test.cpp LIBS tessera_compute LABELS slow)
+tessera_test(frame_plan_test compute/sampling/frame_plan_test.cpp LIBS tessera_compute)
 tessera_test(vtu_writer_test common/io/vtu_writer_test.cpp LIBS tessera_common ZLIB::ZLIB)
 tessera_test(airflow_test common/datasets/airflow_test.cpp LIBS tessera_common tessera_compute)
 tessera_test(fluctuation_test properties/fluctuation_test.cpp LIBS tessera_display TIMEOUT 300)

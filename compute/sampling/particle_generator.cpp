@@ -237,11 +237,56 @@ FrameCell ParticleGenerator::frameFromCheck(const Partition& part, size_t cell, 
   return f;
 }
 
+// A cell whose count's random number already gives no particle under the upper bound of N draws none
+// under N either (N <= n_hi): Poisson inversion gives 0 iff u <= exp(-N) (means below 10), eq. 9 gives
+// 0 iff N < 1 and u > N. Cells that may be clamped or split are never settled so (their statistics
+// are reported).
+bool ParticleGenerator::zeroByBound(uint64_t cell_id, uint32_t repetition, const ViewCheck& v) const {
+  if (v.culled || v.split || v.may_clamp) return false;
+  CellRandom rng(settings_.seed, cell_id, repetition);
+  const double u = rng.uniform();
+  return settings_.count_mode == CountMode::Poisson ? v.n_hi < 10.0 && u <= std::exp(-v.n_hi) * (1.0 - 1e-12)
+                                                    : v.n_hi < 1.0 && u > v.n_hi;
+}
+
+void ParticleGenerator::countBounded(const Partition& part, size_t cell, const CellSummary& s,
+                                     bool integrals_known, const ViewCheck& v, GenerationStats& stats) const {
+  ++stats.cells_bounded;
+  // A summary that claims T: T w(centre) (no gather, no map).
+  if (integrals_known && std::isfinite(s.integral_error)) {
+    stats.expected_particles += double(s.integral) * density_.at(v.center).inv_area_dt;
+    return;
+  }
+  GatheredCell g;
+  g.gather(part, cell);
+  double mean = 0;
+  for (int i = 0; i < g.n; ++i) mean += g.values[size_t(i)];
+  mean /= double(g.n);
+  const glm::dvec3 pc = geom::parametricCenter(g.type);
+  const double volume = g.type == CellType::Tetra
+                            ? double(s.jacobian)
+                            : std::abs(makeCellMap(g).jacobian(pc)) * geom::parametricVolume(g.type);
+  stats.expected_particles += tau_.at(mean) * volume * density_.at(v.center).inv_area_dt;
+}
+
 FrameCell ParticleGenerator::frameCell(const Partition& part, size_t cell, const CellSummary& summary,
+                                       uint32_t first_repetition, uint32_t repetitions,
                                        GenerationStats& stats) const {
   if (!countStatus(summary, stats)) return {};
   const glm::dvec3& origin = part.points[part.connectivity[part.offsets[cell]]];
-  return frameFromCheck(part, cell, summary, check(part, cell, origin, summary), stats);
+  const ViewCheck v = check(part, cell, origin, summary);
+  // Zero in every repetition of the frame by the bound: N is never needed (expected 0 draws nothing).
+  const uint64_t id = part.cellId(cell).value;
+  bool zero = repetitions > 0;
+  for (uint32_t r = 0; zero && r < repetitions; ++r) zero = zeroByBound(id, first_repetition + r, v);
+  if (zero) {
+    countBounded(part, cell, summary, true, v, stats);
+    FrameCell f;
+    f.tau_max = summary.tau_max;
+    f.jacobian = summary.jacobian;
+    return f;
+  }
+  return frameFromCheck(part, cell, summary, v, stats);
 }
 
 bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repetition, CellPlan& out,
@@ -274,36 +319,10 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
     stats.cells_extreme += out.count > kExtremeCellParticles;
     return out.count > 0;
   }
-  // A cell whose count's random number already gives no particle under the upper bound of N draws
-  // none under N either (N <= n_hi): Poisson inversion gives 0 iff u <= exp(-N) (means below 10),
-  // eq. 9 gives 0 iff N < 1 and u > N. Such a cell skips the integrals and the count; its share of
-  // the expected count in the statistics is T w(centre) from a cached summary that claims T, else the
-  // one-point estimate. Cells that may be clamped or split
-  // are always counted (their statistics are reported).
-  if (!v.culled && !v.split && !v.may_clamp) {
-    CellRandom rng(settings_.seed, part.cellId(cell).value, repetition);
-    const double u = rng.uniform();
-    const bool zero = settings_.count_mode == CountMode::Poisson
-                          ? v.n_hi < 10.0 && u <= std::exp(-v.n_hi) * (1.0 - 1e-12)
-                          : v.n_hi < 1.0 && u > v.n_hi;
-    if (zero) {
-      ++stats.cells_bounded;
-      // A cached summary is complete: where it claims T, T w(centre) (no gather, no map).
-      if (cached && std::isfinite(s.integral_error)) {
-        stats.expected_particles += double(s.integral) * density_.at(v.center).inv_area_dt;
-        return false;
-      }
-      if (!gathered) g.gather(part, cell);
-      double mean = 0;
-      for (int i = 0; i < g.n; ++i) mean += g.values[size_t(i)];
-      mean /= double(g.n);
-      const glm::dvec3 pc = geom::parametricCenter(g.type);
-      const double volume = g.type == CellType::Tetra
-                                ? double(s.jacobian)
-                                : std::abs(makeCellMap(g).jacobian(pc)) * geom::parametricVolume(g.type);
-      stats.expected_particles += tau_.at(mean) * volume * density_.at(v.center).inv_area_dt;
-      return false;
-    }
+  // Settled by the bound: the integrals and the count are skipped (a cached summary is complete).
+  if (zeroByBound(part.cellId(cell).value, repetition, v)) {
+    countBounded(part, cell, s, cached != nullptr, v, stats);
+    return false;
   }
   if (!cached) summarizeIntegrals(g, tau_, local);
   return planRepetition(part, cell, frameFromCheck(part, cell, s, v, stats), repetition, out, stats);

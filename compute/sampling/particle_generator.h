@@ -65,9 +65,10 @@ struct GenerationStats {
   uint64_t cells_exact = 0;      // sampled exactly (narrow transfer-function feature) instead of by rejection
   uint64_t cells_clamped = 0;    // the hard-core clamp (eq. 7) may limit the density somewhere inside
   uint64_t cells_extreme = 0;    // drawn count above kExtremeCellParticles
-  // Cells whose count was settled as zero by an upper bound of N before N was computed (`plan` without
-  // a frame plan); their share of expected_particles is an estimate (the summary's integral T times
-  // the density at the centre, or without T the one-point estimate), not the count.
+  // Cells whose count was settled as zero by an upper bound of N before N was computed (`plan` for its
+  // repetition, frameCell for all of the frame's); their share of expected_particles is an estimate
+  // (the summary's integral T times the density at the centre, or without T the one-point estimate).
+  // The particles are the same as with N.
   uint64_t cells_bounded = 0;
   // Cells whose N needed the full count (subdivision): a feature of the TF inside the cell's range,
   // the clamp, or a view too close for the summary's expansion.
@@ -156,10 +157,12 @@ class ParticleGenerator {
   void summarize(const Partition& part, size_t cell, CellSummary& out) const {
     summarizeCell(part, cell, tau_, out);
   }
-  // The frame's part of the plan from the cell's summary. Counts the cell statistics (cells, skips,
-  // culled, split, clamped, expected counts): call it once per cell and frame.
+  // The frame's part of the plan from the cell's summary, for the frame's repetitions [first, first +
+  // count): a cell whose count is zero in each of them by the cheap bound of N (as `plan` tests one)
+  // gets N = 0 without the count. Counts the cell statistics (cells, skips, culled, split, clamped,
+  // bounded, expected counts): call it once per cell and frame.
   FrameCell frameCell(const Partition& part, size_t cell, const CellSummary& summary,
-                      GenerationStats& stats) const;
+                      uint32_t first_repetition, uint32_t repetitions, GenerationStats& stats) const;
   // The repetition's part: draws the count and prepares sampling. False if the cell draws no
   // particle. Counts extremes and exactly sampled cells.
   bool planRepetition(const Partition& part, size_t cell, const FrameCell& frame, uint32_t repetition,
@@ -222,6 +225,12 @@ class ParticleGenerator {
     double n_hi = 0;  // >= N (and >= any N the full count computes)
   };
   ViewCheck check(const Partition& part, size_t cell, const glm::dvec3& origin, const CellSummary& s) const;
+  // True if the count drawn in `repetition` is zero for every N below the check's bound.
+  bool zeroByBound(uint64_t cell_id, uint32_t repetition, const ViewCheck& v) const;
+  // Counts a cell settled by the bound, with an estimate of its N (the summary's T times the density
+  // at the centre where `integrals_known` and T is claimed, else the one-point estimate).
+  void countBounded(const Partition& part, size_t cell, const CellSummary& s, bool integrals_known,
+                    const ViewCheck& v, GenerationStats& stats) const;
   // N from the summary, or the full count; counts the cell's statistics.
   FrameCell frameFromCheck(const Partition& part, size_t cell, const CellSummary& s, const ViewCheck& v,
                            GenerationStats& stats) const;

@@ -3,7 +3,8 @@
 //   frames while the data and the transfer function stay the same, for as many cells as fit the
 //   memory budget (`--cache-mb`); cells beyond it are summarised again whenever they are planned.
 // - FramePlan: each cell's frame part (FrameCell: the expected count and the sampler's bounds), kept
-//   across the repetitions of one frame.
+//   across the repetitions of one frame (a cell that draws no particle in any of them by the bound
+//   of N keeps N = 0).
 // Neither changes a single particle: a cached summary is the one the cell would compute again, and a
 // frame cell is what every repetition would compute again. Workers fill slots of different cells at
 // the same time; a slot is only read after the run that filled it (FramePlan) or by the worker that
@@ -54,8 +55,11 @@ class CellCache {
 
 class FramePlan {
  public:
-  // Sized for `parts`, nothing planned.
-  void reset(std::span<const Partition> parts);
+  // Sized for `parts`, nothing planned, for the frame's repetitions [first, first + count): a cell whose
+  // count is zero in each of them by the bound of N is settled without N (ParticleGenerator::frameCell).
+  void reset(std::span<const Partition> parts, uint32_t first_repetition, uint32_t repetitions);
+  uint32_t firstRepetition() const { return first_repetition_; }
+  uint32_t repetitions() const { return repetitions_; }
   // True once a whole run has filled it: later repetitions read instead of planning.
   bool planned() const { return planned_; }
   void markPlanned() { planned_ = true; }
@@ -76,6 +80,7 @@ class FramePlan {
     uint8_t subdivision;
   };
   std::vector<std::vector<Packed>> cells_;
+  uint32_t first_repetition_ = 0, repetitions_ = 0;
   bool planned_ = false;
 };
 

@@ -120,7 +120,9 @@ void ParticlePipeline::run(std::span<const Partition> parts, std::span<const Bou
     if (fill_frame) {
       CellSummary computed;
       if (!cached) generator.summarize(part, c, computed);
-      frame->set(p, c, generator.frameCell(part, c, cached ? *cached : computed, cell_stats));
+      frame->set(p, c,
+                 generator.frameCell(part, c, cached ? *cached : computed, frame->firstRepetition(),
+                                     frame->repetitions(), cell_stats));
     }
     return generator.planRepetition(part, c, frame->get(p, c), repetition, plan, cell_stats);
   };

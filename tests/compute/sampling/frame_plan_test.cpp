@@ -1,0 +1,103 @@
+// A frame's plan (ParticleGenerator::frameCell, kept in a FramePlan across the frame's repetitions)
+// draws exactly the particles that planning each repetition afresh draws, including the cells it
+// settles without N because the bound of N gives them no particle in any of the frame's repetitions.
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "support/catch.h"
+
+#include "common/datasets/airflow.h"
+#include "common/model/camera.h"
+#include "compute/model/cell_summary.h"
+#include "compute/sampling/particle_generator.h"
+#include "tests/support/test_paths.h"
+
+using namespace tessera;
+
+namespace {
+
+std::vector<Particle> drawAll(const ParticleGenerator& gen, const CellPlan& plan) {
+  std::vector<Particle> out;
+  GenerationStats stats;
+  gen.generateRange(plan, 0, plan.count, stats, [&](const Particle& p) { out.push_back(p); });
+  return out;
+}
+
+bool sameParticles(const std::vector<Particle>& a, const std::vector<Particle>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (std::memcmp(&a[i].position, &b[i].position, sizeof a[i].position) != 0 ||
+        std::memcmp(&a[i].scalar, &b[i].scalar, sizeof a[i].scalar) != 0)
+      return false;
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("a frame's plan draws the particles of planning every repetition, cells settled by the bound too") {
+  AirflowParams ap;
+  ap.cells = 6000;
+  ap.parts = 1;
+  ap.cell_type = AirflowCellType::Mixed;  // all four cell types
+  const Partition part = makeAirflowPartition(ap, 0, "pressure");
+  double lo = INFINITY, hi = -INFINITY;
+  for (float v : part.scalars) lo = std::min(lo, double(v)), hi = std::max(hi, double(v));
+  TransferFunction tf = TransferFunction::load(test::sourcePath("examples/tf/pressure.json"));
+  tf.resolveRange(lo, hi);
+  const OpticalDepthTable tau(tf);
+  const Bounds bounds = part.bounds();
+
+  // A small perspective canvas (most cells expect well below one particle, so many are settled by
+  // the bound) and a close one (few are); the frame's repetitions start at 5, not 0, as a live
+  // wall's later frames do.
+  for (const double zoom : {1.0, 3.0}) {
+    for (const CountMode mode : {CountMode::Poisson, CountMode::Paper}) {
+      INFO("zoom " << zoom << ", count mode " << int(mode));
+      const Camera camera = Camera::framing(bounds, 1.5, 30, 20, zoom, false);
+      const View view(camera, 96, 64, bounds);
+      GeneratorSettings gs;
+      gs.level = 2;
+      gs.dt = bounds.diagonal() / 60;
+      gs.seed = 11;
+      gs.count_mode = mode;
+      const ParticleGenerator gen(tau, view, gs);
+      constexpr uint32_t kFirst = 5, kRepetitions = 4;
+
+      GenerationStats frame_stats;
+      uint64_t settled = 0, drawing = 0, particles = 0;
+      bool all_same = true;
+      for (size_t c = 0; c < part.cellCount(); ++c) {
+        CellSummary summary;
+        summarizeCell(part, c, tau, summary);
+        const uint64_t bounded_before = frame_stats.cells_bounded;
+        const FrameCell frame = gen.frameCell(part, c, summary, kFirst, kRepetitions, frame_stats);
+        const bool was_settled = frame_stats.cells_bounded > bounded_before;
+        settled += was_settled;
+        if (was_settled) CHECK(frame.expected == 0);
+        for (uint32_t r = kFirst; r < kFirst + kRepetitions; ++r) {
+          CellPlan fresh, reused;
+          GenerationStats fresh_stats, reused_stats;
+          const bool a = gen.plan(part, c, r, fresh, fresh_stats, &summary);
+          const bool b = gen.planRepetition(part, c, frame, r, reused, reused_stats);
+          if (a != b || (a && fresh.count != reused.count)) {
+            all_same = false;
+            continue;
+          }
+          if (!a) continue;
+          if (was_settled) all_same = false;  // a settled cell must draw nothing
+          ++drawing;
+          const std::vector<Particle> pa = drawAll(gen, fresh), pb = drawAll(gen, reused);
+          particles += pa.size();
+          all_same = all_same && sameParticles(pa, pb);
+        }
+      }
+      CHECK(all_same);
+      // Both kinds of cell are there, and the ones settled are counted as such.
+      CHECK(settled == frame_stats.cells_bounded);
+      CHECK(settled > 100);
+      CHECK(drawing > 100);
+      CHECK(particles > 1000);
+    }
+  }
+}
