@@ -114,6 +114,7 @@ void summarizeShape(const GatheredCell& cell, const OpticalDepthTable& tau, Cell
 
 void summarizeIntegrals(const GatheredCell& cell, const OpticalDepthTable& tau, CellSummary& out) {
   if (!out.ok()) return;
+  out.integrals = true;
   const auto nodes = cell.nodes();
   const glm::dvec3 c(out.center[0], out.center[1], out.center[2]);  // the stored centre, exactly
   const double radius = out.radius;

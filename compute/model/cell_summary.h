@@ -39,6 +39,9 @@ struct CellSummary {
   float moment[3] = {0, 0, 0};  // D, with |D_true - D| <= moment_error (Euclidean norm)
   float moment_error = 0;
   Status status = Status::Unset;
+  // The integrals (T, D and their errors) have been computed: a cache fills a slot's shape first and
+  // its integrals only when a frame needs the cell's N (a cell settled by the bound of N never does).
+  bool integrals = false;
   bool ok() const { return status == Status::Ok; }
 };
 

@@ -250,10 +250,10 @@ bool ParticleGenerator::zeroByBound(uint64_t cell_id, uint32_t repetition, const
 }
 
 void ParticleGenerator::countBounded(const Partition& part, size_t cell, const CellSummary& s,
-                                     bool integrals_known, const ViewCheck& v, GenerationStats& stats) const {
+                                     const ViewCheck& v, GenerationStats& stats) const {
   ++stats.cells_bounded;
   // A summary that claims T: T w(centre) (no gather, no map).
-  if (integrals_known && std::isfinite(s.integral_error)) {
+  if (s.integrals && std::isfinite(s.integral_error)) {
     stats.expected_particles += double(s.integral) * density_.at(v.center).inv_area_dt;
     return;
   }
@@ -269,7 +269,7 @@ void ParticleGenerator::countBounded(const Partition& part, size_t cell, const C
   stats.expected_particles += tau_.at(mean) * volume * density_.at(v.center).inv_area_dt;
 }
 
-FrameCell ParticleGenerator::frameCell(const Partition& part, size_t cell, const CellSummary& summary,
+FrameCell ParticleGenerator::frameCell(const Partition& part, size_t cell, CellSummary& summary,
                                        uint32_t first_repetition, uint32_t repetitions,
                                        GenerationStats& stats) const {
   if (!countStatus(summary, stats)) return {};
@@ -280,17 +280,22 @@ FrameCell ParticleGenerator::frameCell(const Partition& part, size_t cell, const
   bool zero = repetitions > 0;
   for (uint32_t r = 0; zero && r < repetitions; ++r) zero = zeroByBound(id, first_repetition + r, v);
   if (zero) {
-    countBounded(part, cell, summary, true, v, stats);
+    countBounded(part, cell, summary, v, stats);
     FrameCell f;
     f.tau_max = summary.tau_max;
     f.jacobian = summary.jacobian;
     return f;
   }
+  if (!summary.integrals && !v.culled && !v.split) {  // only N from the summary reads them
+    GatheredCell g;
+    g.gather(part, cell);
+    summarizeIntegrals(g, tau_, summary);
+  }
   return frameFromCheck(part, cell, summary, v, stats);
 }
 
 bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repetition, CellPlan& out,
-                             GenerationStats& stats, const CellSummary* cached) const {
+                             GenerationStats& stats, CellSummary* cached) const {
   out.count = 0;
   out.expected = 0;
   CellSummary local;
@@ -299,9 +304,9 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
   if (!cached) {
     g.gather(part, cell);
     gathered = true;
-    summarizeShape(g, tau_, local);
+    tessera::summarizeShape(g, tau_, local);
   }
-  const CellSummary& s = cached ? *cached : local;
+  CellSummary& s = cached ? *cached : local;
   if (!countStatus(s, stats)) return false;
   const glm::dvec3 origin = gathered ? g.origin : part.points[part.connectivity[part.offsets[cell]]];
   const ViewCheck v = check(part, cell, origin, s);
@@ -319,12 +324,15 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
     stats.cells_extreme += out.count > kExtremeCellParticles;
     return out.count > 0;
   }
-  // Settled by the bound: the integrals and the count are skipped (a cached summary is complete).
+  // Settled by the bound: the integrals and the count are skipped.
   if (zeroByBound(part.cellId(cell).value, repetition, v)) {
-    countBounded(part, cell, s, cached != nullptr, v, stats);
+    countBounded(part, cell, s, v, stats);
     return false;
   }
-  if (!cached) summarizeIntegrals(g, tau_, local);
+  if (!s.integrals && !v.culled) {  // only N from the summary reads them (split cells returned above)
+    if (!gathered) g.gather(part, cell);
+    summarizeIntegrals(g, tau_, s);
+  }
   return planRepetition(part, cell, frameFromCheck(part, cell, s, v, stats), repetition, out, stats);
 }
 

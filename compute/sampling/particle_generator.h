@@ -153,25 +153,30 @@ class ParticleGenerator {
  public:
   ParticleGenerator(const OpticalDepthTable& tau, const View& view, const GeneratorSettings& settings);
 
-  // The view-independent summary of a cell (what a CellCache keeps).
-  void summarize(const Partition& part, size_t cell, CellSummary& out) const {
-    summarizeCell(part, cell, tau_, out);
+  // The view-independent summary of a cell (what a CellCache keeps): its shape part, whose integrals
+  // frameCell and plan add when they need the cell's N (`integrals` false until then).
+  void summarizeShape(const Partition& part, size_t cell, CellSummary& out) const {
+    GatheredCell g;
+    g.gather(part, cell);
+    tessera::summarizeShape(g, tau_, out);
   }
   // The frame's part of the plan from the cell's summary, for the frame's repetitions [first, first +
   // count): a cell whose count is zero in each of them by the cheap bound of N (as `plan` tests one)
   // gets N = 0 without the count. Counts the cell statistics (cells, skips, culled, split, clamped,
   // bounded, expected counts): call it once per cell and frame.
-  FrameCell frameCell(const Partition& part, size_t cell, const CellSummary& summary,
-                      uint32_t first_repetition, uint32_t repetitions, GenerationStats& stats) const;
+  // Adds the summary's integrals if they are missing.
+  FrameCell frameCell(const Partition& part, size_t cell, CellSummary& summary, uint32_t first_repetition,
+                      uint32_t repetitions, GenerationStats& stats) const;
   // The repetition's part: draws the count and prepares sampling. False if the cell draws no
   // particle. Counts extremes and exactly sampled cells.
   bool planRepetition(const Partition& part, size_t cell, const FrameCell& frame, uint32_t repetition,
                       CellPlan& out, GenerationStats& stats) const;
 
-  // All of it for one repetition (`cached`: the cell's summary, if known). The count is the same as
-  // frameCell + planRepetition give; only cells_bounded and the expected count of those cells differ.
+  // All of it for one repetition (`cached`: the cell's summary, if known; its integrals are added if
+  // the cell needs N and they are missing). The count is the same as frameCell + planRepetition give;
+  // only cells_bounded and the expected count of those cells differ.
   bool plan(const Partition& part, size_t cell, uint32_t repetition, CellPlan& out, GenerationStats& stats,
-            const CellSummary* cached = nullptr) const;
+            CellSummary* cached = nullptr) const;
 
   // Draws particle `sample` (< plan.count) of the plan from its own random stream. False if the
   // bounded rejection gave up (counted). Particles are counted in stats.particles.
@@ -228,9 +233,9 @@ class ParticleGenerator {
   // True if the count drawn in `repetition` is zero for every N below the check's bound.
   bool zeroByBound(uint64_t cell_id, uint32_t repetition, const ViewCheck& v) const;
   // Counts a cell settled by the bound, with an estimate of its N (the summary's T times the density
-  // at the centre where `integrals_known` and T is claimed, else the one-point estimate).
-  void countBounded(const Partition& part, size_t cell, const CellSummary& s, bool integrals_known,
-                    const ViewCheck& v, GenerationStats& stats) const;
+  // at the centre where the summary has its integrals and claims T, else the one-point estimate).
+  void countBounded(const Partition& part, size_t cell, const CellSummary& s, const ViewCheck& v,
+                    GenerationStats& stats) const;
   // N from the summary, or the full count; counts the cell's statistics.
   FrameCell frameFromCheck(const Partition& part, size_t cell, const CellSummary& s, const ViewCheck& v,
                            GenerationStats& stats) const;

@@ -1,7 +1,9 @@
 // What a cell's plan keeps between uses (issue 8: plan once, reuse):
 // - CellCache: the view-independent summaries (cell_summary.h) of a rank's partitions, kept across
 //   frames while the data and the transfer function stay the same, for as many cells as fit the
-//   memory budget (`--cache-mb`); cells beyond it are summarised again whenever they are planned.
+//   memory budget (`--cache-mb`); cells beyond it are summarised again whenever they are planned. A
+//   slot gets its shape on first use and its integrals when a frame first needs the cell's N (a cell
+//   the bound of N settles in every frame so far never pays for them).
 // - FramePlan: each cell's frame part (FrameCell: the expected count and the sampler's bounds), kept
 //   across the repetitions of one frame (a cell that draws no particle in any of them by the bound
 //   of N keeps N = 0).

@@ -108,18 +108,19 @@ void ParticlePipeline::run(std::span<const Partition> parts, std::span<const Bou
     if (t == 0) sink.poll();
   };
 
-  // A cell's plan for this repetition: its summary from the cache (filled on first use) or computed,
-  // its frame part from the frame plan (filled by the first run) or computed.
+  // A cell's plan for this repetition: its summary from the cache (its shape filled on first use, its
+  // integrals once a frame needs them) or computed, its frame part from the frame plan (filled by the
+  // first run) or computed.
   FramePlan* const frame = reuse.frame;
   const bool fill_frame = frame && !frame->planned();
   auto planCell = [&](size_t p, size_t c, CellPlan& plan, GenerationStats& cell_stats) {
     const Partition& part = parts[p];
     CellSummary* cached = reuse.cells ? reuse.cells->slot(p, c) : nullptr;
-    if (cached && cached->status == CellSummary::Status::Unset) generator.summarize(part, c, *cached);
+    if (cached && cached->status == CellSummary::Status::Unset) generator.summarizeShape(part, c, *cached);
     if (!frame) return generator.plan(part, c, repetition, plan, cell_stats, cached);
     if (fill_frame) {
       CellSummary computed;
-      if (!cached) generator.summarize(part, c, computed);
+      if (!cached) generator.summarizeShape(part, c, computed);
       frame->set(p, c,
                  generator.frameCell(part, c, cached ? *cached : computed, frame->firstRepetition(),
                                      frame->repetitions(), cell_stats));

@@ -1,6 +1,8 @@
 // A frame's plan (ParticleGenerator::frameCell, kept in a FramePlan across the frame's repetitions)
 // draws exactly the particles that planning each repetition afresh draws, including the cells it
-// settles without N because the bound of N gives them no particle in any of the frame's repetitions.
+// settles without N because the bound of N gives them no particle in any of the frame's repetitions;
+// from a summary with its shape only it adds the same integrals a complete summary has, and only
+// where it needs N.
 #include <cstring>
 #include <string>
 #include <vector>
@@ -65,16 +67,34 @@ TEST_CASE("a frame's plan draws the particles of planning every repetition, cell
       constexpr uint32_t kFirst = 5, kRepetitions = 4;
 
       GenerationStats frame_stats;
-      uint64_t settled = 0, drawing = 0, particles = 0;
+      uint64_t settled = 0, drawing = 0, particles = 0, completed = 0, skipped = 0;
       bool all_same = true;
       for (size_t c = 0; c < part.cellCount(); ++c) {
         CellSummary summary;
         summarizeCell(part, c, tau, summary);
+        // The same cell from a summary with its shape only (a cache's first fill): frameCell adds the
+        // integrals where it needs N, and they are those of the complete summary.
+        CellSummary lazy;
+        gen.summarizeShape(part, c, lazy);
+        GenerationStats lazy_stats;
+        const FrameCell from_lazy = gen.frameCell(part, c, lazy, kFirst, kRepetitions, lazy_stats);
         const uint64_t bounded_before = frame_stats.cells_bounded;
         const FrameCell frame = gen.frameCell(part, c, summary, kFirst, kRepetitions, frame_stats);
         const bool was_settled = frame_stats.cells_bounded > bounded_before;
         settled += was_settled;
         if (was_settled) CHECK(frame.expected == 0);
+        all_same = all_same &&
+                   std::memcmp(&from_lazy.expected, &frame.expected, sizeof frame.expected) == 0 &&
+                   from_lazy.subdivision == frame.subdivision;
+        if (was_settled && lazy.integrals) all_same = false;  // computed, though N was not needed
+        if (lazy.integrals) {
+          ++completed;
+          all_same = all_same && lazy.integral == summary.integral &&
+                     lazy.integral_error == summary.integral_error && lazy.moment[0] == summary.moment[0] &&
+                     lazy.moment_error == summary.moment_error;
+        } else {
+          skipped += summary.ok();
+        }
         for (uint32_t r = kFirst; r < kFirst + kRepetitions; ++r) {
           CellPlan fresh, reused;
           GenerationStats fresh_stats, reused_stats;
@@ -98,6 +118,9 @@ TEST_CASE("a frame's plan draws the particles of planning every repetition, cell
       CHECK(settled > 100);
       CHECK(drawing > 100);
       CHECK(particles > 1000);
+      // Settled cells (and culled ones) never computed their integrals; the others did.
+      CHECK(completed > 100);
+      CHECK(skipped >= settled);
     }
   }
 }
