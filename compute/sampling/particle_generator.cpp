@@ -250,15 +250,20 @@ bool ParticleGenerator::zeroByBound(uint64_t cell_id, uint32_t repetition, const
 }
 
 void ParticleGenerator::countBounded(const Partition& part, size_t cell, const CellSummary& s,
-                                     const ViewCheck& v, GenerationStats& stats) const {
+                                     const ViewCheck& v, GenerationStats& stats,
+                                     const GatheredCell* gathered) const {
   ++stats.cells_bounded;
   // A summary that claims T: T w(centre) (no gather, no map).
   if (s.integrals && std::isfinite(s.integral_error)) {
     stats.expected_particles += double(s.integral) * density_.at(v.center).inv_area_dt;
     return;
   }
-  GatheredCell g;
-  g.gather(part, cell);
+  GatheredCell local;
+  if (!gathered) {
+    local.gather(part, cell);
+    gathered = &local;
+  }
+  const GatheredCell& g = *gathered;
   double mean = 0;
   for (int i = 0; i < g.n; ++i) mean += g.values[size_t(i)];
   mean /= double(g.n);
@@ -326,7 +331,7 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
   }
   // Settled by the bound: the integrals and the count are skipped.
   if (zeroByBound(part.cellId(cell).value, repetition, v)) {
-    countBounded(part, cell, s, v, stats);
+    countBounded(part, cell, s, v, stats, gathered ? &g : nullptr);
     return false;
   }
   if (!s.integrals && !v.culled) {  // only N from the summary reads them (split cells returned above)

@@ -234,8 +234,9 @@ class ParticleGenerator {
   bool zeroByBound(uint64_t cell_id, uint32_t repetition, const ViewCheck& v) const;
   // Counts a cell settled by the bound, with an estimate of its N (the summary's T times the density
   // at the centre where the summary has its integrals and claims T, else the one-point estimate).
+  // `gathered`: the cell, if already gathered.
   void countBounded(const Partition& part, size_t cell, const CellSummary& s, const ViewCheck& v,
-                    GenerationStats& stats) const;
+                    GenerationStats& stats, const GatheredCell* gathered = nullptr) const;
   // N from the summary, or the full count; counts the cell's statistics.
   FrameCell frameFromCheck(const Partition& part, size_t cell, const CellSummary& s, const ViewCheck& v,
                            GenerationStats& stats) const;
