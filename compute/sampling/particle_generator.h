@@ -4,14 +4,15 @@
 // A cell's plan comes in three parts, each computed once where it can be reused (issue 8):
 // - the summary (cell_summary.h), which does not depend on the view: validity, bounding sphere, the
 //   largest tau and det J, the integrals of tau. Once per dataset and transfer function, kept in a
-//   CellCache when it fits the budget (plan_cache.h);
+//   CellCache when it fits the budget (plan_cache.h), its integrals added when first needed;
 // - the frame cell (`frameCell`): culling, the near-eye split, and the expected count N (eq. 8) from the
 //   summary's integrals and the view's density, with a proven error (else the full count of
 //   particle_count.h). Once per frame, kept in a FramePlan across the frame's repetitions;
 // - the repetition (`planRepetition`): the count drawn (Poisson by default, eq. 9 as an option) from
 //   the cell's own random stream, and, for a cell that draws particles, the sampler's set-up.
-// `plan` does all three for one repetition; without a summary it first draws the count's random
-// number against a cheap upper bound of N, so a cell far below one particle costs little.
+// `plan` does all three for one repetition. Both `plan` and `frameCell` first test the count's random
+// number (every repetition's, for a frame) against a cheap upper bound of N, so a cell far below one
+// particle skips the integrals and the count.
 //
 // Particle k of the cell is drawn from its own stream CellRandom(seed, cell id, repetition, k):
 // uniformly in space and accepted with probability rho(x) / bound (rejection with rigorous bounds), or,
