@@ -274,6 +274,17 @@ void ParticleGenerator::countBounded(const Partition& part, size_t cell, const C
   stats.expected_particles += tau_.at(mean) * volume * density_.at(v.center).inv_area_dt;
 }
 
+void ParticleGenerator::addIntegrals(const Partition& part, size_t cell, const ViewCheck& v, CellSummary& s,
+                                     const GatheredCell* gathered) const {
+  if (s.integrals || v.culled || v.split) return;  // only N from the summary reads them
+  GatheredCell local;
+  if (!gathered) {
+    local.gather(part, cell);
+    gathered = &local;
+  }
+  summarizeIntegrals(*gathered, tau_, s);
+}
+
 FrameCell ParticleGenerator::frameCell(const Partition& part, size_t cell, CellSummary& summary,
                                        uint32_t first_repetition, uint32_t repetitions,
                                        GenerationStats& stats) const {
@@ -291,11 +302,7 @@ FrameCell ParticleGenerator::frameCell(const Partition& part, size_t cell, CellS
     f.jacobian = summary.jacobian;
     return f;
   }
-  if (!summary.integrals && !v.culled && !v.split) {  // only N from the summary reads them
-    GatheredCell g;
-    g.gather(part, cell);
-    summarizeIntegrals(g, tau_, summary);
-  }
+  addIntegrals(part, cell, v, summary);
   return frameFromCheck(part, cell, summary, v, stats);
 }
 
@@ -334,10 +341,7 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
     countBounded(part, cell, s, v, stats, gathered ? &g : nullptr);
     return false;
   }
-  if (!s.integrals && !v.culled) {  // only N from the summary reads them (split cells returned above)
-    if (!gathered) g.gather(part, cell);
-    summarizeIntegrals(g, tau_, s);
-  }
+  addIntegrals(part, cell, v, s, gathered ? &g : nullptr);
   return planRepetition(part, cell, frameFromCheck(part, cell, s, v, stats), repetition, out, stats);
 }
 

@@ -163,9 +163,9 @@ class ParticleGenerator {
   }
   // The frame's part of the plan from the cell's summary, for the frame's repetitions [first, first +
   // count): a cell whose count is zero in each of them by the cheap bound of N (as `plan` tests one)
-  // gets N = 0 without the count. Counts the cell statistics (cells, skips, culled, split, clamped,
-  // bounded, expected counts): call it once per cell and frame.
-  // Adds the summary's integrals if they are missing.
+  // gets N = 0 without the count; otherwise the summary's integrals are added if missing. Counts the
+  // cell statistics (cells, skips, culled, split, clamped, bounded, expected counts): call it once per
+  // cell and frame.
   FrameCell frameCell(const Partition& part, size_t cell, CellSummary& summary, uint32_t first_repetition,
                       uint32_t repetitions, GenerationStats& stats) const;
   // The repetition's part: draws the count and prepares sampling. False if the cell draws no
@@ -238,6 +238,10 @@ class ParticleGenerator {
   // `gathered`: the cell, if already gathered.
   void countBounded(const Partition& part, size_t cell, const CellSummary& s, const ViewCheck& v,
                     GenerationStats& stats, const GatheredCell* gathered = nullptr) const;
+  // Adds the summary's integrals where N will be taken from it and they are missing (`gathered`: the
+  // cell, if already gathered).
+  void addIntegrals(const Partition& part, size_t cell, const ViewCheck& v, CellSummary& s,
+                    const GatheredCell* gathered = nullptr) const;
   // N from the summary, or the full count; counts the cell's statistics.
   FrameCell frameFromCheck(const Partition& part, size_t cell, const CellSummary& s, const ViewCheck& v,
                            GenerationStats& stats) const;
