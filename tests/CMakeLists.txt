@@ -65,7 +65,8 @@ tessera_test(tet_integral_test compute/model/tet_integral_test.cpp LIBS tessera_
 tessera_test(poisson_test compute/model/poisson_test.cpp LIBS tessera_compute)
 tessera_test(particle_count_test compute/model/particle_count_test.cpp LIBS tessera_compute)
 tessera_test(adaptive_count_test compute/model/adaptive_count_test.cpp LIBS tessera_compute)
-tessera_test(cell_summary_test compute/model/cell_summary_test.cpp LIBS tessera_compute)
+# Brute-force reference quadrature of many cells: about 80 s alone under the sanitizers.
+tessera_test(cell_summary_test compute/model/cell_summary_test.cpp LIBS tessera_compute TIMEOUT 300)
 tessera_test(particle_generator_test compute/sampling/particle_generator_test.cpp LIBS tessera_compute LABELS slow)
 tessera_test(frame_plan_test compute/sampling/frame_plan_test.cpp LIBS tessera_compute)
 tessera_test(vtu_writer_test common/io/vtu_writer_test.cpp LIBS tessera_common ZLIB::ZLIB)
