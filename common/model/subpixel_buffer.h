@@ -8,11 +8,16 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cstdint>
 #include <memory>
 #include <vector>
 
 #include <glm/vec3.hpp>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace tessera {
 
@@ -120,10 +125,9 @@ class SubpixelBuffer {
         if (!b) continue;
         const int64_t bx = (gx << kGroupShift) + (k & (kGroup - 1)),
                       by = (gy << kGroupShift) + (k >> kGroupShift);
-        for (int i = 0; i < kBlock * kBlock; ++i) {
-          if (b[i].depth == kEmpty) continue;
-          f(bx * kBlock + (i & (kBlock - 1)), by * kBlock + (i >> kBlockShift), b[i]);
-        }
+        for (int ry = 0; ry < kBlock; ++ry)
+          forEachInRow(b + (ry << kBlockShift),
+                       [&](int rx, const Subpixel& s) { f(bx * kBlock + rx, by * kBlock + ry, s); });
       }
     }
   }
@@ -149,21 +153,48 @@ class SubpixelBuffer {
       }
       if (row_blocks.empty()) continue;
       const int64_t rows = std::min<int64_t>(kBlock, height_ - by * kBlock);
+      // A block row is 4 cache lines 8 KiB from the next block's: too short a stream for the hardware
+      // prefetcher, so without help every row waits for memory. The row kAhead visits ahead is
+      // prefetched (wrapping to the next row of sub-pixels).
+      constexpr size_t kAhead = 8;
+      const size_t n = row_blocks.size();
       for (int64_t ry = 0; ry < rows; ++ry) {
         const int64_t y = by * kBlock + ry;
-        for (size_t k = 0; k < row_blocks.size(); ++k) {
-          const Subpixel* row = row_blocks[k] + (ry << kBlockShift);
-          const int64_t bx = row_bx[k];
-          const int64_t cols = std::min<int64_t>(kBlock, width_ - bx * kBlock);
-          for (int64_t rx = 0; rx < cols; ++rx)
-            if (row[rx].depth != kEmpty) f(bx * kBlock + rx, y, row[rx]);
+        for (size_t k = 0; k < n; ++k) {
+          const size_t ahead = k + kAhead;
+          const int64_t ahead_ry = ry + int64_t(ahead / n);
+          if (ahead_ry < rows) prefetchRow(row_blocks[ahead % n] + (ahead_ry << kBlockShift));
+          const int64_t x0 = row_bx[k] * kBlock;
+          forEachInRow(row_blocks[k] + (ry << kBlockShift),
+                       [&](int rx, const Subpixel& s) { f(x0 + rx, y, s); });
         }
       }
     }
   }
+  // Bit i set where the block row's sub-pixel i is active (depth not kEmpty; slots outside the rectangle
+  // are never written, so they stay empty). Branch-free: rows are mostly empty and their active
+  // sub-pixels scattered, so a test per slot mispredicts (it was most of the encoder's time).
+  static uint32_t activeMask(const Subpixel* row) {
+    static_assert(kBlock == 32, "a block row's mask is 32 bits");
+    uint32_t mask = 0;
+#if defined(__SSE2__)
+    const __m128 empty = _mm_set1_ps(kEmpty);
+    for (int i = 0; i < kBlock; i += 4) {
+      // Four sub-pixels {depth, rgb}: their depths are the even lanes of two loads.
+      const __m128 a = _mm_loadu_ps(&row[i].depth), b = _mm_loadu_ps(&row[i + 2].depth);
+      const __m128 depths = _mm_shuffle_ps(a, b, _MM_SHUFFLE(2, 0, 2, 0));
+      mask |= uint32_t(_mm_movemask_ps(_mm_cmpneq_ps(depths, empty))) << i;
+    }
+#else
+    for (int i = 0; i < kBlock; ++i) mask |= uint32_t(row[i].depth != kEmpty) << i;
+#endif
+    return mask;
+  }
   void clear();  // releases all blocks
   uint64_t activeCount() const;
-  size_t allocatedBlocks() const { return allocated_; }
+  size_t allocatedBlocks() const {
+    return allocated_;
+  }
   // Bytes held: the directory, the groups' tables and the blocks.
   size_t memoryBytes() const;
 
@@ -191,6 +222,18 @@ class SubpixelBuffer {
     auto& b = g->blocks[((by & (kGroup - 1)) << kGroupShift) | (bx & (kGroup - 1))];
     if (!b) b = allocate();
     return b;
+  }
+  static void prefetchRow(const Subpixel* row) {
+    for (int line = 0; line < kBlock * int(sizeof(Subpixel)); line += 64)
+      __builtin_prefetch(reinterpret_cast<const char*>(row) + line);
+  }
+  // Calls f(x in the row, const Subpixel&) for the active sub-pixels of a block row, left to right.
+  template <class F>
+  static void forEachInRow(const Subpixel* row, F&& f) {
+    for (uint32_t mask = activeMask(row); mask != 0; mask &= mask - 1) {
+      const int rx = std::countr_zero(mask);
+      f(rx, row[rx]);
+    }
   }
   void allocateGroup(std::unique_ptr<Group>& g);
   Subpixel* allocate();  // an empty block

@@ -1,9 +1,10 @@
 // projection_probe: projection + depth test alone, one thread, on particles kept in memory: the
 // single-canvas projector (what `render` uses) and the tile router of a wall (what compute ranks use),
-// on the 4x2 wall's canvas. Particles are spread over a box in front of the camera like a cell stream
-// (consecutive particles close together), with scalars across the TF. Prints particles per second
-// (median of --runs) and, run under `valgrind --tool=callgrind`, gives instructions per particle.
-// Not a test: it asserts nothing (docs/BENCHMARKS.md has the figures).
+// on the 4x2 wall's canvas; then the routed tiles' run-length encoding (a compute rank's encode) and
+// its depth-merge into empty tile buffers (a display rank's composite). Particles are spread over a box in
+// front of the camera like a cell stream (consecutive particles close together), with scalars across the TF.
+// Prints particles per second (median of --runs) and, run under `valgrind --tool=callgrind`, gives
+// instructions per particle. Not a test: it asserts nothing (docs/BENCHMARKS.md has the figures).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include "common/model/camera.h"
 #include "common/model/subpixel_buffer.h"
 #include "common/model/transfer_function.h"
+#include "common/protocol/tile_runs.h"
 #include "compute/projection/projector.h"
 #include "compute/projection/tile_router.h"
 #include "wallconfig/tile_layout.h"
@@ -92,5 +94,41 @@ int main(int argc, char** argv) {
               double(n) / median(each) * 1e-6);
   std::printf("tile router (%d tiles, L=%d), batches of 8192: %.1f M particles/s\n", layout.tileCount(),
               level, double(n) / median(batched) * 1e-6);
+
+  // The tiles as a repetition leaves them, encoded and merged --runs times (medians).
+  routeAll(particles, router);
+  size_t blocks = 0;
+  for (int tile = 0; tile < layout.tileCount(); ++tile)
+    if (const SubpixelBuffer* b = router.tileBuffer(tile)) blocks += b->allocatedBlocks();
+  std::vector<double> encode, merge;
+  uint64_t active = 0, bytes = 0;
+  for (int r = 0; r < runs; ++r) {
+    std::vector<std::vector<uint8_t>> messages;
+    const auto t0 = Clock::now();
+    for (int tile = 0; tile < layout.tileCount(); ++tile)
+      if (const SubpixelBuffer* b = router.tileBuffer(tile))
+        for (auto& m : encodeTileRuns(*b, 1, 0, uint32_t(tile))) messages.push_back(std::move(m));
+    encode.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    std::vector<SubpixelBuffer> targets;
+    for (int tile = 0; tile < layout.tileCount(); ++tile) {
+      const SubpixelBuffer* b = router.tileBuffer(tile);
+      targets.push_back(b ? SubpixelBuffer(b->x0(), b->y0(), b->width(), b->height())
+                          : SubpixelBuffer(0, 0, 1, 1));
+    }
+    active = bytes = 0;
+    const auto t1 = Clock::now();
+    for (const auto& m : messages) {
+      active += mergeTileRuns(m, targets[peekTileRunsHeader(m).tile]);
+      bytes += m.size();
+    }
+    merge.push_back(std::chrono::duration<double>(Clock::now() - t1).count());
+  }
+  std::printf(
+      "tile runs: %.2f M active sub-pixels in %.0f MiB of blocks, %.1f MB of messages: encode %.1f ms (%.1f "
+      "M sub-pixels/s), merge %.1f ms\n",
+      double(active) * 1e-6,
+      double(blocks * SubpixelBuffer::kBlock * SubpixelBuffer::kBlock * sizeof(Subpixel)) / 1048576.0,
+      double(bytes) * 1e-6, median(encode) * 1e3, double(active) / median(encode) * 1e-6,
+      median(merge) * 1e3);
   return 0;
 }

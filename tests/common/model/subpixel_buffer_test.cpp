@@ -6,7 +6,10 @@
 
 #include "support/catch.h"
 
+#include <algorithm>
+#include <iterator>
 #include <random>
+#include <utility>
 #include <vector>
 
 using namespace tessera;
@@ -114,4 +117,42 @@ TEST_CASE("splats in any order leave the same content, and row-major order visit
   CHECK(ordered);
   CHECK(active == forward.activeCount());
   CHECK(active == backward.activeCount());
+}
+
+TEST_CASE("both visits find exactly the active sub-pixels, whatever the depths and the row's pattern") {
+  // The visits skip empty slots by a mask of each block row: compared with a test of every slot.
+  const float depths[] = {0.0f, -0.0f, 1e-40f, -1.0f, 3.0e38f, -SubpixelBuffer::kEmpty, 0.25f};
+  std::mt19937 rng(11);
+  for (const double density : {0.01, 0.3, 0.97}) {
+    SubpixelBuffer b(3, 5, 301, 77);  // partial blocks on the right and at the bottom
+    std::bernoulli_distribution on(density);
+    std::uniform_int_distribution<size_t> pick(0, std::size(depths) - 1);
+    for (int y = 0; y < 77; ++y)
+      for (int x = 0; x < 301; ++x)
+        if (on(rng)) b.splat(3 + x, 5 + y, depths[pick(rng)], uint32_t(x));
+    std::vector<std::pair<int64_t, int64_t>> expected, row_major, any_order;
+    for (int64_t y = 0; y < 77; ++y)
+      for (int64_t x = 0; x < 301; ++x)
+        if (b.at(x, y).depth != SubpixelBuffer::kEmpty) expected.emplace_back(y, x);
+    b.forEachActiveRowMajor([&](int64_t x, int64_t y, const Subpixel& s) {
+      CHECK(s.rgb == uint32_t(x));
+      row_major.emplace_back(y, x);
+    });
+    b.forEachActive([&](int64_t x, int64_t y, const Subpixel&) { any_order.emplace_back(y, x); });
+    std::sort(any_order.begin(), any_order.end());
+    CHECK(!expected.empty());
+    CHECK(row_major == expected);  // and in row-major order
+    CHECK(any_order == expected);
+  }
+  // The mask itself, lane by lane, against the scalar test.
+  Subpixel row[SubpixelBuffer::kBlock];
+  for (int trial = 0; trial < 200; ++trial) {
+    uint32_t want = 0;
+    for (int i = 0; i < SubpixelBuffer::kBlock; ++i) {
+      const bool active = rng() % 3 == 0;
+      row[i] = {active ? depths[rng() % std::size(depths)] : SubpixelBuffer::kEmpty, uint32_t(rng())};
+      want |= uint32_t(active) << i;
+    }
+    REQUIRE(SubpixelBuffer::activeMask(row) == want);
+  }
 }
