@@ -432,14 +432,17 @@ JacobianBounds jacobianBounds(CellType type, std::span<const glm::dvec3> global_
       // The pyramid's det J = (1 - w)^2 q(u, v): the bounds of q (its values at w = 0).
       const int axes = type == CellType::Hexahedron ? 3 : 2;
       double f[27];
-      if (type == CellType::Hexahedron)
+      double centre = 0;
+      if (type == CellType::Hexahedron) {
         hexGridValues(nodes, f);
-      else
+        centre = f[13];  // (u, v, w) = (1/2, 1/2, 1/2)
+      } else {
         gridValues(type, nodes, glm::dvec3(0), 1.0, axes, f);
+      }
       toBernstein(f, axes);
       const int count = axes == 3 ? 27 : 9;
       const double lo = *std::min_element(f, f + count), hi = *std::max_element(f, f + count);
-      return {type == CellType::Pyramid ? std::min(lo, 0.0) : lo, hi};
+      return {type == CellType::Pyramid ? std::min(lo, 0.0) : lo, hi, centre};
     }
     case CellType::Wedge: {
       // Linear in (u, v): the extremes over each triangle are at its vertices; quadratic in w along

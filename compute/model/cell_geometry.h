@@ -72,6 +72,7 @@ double volume(CellType type, std::span<const glm::dvec3> nodes);
 // under-estimates nothing with them (the 27-point maximum times 1.25 could be exceeded by 1.95x).
 struct JacobianBounds {
   double lo = 0, hi = 0;
+  double centre = 0;  // hexahedra: det J at (1/2, 1/2, 1/2), a grid value (0 for the other types)
 };
 JacobianBounds jacobianBounds(CellType type, std::span<const glm::dvec3> nodes);
 

@@ -99,16 +99,23 @@ void summarizeShape(const GatheredCell& cell, const OpticalDepthTable& tau, Cell
   for (int a = 0; a < 3; ++a) out.center[a] = float(c[a]);
   out.radius = roundUp(radius * (1.0 + 1e-12));
   out.tau_max = roundUp(tau_max);
+  double volume;
   if (cell.type == CellType::Tetra) {
-    const double v = geom::tetVolume(nodes[0], nodes[1], nodes[2], nodes[3]);
-    if (!(v > 0)) {
+    volume = geom::tetVolume(nodes[0], nodes[1], nodes[2], nodes[3]);
+    if (!(volume > 0)) {
       out.status = CellSummary::Status::Invalid;
       return;
     }
-    out.jacobian = roundUp(v);
+    out.jacobian = roundUp(volume);
   } else {
+    // The estimate's volume: det J at the centre for hexahedra (a value of the Bernstein grid, free), the
+    // volume rule for the rarer wedges and pyramids (det J at their centre is far from its mean).
+    volume = cell.type == CellType::Hexahedron ? std::abs(jacobian.centre) : geom::volume(cell.type, nodes);
     out.jacobian = roundUp(jacobian.hi);
   }
+  double mean = 0;
+  for (int i = 0; i < cell.n; ++i) mean += cell.values[size_t(i)];
+  out.integral = float(tau.at(mean / double(cell.n)) * volume);  // the estimate (no claim yet)
   out.status = CellSummary::Status::Ok;
 }
 
@@ -206,8 +213,7 @@ void summarizeIntegrals(const GatheredCell& cell, const OpticalDepthTable& tau, 
       // the relative tolerance at every size, which costs refinement to the finest level (130 us a
       // cell on the 10^6-cell airflow, 8x the count it would save): the count's own tolerance,
       // 0.01 particles or 2e-3 of N, is met at a coarse level for the few particles a cell holds.
-      out.integral = 0;
-      out.integral_error = INFINITY;
+      out.integral_error = INFINITY;  // `integral` keeps the shape's estimate
       out.moment_error = INFINITY;
       return;
     }

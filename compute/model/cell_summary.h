@@ -16,6 +16,7 @@
 // subdivides them with the view's density and its own tolerance.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 
 #include <glm/vec3.hpp>
@@ -32,10 +33,14 @@ struct CellSummary {
   // cell: every point of the cell is within `radius` of `center` (the cell is inside its nodes' hull).
   float center[3] = {0, 0, 0};
   float radius = 0;
-  float tau_max = 0;            // >= the largest tau over the cell's scalar range
-  float jacobian = 0;           // tetrahedra: the volume; other cells: >= det J over the parametric domain
-  float integral = 0;           // T, with |T_true - T| <= integral_error (T_true: of the table's tau)
-  float integral_error = 0;     // infinite: no claim (the count decides)
+  float tau_max = 0;   // >= the largest tau over the cell's scalar range
+  float jacobian = 0;  // tetrahedra: the volume; other cells: >= det J over the parametric domain
+  // T, with |T_true - T| <= integral_error (T_true: of the table's tau). Where the error is infinite (no
+  // claim: the count decides; or the integrals not computed yet) a one-point estimate, tau at the mean
+  // node value times the volume by det J at the centre: only for the statistics' expected count of
+  // cells settled by the bound of N, which never compute N.
+  float integral = 0;
+  float integral_error = INFINITY;
   float moment[3] = {0, 0, 0};  // D, with |D_true - D| <= moment_error (Euclidean norm)
   float moment_error = 0;
   Status status = Status::Unset;

@@ -249,29 +249,10 @@ bool ParticleGenerator::zeroByBound(uint64_t cell_id, uint32_t repetition, const
                                                     : v.n_hi < 1.0 && u > v.n_hi;
 }
 
-void ParticleGenerator::countBounded(const Partition& part, size_t cell, const CellSummary& s,
-                                     const ViewCheck& v, GenerationStats& stats,
-                                     const GatheredCell* gathered) const {
+void ParticleGenerator::countBounded(const CellSummary& s, const ViewCheck& v, GenerationStats& stats) const {
   ++stats.cells_bounded;
-  // A summary that claims T: T w(centre) (no gather, no map).
-  if (s.integrals && std::isfinite(s.integral_error)) {
-    stats.expected_particles += double(s.integral) * density_.at(v.center).inv_area_dt;
-    return;
-  }
-  GatheredCell local;
-  if (!gathered) {
-    local.gather(part, cell);
-    gathered = &local;
-  }
-  const GatheredCell& g = *gathered;
-  double mean = 0;
-  for (int i = 0; i < g.n; ++i) mean += g.values[size_t(i)];
-  mean /= double(g.n);
-  const glm::dvec3 pc = geom::parametricCenter(g.type);
-  const double volume = g.type == CellType::Tetra
-                            ? double(s.jacobian)
-                            : std::abs(makeCellMap(g).jacobian(pc)) * geom::parametricVolume(g.type);
-  stats.expected_particles += tau_.at(mean) * volume * density_.at(v.center).inv_area_dt;
+  // T w(centre), T from the summary: its integral or, without a claim, its one-point estimate.
+  stats.expected_particles += double(s.integral) * density_.at(v.center).inv_area_dt;
 }
 
 void ParticleGenerator::addIntegrals(const Partition& part, size_t cell, const ViewCheck& v, CellSummary& s,
@@ -296,7 +277,7 @@ FrameCell ParticleGenerator::frameCell(const Partition& part, size_t cell, CellS
   bool zero = repetitions > 0;
   for (uint32_t r = 0; zero && r < repetitions; ++r) zero = zeroByBound(id, first_repetition + r, v);
   if (zero) {
-    countBounded(part, cell, summary, v, stats);
+    countBounded(summary, v, stats);
     FrameCell f;
     f.tau_max = summary.tau_max;
     f.jacobian = summary.jacobian;
@@ -338,7 +319,7 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
   }
   // Settled by the bound: the integrals and the count are skipped.
   if (zeroByBound(part.cellId(cell).value, repetition, v)) {
-    countBounded(part, cell, s, v, stats, gathered ? &g : nullptr);
+    countBounded(s, v, stats);
     return false;
   }
   addIntegrals(part, cell, v, s, gathered ? &g : nullptr);

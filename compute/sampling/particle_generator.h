@@ -233,11 +233,9 @@ class ParticleGenerator {
   ViewCheck check(const Partition& part, size_t cell, const glm::dvec3& origin, const CellSummary& s) const;
   // True if the count drawn in `repetition` is zero for every N below the check's bound.
   bool zeroByBound(uint64_t cell_id, uint32_t repetition, const ViewCheck& v) const;
-  // Counts a cell settled by the bound, with an estimate of its N (the summary's T times the density
-  // at the centre where the summary has its integrals and claims T, else the one-point estimate).
-  // `gathered`: the cell, if already gathered.
-  void countBounded(const Partition& part, size_t cell, const CellSummary& s, const ViewCheck& v,
-                    GenerationStats& stats, const GatheredCell* gathered = nullptr) const;
+  // Counts a cell settled by the bound, with an estimate of its N: the summary's T (or its one-point
+  // estimate, cell_summary.h) times the density at the centre.
+  void countBounded(const CellSummary& s, const ViewCheck& v, GenerationStats& stats) const;
   // Adds the summary's integrals where N will be taken from it and they are missing (`gathered`: the
   // cell, if already gathered).
   void addIntegrals(const Partition& part, size_t cell, const ViewCheck& v, CellSummary& s,

@@ -208,6 +208,18 @@ TEST_CASE("the summary's integrals of tau match brute-force quadrature within th
         if (smooth) CHECK(sum.integral_error <= 1e-3 * sum.integral);
         // The sphere holds the cell.
         for (const auto& x : cell.nodes()) CHECK(glm::length(x - c) <= sum.radius);
+        // Before its integrals (and where they make no claim) the summary's T is the one-point estimate,
+        // tau at the mean node value times det J at the centre times the parametric volume, marked by an
+        // infinite error; it is only a statistic, but close to T where tau is smooth over the range.
+        CellSummary shape;
+        summarizeShape(cell, tau, shape);
+        CHECK(!shape.integrals);
+        CHECK(std::isinf(shape.integral_error));
+        if (!std::isfinite(sum.integral_error)) CHECK(sum.integral == shape.integral);
+        if (smooth) {
+          INFO("one-point estimate " << shape.integral);
+          CHECK(std::abs(shape.integral - ref.t) <= 0.25 * ref.t);
+        }
         ++checked;
       }
     }
