@@ -245,8 +245,11 @@ bool ParticleGenerator::zeroByBound(uint64_t cell_id, uint32_t repetition, const
   if (v.culled || v.split || v.may_clamp) return false;
   CellRandom rng(settings_.seed, cell_id, repetition);
   const double u = rng.uniform();
-  return settings_.count_mode == CountMode::Poisson ? v.n_hi < 10.0 && u <= std::exp(-v.n_hi) * (1.0 - 1e-12)
-                                                    : v.n_hi < 1.0 && u > v.n_hi;
+  if (settings_.count_mode != CountMode::Poisson) return v.n_hi < 1.0 && u > v.n_hi;
+  // 1 - n <= exp(-n), and the factors' gap (9e-12) exceeds the rounding of both sides (a few 1e-16):
+  // u under the first bound is under the second, so most cells skip the exponential, same answer.
+  const double n = v.n_hi;
+  return n < 10.0 && (u <= (1.0 - n) * (1.0 - 1e-11) || u <= std::exp(-n) * (1.0 - 1e-12));
 }
 
 void ParticleGenerator::countBounded(const CellSummary& s, const ViewCheck& v, GenerationStats& stats) const {

@@ -1,8 +1,8 @@
 // A frame's plan (ParticleGenerator::frameCell, kept in a FramePlan across the frame's repetitions)
 // draws exactly the particles that planning each repetition afresh draws, including the cells it
-// settles without N because the bound of N gives them no particle in any of the frame's repetitions;
-// from a summary with its shape only it adds the same integrals a complete summary has, and only
-// where it needs N.
+// settles without N because the bound of N gives them no particle in any of the frame's repetitions
+// (and those cells draw none with their N either); from a summary with its shape only it adds the
+// same integrals a complete summary has, and only where it needs N.
 #include <cstring>
 #include <string>
 #include <vector>
@@ -67,7 +67,7 @@ TEST_CASE("a frame's plan draws the particles of planning every repetition, cell
       constexpr uint32_t kFirst = 5, kRepetitions = 4;
 
       GenerationStats frame_stats;
-      uint64_t settled = 0, drawing = 0, particles = 0, completed = 0, skipped = 0;
+      uint64_t settled = 0, drawing = 0, particles = 0, completed = 0, skipped = 0, with_n = 0;
       bool all_same = true;
       for (size_t c = 0; c < part.cellCount(); ++c) {
         CellSummary summary;
@@ -82,7 +82,18 @@ TEST_CASE("a frame's plan draws the particles of planning every repetition, cell
         const FrameCell frame = gen.frameCell(part, c, summary, kFirst, kRepetitions, frame_stats);
         const bool was_settled = frame_stats.cells_bounded > bounded_before;
         settled += was_settled;
-        if (was_settled) CHECK(frame.expected == 0);
+        if (was_settled) {
+          CHECK(frame.expected == 0);
+          // The bound is right: with the cell's N (a frame of no repetitions never settles by the
+          // bound), each of the frame's count draws is zero.
+          GenerationStats unused;
+          const FrameCell exact = gen.frameCell(part, c, summary, kFirst, 0, unused);
+          for (uint32_t r = kFirst; r < kFirst + kRepetitions; ++r) {
+            CellRandom rng(gs.seed, part.cellId(c).value, r);
+            if (drawCount(mode, exact.expected, rng) != 0) all_same = false;
+          }
+          with_n += exact.expected > 0;
+        }
         all_same = all_same &&
                    std::memcmp(&from_lazy.expected, &frame.expected, sizeof frame.expected) == 0 &&
                    from_lazy.subdivision == frame.subdivision;
@@ -116,6 +127,7 @@ TEST_CASE("a frame's plan draws the particles of planning every repetition, cell
       // Both kinds of cell are there, and the ones settled are counted as such.
       CHECK(settled == frame_stats.cells_bounded);
       CHECK(settled > 100);
+      CHECK(with_n > 100);  // settled cells that do expect particles, only not in these repetitions
       CHECK(drawing > 100);
       CHECK(particles > 1000);
       // Settled cells (and culled ones) never computed their integrals; the others did.
