@@ -339,14 +339,18 @@ namespace {
 // values f0, fm, f1 has coefficients f0, 2 fm - (f0 + f1) / 2, f1; the tensor product applies that
 // along each axis. `axes` = 2 for a polynomial in (u, v) only (9 values).
 void toBernstein(double* f, int axes) {
-  const int stride[3] = {1, 3, 9};
-  const int count = axes == 3 ? 27 : 9;
-  for (int axis = 0; axis < axes; ++axis)
-    for (int i = 0; i < count; ++i) {
-      if ((i / stride[axis]) % 3 != 0) continue;
-      const double f0 = f[i], fm = f[i + stride[axis]], f1 = f[i + 2 * stride[axis]];
-      f[i + stride[axis]] = 2.0 * fm - 0.5 * (f0 + f1);
-    }
+  // Each line of three values along an axis on its own (lines along one axis are independent).
+  const auto line = [f](int i, int stride) {
+    f[i + stride] = 2.0 * f[i + stride] - 0.5 * (f[i] + f[i + 2 * stride]);
+  };
+  const int layers = axes == 3 ? 3 : 1;
+  for (int c = 0; c < layers; ++c)
+    for (int b = 0; b < 3; ++b) line(3 * b + 9 * c, 1);
+  for (int c = 0; c < layers; ++c)
+    for (int a = 0; a < 3; ++a) line(a + 9 * c, 3);
+  if (axes == 3)
+    for (int b = 0; b < 3; ++b)
+      for (int a = 0; a < 3; ++a) line(a + 3 * b, 9);
 }
 
 // det J on the 3^axes grid of the parametric box [lo, lo + size] (w fixed at 0 when axes = 2).
@@ -367,17 +371,20 @@ void hexGridValues(std::span<const glm::dvec3> x, double* f) {
   const glm::dvec3 eu[2][2] = {{x[1] - x[0], x[5] - x[4]}, {x[2] - x[3], x[6] - x[7]}};  // [v][w]
   const glm::dvec3 ev[2][2] = {{x[3] - x[0], x[7] - x[4]}, {x[2] - x[1], x[6] - x[5]}};  // [u][w]
   const glm::dvec3 ew[2][2] = {{x[4] - x[0], x[7] - x[3]}, {x[5] - x[1], x[6] - x[2]}};  // [u][v]
-  auto blend = [](const glm::dvec3(&e)[2][2], int i, int j) {
-    const double s = 0.5 * i, t = 0.5 * j;
-    return (1 - s) * ((1 - t) * e[0][0] + t * e[0][1]) + s * ((1 - t) * e[1][0] + t * e[1][1]);
+  // The bilinear blend at (i / 2, j / 2): the edges at the corners, halves of sums between them (the
+  // bits of the general blend (1 - s)((1 - t) e00 + t e01) + s(...), without its multiplications).
+  auto blend = [](const glm::dvec3(&e)[2][2], glm::dvec3(&out)[3][3]) {
+    out[0][0] = e[0][0], out[0][2] = e[0][1], out[2][0] = e[1][0], out[2][2] = e[1][1];
+    out[0][1] = 0.5 * (e[0][0] + e[0][1]);
+    out[2][1] = 0.5 * (e[1][0] + e[1][1]);
+    out[1][0] = 0.5 * (e[0][0] + e[1][0]);
+    out[1][2] = 0.5 * (e[0][1] + e[1][1]);
+    out[1][1] = 0.5 * (out[0][1] + out[2][1]);
   };
   glm::dvec3 du[3][3], dv[3][3], dw[3][3];
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {
-      du[i][j] = blend(eu, i, j);  // v = i / 2, w = j / 2
-      dv[i][j] = blend(ev, i, j);  // u = i / 2, w = j / 2
-      dw[i][j] = blend(ew, i, j);  // u = i / 2, v = j / 2
-    }
+  blend(eu, du);  // du[i][j] at v = i / 2, w = j / 2
+  blend(ev, dv);  // dv[i][j] at u = i / 2, w = j / 2
+  blend(ew, dw);  // dw[i][j] at u = i / 2, v = j / 2
   for (int c = 0; c < 3; ++c)
     for (int b = 0; b < 3; ++b)
       for (int a = 0; a < 3; ++a) f[a + 3 * b + 9 * c] = glm::dot(du[b][c], glm::cross(dv[a][c], dw[a][b]));
