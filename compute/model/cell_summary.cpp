@@ -46,6 +46,40 @@ Integrals gaussIntegrals(CellType type, const CellMap& map, int n, Fn&& p_of_s) 
   const GaussRule& g = n == 2 ? kGauss2 : n == 3 ? kGauss3 : kGauss4;
   const bool wedge = type == CellType::Wedge;
   Integrals r;
+  if (!wedge) {
+    // On the tensor grid the trilinear map factors: x = a(v, w) + u dx/du(v, w), s = s0(v, w) + u
+    // ds/du(v, w), and each column of J depends on two of the three coordinates, so a point costs a
+    // triple product and two multiply-adds instead of the polynomials' 8 terms (what CellMap::jacobian,
+    // position and scalar evaluate, in another order of the same terms).
+    const auto& x = map.x;
+    const auto& c = map.s;
+    glm::dvec3 du[4][4], a[4][4], dv[4][4], dw[4][4];  // du, a: [v][w]; dv: [u][w]; dw: [u][v]
+    double ds[4][4], s0[4][4];
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        const double v = g.x[j], w = g.x[k], vw = v * w;
+        du[j][k] = x[1] + v * x[4] + w * x[5] + vw * x[7];
+        a[j][k] = x[0] + v * x[2] + w * x[3] + vw * x[6];
+        ds[j][k] = c[1] + v * c[4] + w * c[5] + vw * c[7];
+        s0[j][k] = c[0] + v * c[2] + w * c[3] + vw * c[6];
+        const double u = g.x[j], uw = u * w, uv = u * g.x[k];
+        dv[j][k] = x[2] + u * x[4] + w * x[6] + uw * x[7];
+        dw[j][k] = x[3] + u * x[5] + g.x[k] * x[6] + uv * x[7];
+      }
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        for (int k = 0; k < n; ++k) {
+          const double u = g.x[i];
+          const double wj = g.w[i] * g.w[j] * g.w[k] * glm::dot(du[j][k], glm::cross(dv[i][k], dw[i][j]));
+          const glm::dvec3 p = a[j][k] + u * du[j][k];
+          const double wp = wj * p_of_s(s0[j][k] + u * ds[j][k]);
+          r.volume += wj;
+          r.centroid_moment += wj * p;
+          r.tau += wp;
+          r.moment += wp * p;
+        }
+    return r;
+  }
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j)
       for (int k = 0; k < n; ++k) {
