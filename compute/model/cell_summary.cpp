@@ -55,16 +55,16 @@ Integrals gaussIntegrals(CellType type, const CellMap& map, int n, Fn&& p_of_s) 
     const auto& c = map.s;
     glm::dvec3 du[4][4], a[4][4], dv[4][4], dw[4][4];  // du, a: [v][w]; dv: [u][w]; dw: [u][v]
     double ds[4][4], s0[4][4];
-    for (int j = 0; j < n; ++j)
-      for (int k = 0; k < n; ++k) {
-        const double v = g.x[j], w = g.x[k], vw = v * w;
-        du[j][k] = x[1] + v * x[4] + w * x[5] + vw * x[7];
-        a[j][k] = x[0] + v * x[2] + w * x[3] + vw * x[6];
-        ds[j][k] = c[1] + v * c[4] + w * c[5] + vw * c[7];
-        s0[j][k] = c[0] + v * c[2] + w * c[3] + vw * c[6];
-        const double u = g.x[j], uw = u * w, uv = u * g.x[k];
-        dv[j][k] = x[2] + u * x[4] + w * x[6] + uw * x[7];
-        dw[j][k] = x[3] + u * x[5] + g.x[k] * x[6] + uv * x[7];
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) {
+        // (p, q) is (v, w) for du, a, ds and s0, (u, w) for dv, (u, v) for dw.
+        const double p = g.x[i], q = g.x[j], pq = p * q;
+        du[i][j] = x[1] + p * x[4] + q * x[5] + pq * x[7];
+        a[i][j] = x[0] + p * x[2] + q * x[3] + pq * x[6];
+        ds[i][j] = c[1] + p * c[4] + q * c[5] + pq * c[7];
+        s0[i][j] = c[0] + p * c[2] + q * c[3] + pq * c[6];
+        dv[i][j] = x[2] + p * x[4] + q * x[6] + pq * x[7];
+        dw[i][j] = x[3] + p * x[5] + q * x[6] + pq * x[7];
       }
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < n; ++j)
