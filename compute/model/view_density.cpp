@@ -11,11 +11,6 @@
 
 namespace tessera {
 
-namespace {
-// Bounds are widened by this relative amount so that round-off in `at` never exceeds them.
-constexpr double kRoundOff = 1e-12;
-}  // namespace
-
 ViewDensity::ViewDensity(const View& view, int level, double dt)
     : eye_(view.eye()),
       forward_(view.forward()),
@@ -71,45 +66,6 @@ DensityBounds ViewDensity::over(std::span<const glm::dvec3> points) const {
   }
   const double lat_lo = std::max(0.0, lateral(centroid) - radius);
   return perspectiveBounds(std::max(z_lo, near_), std::max(z_hi, near_), lat_lo, lat_hi);
-}
-
-DensityBounds ViewDensity::overBall(const glm::dvec3& center, double radius) const {
-  DensityBounds b;
-  const glm::dvec3 d = center - eye_;
-  const double z = glm::dot(d, forward_);
-  if (orthographic_) {
-    b.inv_lo = b.inv_hi = ortho_.inv_area_dt;
-    b.rho_max_lo = b.rho_max_hi = ortho_.rho_max;
-    b.cap_lo = b.cap_hi = ortho_.cap();
-    b.depth_lo = z - radius;
-    b.depth_hi = z + radius;
-    return b;
-  }
-  // Depth and the distance from the view axis are 1-Lipschitz: each within radius of the centre's.
-  const double lateral = std::sqrt(std::max(0.0, glm::dot(d, d) - z * z));
-  return perspectiveBounds(std::max(z - radius, near_), std::max(z + radius, near_),
-                           std::max(0.0, lateral - radius), lateral + radius);
-}
-
-DensityBounds ViewDensity::perspectiveBounds(double ze_lo, double ze_hi, double lat_lo, double lat_hi) const {
-  // 1/(A dt) = (L k)^2 |d| / (z^3 dt), rho_max = (L k / z)^3, cap = L k dt / |d| (view_density.h), at
-  // their worst over the depth range [ze_lo, ze_hi] and the distances from the view axis [lat_lo,
-  // lat_hi]; widened by a few rounding errors so that they stay bounds.
-  DensityBounds b;
-  const double dist_lo = std::sqrt(lat_lo * lat_lo + ze_lo * ze_lo);
-  const double dist_hi = std::sqrt(lat_hi * lat_hi + ze_hi * ze_hi);
-  const double lk = double(level_) * k_;
-  const double lo = 1.0 - kRoundOff, hi = 1.0 + kRoundOff;
-  const double z3_lo = ze_lo * ze_lo * ze_lo, z3_hi = ze_hi * ze_hi * ze_hi;
-  b.inv_lo = lo * lk * lk * dist_lo / (z3_hi * dt_);
-  b.inv_hi = hi * lk * lk * dist_hi / (z3_lo * dt_);
-  b.rho_max_lo = lo * rho_scale_ / z3_hi;
-  b.rho_max_hi = hi * rho_scale_ / z3_lo;
-  b.cap_lo = lo * lk * dt_ / dist_hi;
-  b.cap_hi = hi * lk * dt_ / dist_lo;
-  b.depth_lo = ze_lo;
-  b.depth_hi = ze_hi;
-  return b;
 }
 
 bool ViewDensity::expand(const glm::dvec3& center, double radius, Expansion& out) const {

@@ -161,11 +161,12 @@ ParticleGenerator::ViewCheck ParticleGenerator::check(const Partition& part, siz
   // Near the eye (a wide range of depths): split into pieces with their own pixel lengths.
   if (!view_.orthographic())
     v.split = depth + v.radius > kDepthRatio * std::max(depth - v.radius, view_.nearDistance());
-  v.bounds = density_.overBall(v.center, v.radius);
-  v.may_clamp = double(s.tau_max) > v.bounds.cap_lo;
+  const DensityBounds b = density_.overBall(v.center, v.radius);
+  v.inv_hi = b.inv_hi;
+  v.may_clamp = double(s.tau_max) > b.cap_lo;
   const double volume_hi =
       type == CellType::Tetra ? double(s.jacobian) : double(s.jacobian) * geom::parametricVolume(type);
-  v.n_hi = v.bounds.maxDensity(double(s.tau_max)) * volume_hi * kBoundSlack;
+  v.n_hi = b.maxDensity(double(s.tau_max)) * volume_hi * kBoundSlack;
   return v;
 }
 
@@ -210,7 +211,7 @@ FrameCell ParticleGenerator::frameFromCheck(const Partition& part, size_t cell, 
     const glm::dvec3 d(s.moment[0], s.moment[1], s.moment[2]);
     double err = INFINITY;
     if (density_.uniform()) {
-      const double w = v.bounds.inv_hi;
+      const double w = v.inv_hi;
       n = w * t;
       err = w * t_err;
     } else {

@@ -227,8 +227,8 @@ class ParticleGenerator {
     bool culled = false, split = false, may_clamp = false;
     glm::dvec3 center{0};  // absolute
     double radius = 0;
-    DensityBounds bounds;
-    double n_hi = 0;  // >= N (and >= any N the full count computes)
+    double inv_hi = 0;  // >= 1 / (A dt) over the ball
+    double n_hi = 0;    // >= N (and >= any N the full count computes)
   };
   ViewCheck check(const Partition& part, size_t cell, const glm::dvec3& origin, const CellSummary& s) const;
   // True if the count drawn in `repetition` is zero for every N below the check's bound.
