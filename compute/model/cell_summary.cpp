@@ -44,9 +44,8 @@ struct Integrals {
 template <class Fn>
 Integrals gaussIntegrals(CellType type, const CellMap& map, int n, Fn&& p_of_s) {
   const GaussRule& g = n == 2 ? kGauss2 : n == 3 ? kGauss3 : kGauss4;
-  const bool wedge = type == CellType::Wedge;
   Integrals r;
-  if (!wedge) {
+  if (type != CellType::Wedge) {
     // On the tensor grid the trilinear map factors: x = a(v, w) + u dx/du(v, w), s = s0(v, w) + u
     // ds/du(v, w), and each column of J depends on two of the three coordinates, so a point costs a
     // triple product and two multiply-adds instead of the polynomials' 8 terms (what CellMap::jacobian,
@@ -80,15 +79,12 @@ Integrals gaussIntegrals(CellType type, const CellMap& map, int n, Fn&& p_of_s) 
         }
     return r;
   }
+  // The wedge, through the collapsed map.
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j)
       for (int k = 0; k < n; ++k) {
-        glm::dvec3 p(g.x[i], g.x[j], g.x[k]);
-        double weight = g.w[i] * g.w[j] * g.w[k];
-        if (wedge) {
-          p.y = (1.0 - g.x[i]) * g.x[j];
-          weight *= 1.0 - g.x[i];
-        }
+        const glm::dvec3 p(g.x[i], (1.0 - g.x[i]) * g.x[j], g.x[k]);
+        const double weight = g.w[i] * g.w[j] * g.w[k] * (1.0 - g.x[i]);
         const auto m = CellMap::monomials(p);
         const double wj = weight * map.jacobian(p);
         const glm::dvec3 x = map.position(m);

@@ -209,7 +209,7 @@ TEST_CASE("the summary's integrals of tau match brute-force quadrature within th
         // The sphere holds the cell.
         for (const auto& x : cell.nodes()) CHECK(glm::length(x - c) <= sum.radius);
         // Before its integrals (and where they make no claim) the summary's T is the one-point estimate,
-        // tau at the mean node value times det J at the centre times the parametric volume, marked by an
+        // tau at the mean node value times the volume (hexahedra: det J at the centre), marked by an
         // infinite error; it is only a statistic, but close to T where tau is smooth over the range.
         CellSummary shape;
         summarizeShape(cell, tau, shape);
