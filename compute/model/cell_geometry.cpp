@@ -17,6 +17,7 @@
 #include <array>
 #include <cmath>
 
+#include <glm/geometric.hpp>
 #include <glm/mat3x3.hpp>
 #include <glm/matrix.hpp>
 #include <glm/vec2.hpp>
@@ -28,6 +29,9 @@ namespace {
 constexpr int kTetEdges[][2] = {{0, 1}, {1, 2}, {2, 0}, {0, 3}, {1, 3}, {2, 3}};
 constexpr int kHexEdges[][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
                                 {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+// The same edges by the parametric axis they run along (u, v, w), each from its lower end.
+constexpr int kHexEdgesByAxis[3][4][2] = {
+    {{0, 1}, {3, 2}, {4, 5}, {7, 6}}, {{0, 3}, {1, 2}, {4, 7}, {5, 6}}, {{0, 4}, {1, 5}, {2, 6}, {3, 7}}};
 constexpr int kWedgeEdges[][2] = {{0, 1}, {1, 2}, {2, 0}, {3, 4}, {4, 5}, {5, 3}, {0, 3}, {1, 4}, {2, 5}};
 constexpr int kPyramidEdges[][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {0, 4}, {1, 4}, {2, 4}, {3, 4}};
 
@@ -439,17 +443,14 @@ JacobianBounds jacobianBounds(CellType type, std::span<const glm::dvec3> global_
       // The pyramid's det J = (1 - w)^2 q(u, v): the bounds of q (its values at w = 0).
       const int axes = type == CellType::Hexahedron ? 3 : 2;
       double f[27];
-      double centre = 0;
-      if (type == CellType::Hexahedron) {
+      if (type == CellType::Hexahedron)
         hexGridValues(nodes, f);
-        centre = f[13];  // (u, v, w) = (1/2, 1/2, 1/2)
-      } else {
+      else
         gridValues(type, nodes, glm::dvec3(0), 1.0, axes, f);
-      }
       toBernstein(f, axes);
       const int count = axes == 3 ? 27 : 9;
       const double lo = *std::min_element(f, f + count), hi = *std::max_element(f, f + count);
-      return {type == CellType::Pyramid ? std::min(lo, 0.0) : lo, hi, centre};
+      return {type == CellType::Pyramid ? std::min(lo, 0.0) : lo, hi};
     }
     case CellType::Wedge: {
       // Linear in (u, v): the extremes over each triangle are at its vertices; quadratic in w along
@@ -466,6 +467,29 @@ JacobianBounds jacobianBounds(CellType type, std::span<const glm::dvec3> global_
     }
   }
   return {};
+}
+
+double hexDetBound(std::span<const glm::dvec3> nodes) {
+  double bound = 1;
+  for (const auto& axis : kHexEdgesByAxis) {
+    double longest = 0;  // squared
+    for (const auto& e : axis) {
+      const glm::dvec3 d = nodes[size_t(e[1])] - nodes[size_t(e[0])];
+      longest = std::max(longest, glm::dot(d, d));
+    }
+    bound *= std::sqrt(longest);
+  }
+  return bound;
+}
+
+double hexCentreDet(std::span<const glm::dvec3> nodes) {
+  glm::dvec3 mean[3];
+  for (int a = 0; a < 3; ++a) {
+    mean[a] = glm::dvec3(0);
+    for (const auto& e : kHexEdgesByAxis[a]) mean[a] += nodes[size_t(e[1])] - nodes[size_t(e[0])];
+    mean[a] *= 0.25;
+  }
+  return glm::dot(mean[0], glm::cross(mean[1], mean[2]));
 }
 
 bool isValid(CellType type, std::span<const glm::dvec3> global_nodes, const JacobianBounds& bounds) {

@@ -72,9 +72,16 @@ double volume(CellType type, std::span<const glm::dvec3> nodes);
 // under-estimates nothing with them (the 27-point maximum times 1.25 could be exceeded by 1.95x).
 struct JacobianBounds {
   double lo = 0, hi = 0;
-  double centre = 0;  // hexahedra: det J at (1/2, 1/2, 1/2), a grid value (0 for the other types)
 };
 JacobianBounds jacobianBounds(CellType type, std::span<const glm::dvec3> nodes);
+
+// Hadamard's bound on a hexahedron's det J over its parametric cube: |det J| <= |e_u| |e_v| |e_w|, e_u
+// the longest of the four edges along u (dx/du at any (v, w) is a convex combination of them, and
+// |det [a b c]| <= |a| |b| |c|), likewise for v and w. Equal to det J for a box, at most a few times
+// it for skewed cells; about a tenth of jacobianBounds' work, for tests that need only an upper bound.
+double hexDetBound(std::span<const glm::dvec3> nodes);
+// A hexahedron's det J at its parametric centre: the triple product of its mean edges along u, v, w.
+double hexCentreDet(std::span<const glm::dvec3> nodes);
 
 // Quality check shared by the particle model and the reference renderer, so that both draw the same
 // cells: a cell is valid if det J > 1e-12 h^3 (h the longest edge: relative to the cell's size) on the

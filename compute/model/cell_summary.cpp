@@ -112,11 +112,25 @@ void summarizeShape(const GatheredCell& cell, const OpticalDepthTable& tau, Cell
     return;
   }
   const auto nodes = cell.nodes();
-  // det J's Bernstein bounds: the validity test and the rejection bound from one evaluation.
-  const geom::JacobianBounds jacobian = geom::jacobianBounds(cell.type, nodes);
-  if (!geom::isValid(cell.type, nodes, jacobian)) {
-    out.status = CellSummary::Status::Invalid;
-    return;
+  // det J's bounds: for hexahedra Hadamard's (validation later, validateShape), for the others the
+  // Bernstein bounds, the validity test and the rejection bound from one evaluation.
+  const bool hex = cell.type == CellType::Hexahedron;
+  double jacobian_hi;
+  if (hex) {
+    jacobian_hi = geom::hexDetBound(nodes);
+    if (!(jacobian_hi > 0) || !std::isfinite(jacobian_hi)) {  // flat (det J = 0 throughout) or not finite
+      out.status = CellSummary::Status::Invalid;
+      return;
+    }
+    jacobian_hi *= 1.0 + 1e-12;  // the rounding of three roots and two products
+  } else {
+    const geom::JacobianBounds jacobian = geom::jacobianBounds(cell.type, nodes);
+    if (!geom::isValid(cell.type, nodes, jacobian)) {
+      out.status = CellSummary::Status::Invalid;
+      return;
+    }
+    jacobian_hi = jacobian.hi;
+    out.validated = true;
   }
   glm::dvec3 c(0);
   for (const glm::dvec3& x : nodes) c += x;
@@ -138,10 +152,10 @@ void summarizeShape(const GatheredCell& cell, const OpticalDepthTable& tau, Cell
     }
     out.jacobian = roundUp(volume);
   } else {
-    // The estimate's volume: det J at the centre for hexahedra (a value of the Bernstein grid, free), the
-    // volume rule for the rarer wedges and pyramids (det J at their centre is far from its mean).
-    volume = cell.type == CellType::Hexahedron ? std::abs(jacobian.centre) : geom::volume(cell.type, nodes);
-    out.jacobian = roundUp(jacobian.hi);
+    // The estimate's volume: det J at the centre for hexahedra (one triple product), the volume rule
+    // for the rarer wedges and pyramids (det J at their centre is far from its mean).
+    volume = hex ? std::abs(geom::hexCentreDet(nodes)) : geom::volume(cell.type, nodes);
+    out.jacobian = roundUp(jacobian_hi);
   }
   double mean = 0;
   for (int i = 0; i < cell.n; ++i) mean += cell.values[size_t(i)];
@@ -149,7 +163,19 @@ void summarizeShape(const GatheredCell& cell, const OpticalDepthTable& tau, Cell
   out.status = CellSummary::Status::Ok;
 }
 
+void validateShape(const GatheredCell& cell, CellSummary& out) {
+  if (!out.ok() || out.validated) return;
+  out.validated = true;
+  const geom::JacobianBounds jacobian = geom::jacobianBounds(cell.type, cell.nodes());
+  if (!geom::isValid(cell.type, cell.nodes(), jacobian)) {
+    out.status = CellSummary::Status::Invalid;
+    return;
+  }
+  out.jacobian = roundUp(jacobian.hi);
+}
+
 void summarizeIntegrals(const GatheredCell& cell, const OpticalDepthTable& tau, CellSummary& out) {
+  validateShape(cell, out);
   if (!out.ok()) return;
   out.integrals = true;
   const auto nodes = cell.nodes();

@@ -33,8 +33,10 @@ struct CellSummary {
   // cell: every point of the cell is within `radius` of `center` (the cell is inside its nodes' hull).
   float center[3] = {0, 0, 0};
   float radius = 0;
-  float tau_max = 0;   // >= the largest tau over the cell's scalar range
-  float jacobian = 0;  // tetrahedra: the volume; other cells: >= det J over the parametric domain
+  float tau_max = 0;  // >= the largest tau over the cell's scalar range
+  // Tetrahedra: the volume; other cells: >= det J over the parametric domain (the Bernstein bound, or a
+  // hexahedron's Hadamard bound until it is validated).
+  float jacobian = 0;
   // T, with |T_true - T| <= integral_error (T_true: of the table's tau). Where the error is infinite (no
   // claim: the count decides; or the integrals not computed yet) a one-point estimate, tau at the mean
   // node value times the volume (hexahedra: det J at the centre): only for the statistics' expected
@@ -47,14 +49,22 @@ struct CellSummary {
   // The integrals (T, D and their errors) have been computed: a cache fills a slot's shape first and
   // its integrals only when a frame needs the cell's N (a cell settled by the bound of N never does).
   bool integrals = false;
+  // det J's Bernstein test has run: `status` is final and `jacobian` the Bernstein bound. The shape
+  // pass leaves it to `validateShape` for hexahedra, whose `jacobian` is then Hadamard's cheap bound
+  // (geom::hexDetBound): enough for the bound of N, which settles most cells as drawing nothing, and
+  // those never need their validity (an invalid cell draws nothing either).
+  bool validated = false;
   bool ok() const { return status == Status::Ok; }
 };
 
 // Summarises cell `cell` of `part` (nodes, values and type only).
 void summarizeCell(const Partition& part, size_t cell, const OpticalDepthTable& tau, CellSummary& out);
-// The same in two steps: the shape (status, sphere, tau_max, jacobian; cheap) and then, for a cell
-// whose status is Ok, the integrals (the costly part, which a cell drawing no particle can skip).
+// The same in steps: the shape (status, sphere, tau_max, jacobian; cheap), then, for a cell whose
+// status is Ok, its validation (a no-op once validated; summarizeIntegrals validates first) and its
+// integrals: the costly parts, which a cell drawing no particle can skip. Validation may set the status
+// to Invalid.
 void summarizeShape(const GatheredCell& cell, const OpticalDepthTable& tau, CellSummary& out);
+void validateShape(const GatheredCell& cell, CellSummary& out);
 void summarizeIntegrals(const GatheredCell& cell, const OpticalDepthTable& tau, CellSummary& out);
 
 }  // namespace tessera

@@ -259,15 +259,23 @@ void ParticleGenerator::countBounded(const CellSummary& s, const ViewCheck& v, G
   stats.expected_particles += double(s.integral) * density_.at(v.center).inv_area_dt;
 }
 
-void ParticleGenerator::addIntegrals(const Partition& part, size_t cell, const ViewCheck& v, CellSummary& s,
-                                     const GatheredCell* gathered) const {
-  if (s.integrals || v.culled || v.split) return;  // only N from the summary reads them
+bool ParticleGenerator::complete(const Partition& part, size_t cell, const ViewCheck& v, CellSummary& s,
+                                 GenerationStats& stats, const GatheredCell* gathered) const {
+  if (v.culled) return true;                        // draws nothing: its validity does not matter
+  const bool integrals = !s.integrals && !v.split;  // only N from the summary reads them
+  if (s.validated && !integrals) return true;
   GatheredCell local;
   if (!gathered) {
     local.gather(part, cell);
     gathered = &local;
   }
-  summarizeIntegrals(*gathered, tau_, s);
+  validateShape(*gathered, s);
+  if (!s.ok()) {
+    ++stats.cells_invalid;
+    return false;
+  }
+  if (integrals) summarizeIntegrals(*gathered, tau_, s);
+  return true;
 }
 
 FrameCell ParticleGenerator::frameCell(const Partition& part, size_t cell, CellSummary& summary,
@@ -287,7 +295,7 @@ FrameCell ParticleGenerator::frameCell(const Partition& part, size_t cell, CellS
     f.jacobian = summary.jacobian;
     return f;
   }
-  addIntegrals(part, cell, v, summary);
+  if (!complete(part, cell, v, summary, stats)) return {};
   return frameFromCheck(part, cell, summary, v, stats);
 }
 
@@ -311,6 +319,7 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
     // The pieces give N and the distribution at once: what frameCell + planRepetition give, with one
     // split instead of two.
     if (!gathered) g.gather(part, cell);
+    if (!complete(part, cell, v, s, stats, &g)) return false;
     out.cell_id = part.cellId(cell).value;
     out.repetition = repetition;
     setUp(out, g);
@@ -326,7 +335,7 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
     countBounded(s, v, stats);
     return false;
   }
-  addIntegrals(part, cell, v, s, gathered ? &g : nullptr);
+  if (!complete(part, cell, v, s, stats, gathered ? &g : nullptr)) return false;
   return planRepetition(part, cell, frameFromCheck(part, cell, s, v, stats), repetition, out, stats);
 }
 

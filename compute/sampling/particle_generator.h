@@ -4,7 +4,8 @@
 // A cell's plan comes in three parts, each computed once where it can be reused (issue 8):
 // - the summary (cell_summary.h), which does not depend on the view: validity, bounding sphere, the
 //   largest tau and det J, the integrals of tau. Once per dataset and transfer function, kept in a
-//   CellCache when it fits the budget (plan_cache.h), its integrals added when first needed;
+//   CellCache when it fits the budget (plan_cache.h), its validation (hexahedra) and integrals added
+//   when first needed;
 // - the frame cell (`frameCell`): culling, the near-eye split, and the expected count N (eq. 8) from the
 //   summary's integrals and the view's density, with a proven error (else the full count of
 //   particle_count.h). Once per frame, kept in a FramePlan across the frame's repetitions;
@@ -12,7 +13,8 @@
 //   the cell's own random stream, and, for a cell that draws particles, the sampler's set-up.
 // `plan` does all three for one repetition. Both `plan` and `frameCell` first test the count's random
 // number (every repetition's, for a frame) against a cheap upper bound of N, so a cell far below one
-// particle skips the integrals and the count.
+// particle skips the integrals, the count and (hexahedra) det J's validity test: it draws nothing,
+// valid or not.
 //
 // Particle k of the cell is drawn from its own stream CellRandom(seed, cell id, repetition, k):
 // uniformly in space and accepted with probability rho(x) / bound (rejection with rigorous bounds), or,
@@ -163,9 +165,9 @@ class ParticleGenerator {
   }
   // The frame's part of the plan from the cell's summary, for the frame's repetitions [first, first +
   // count): a cell whose count is zero in each of them by the cheap bound of N (as `plan` tests one)
-  // gets N = 0 without the count; otherwise the summary's integrals are added if missing. Counts the
-  // cell statistics (cells, skips, culled, split, clamped, bounded, expected counts): call it once per
-  // cell and frame.
+  // gets N = 0 without the count; otherwise the summary is validated and its integrals are added if
+  // missing. Counts the cell statistics (cells, skips, invalid, culled, split, clamped, bounded,
+  // expected counts): call it once per cell and frame.
   FrameCell frameCell(const Partition& part, size_t cell, CellSummary& summary, uint32_t first_repetition,
                       uint32_t repetitions, GenerationStats& stats) const;
   // The repetition's part: draws the count and prepares sampling. False if the cell draws no
@@ -236,10 +238,11 @@ class ParticleGenerator {
   // Counts a cell settled by the bound, with an estimate of its N: the summary's T (or its one-point
   // estimate, cell_summary.h) times the density at the centre.
   void countBounded(const CellSummary& s, const ViewCheck& v, GenerationStats& stats) const;
-  // Adds the summary's integrals where N will be taken from it and they are missing (`gathered`: the
-  // cell, if already gathered).
-  void addIntegrals(const Partition& part, size_t cell, const ViewCheck& v, CellSummary& s,
-                    const GatheredCell* gathered = nullptr) const;
+  // Completes the summary of a cell the bound did not settle: validates it (false, counted, if it is
+  // invalid) unless it is culled, and adds its integrals where N will be taken from them and they are
+  // missing (`gathered`: the cell, if already gathered).
+  bool complete(const Partition& part, size_t cell, const ViewCheck& v, CellSummary& s,
+                GenerationStats& stats, const GatheredCell* gathered = nullptr) const;
   // N from the summary, or the full count; counts the cell's statistics.
   FrameCell frameFromCheck(const Partition& part, size_t cell, const CellSummary& s, const ViewCheck& v,
                            GenerationStats& stats) const;

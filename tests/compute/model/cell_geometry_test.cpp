@@ -364,6 +364,40 @@ TEST_CASE("The Bernstein bounds of det J hold everywhere in distorted cells of e
   }
 }
 
+TEST_CASE("Hadamard's bound of a hexahedron's det J holds everywhere and is exact for a box",
+          "[cell_geometry]") {
+  std::mt19937_64 rng(41);
+  for (const double distortion : {0.05, 0.3, 0.6}) {
+    INFO("distortion " << distortion);
+    for (int trial = 0; trial < 200; ++trial) {
+      const auto nodes = distortedCell(CellType::Hexahedron, rng, distortion);
+      const double bound = hexDetBound(nodes);
+      double hi = 0;
+      for (int i = 0; i < 2000; ++i)
+        hi = std::max(hi, std::abs(glm::determinant(jacobian(CellType::Hexahedron, nodes,
+                                                             randomParametric(CellType::Hexahedron, rng)))));
+      for (int c = 0; c < 8; ++c)
+        hi = std::max(hi, std::abs(glm::determinant(
+                              jacobian(CellType::Hexahedron, nodes, {c & 1, (c >> 1) & 1, (c >> 2) & 1}))));
+      CHECK(bound >= hi * (1 - 1e-12));
+      // The centre's det J is the generic Jacobian's there.
+      CHECK(hexCentreDet(nodes) ==
+            Approx(glm::determinant(jacobian(CellType::Hexahedron, nodes, {0.5, 0.5, 0.5}))).epsilon(1e-12));
+    }
+  }
+  // A box, rotated and moved: the bound is det J (its volume), to rounding.
+  const double angle = 0.7;
+  const glm::dmat3 rotation(std::cos(angle), std::sin(angle), 0, -std::sin(angle), std::cos(angle), 0, 0, 0,
+                            1);
+  auto box = unitCell(CellType::Hexahedron);
+  for (auto& n : box) n = rotation * (n * glm::dvec3(2.0, 0.5, 3.0)) + glm::dvec3(10, -4, 2);
+  CHECK(hexDetBound(box) == Approx(3.0).epsilon(1e-12));
+  // A sheared cell: the bound exceeds det J by the edges' lack of orthogonality.
+  auto sheared = unitCell(CellType::Hexahedron);
+  for (auto& n : sheared) n.x += n.z;  // dx/dw = (1, 0, 1): det J = 1, |e_w| = sqrt 2
+  CHECK(hexDetBound(sheared) == Approx(std::sqrt(2.0)).epsilon(1e-12));
+}
+
 TEST_CASE("A tangled hexahedron with positive corners and centre is not valid", "[cell_geometry]") {
   // det J > 0.05 at the 8 corners and 1.39 at the centre, but -0.023 inside (found by a random
   // search): checking corners and centre only called it valid, and both renderers drew a cell whose

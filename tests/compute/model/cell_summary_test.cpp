@@ -226,3 +226,58 @@ TEST_CASE("the summary's integrals of tau match brute-force quadrature within th
   CHECK(checked > 60);
   CHECK(analytic > 30);
 }
+
+TEST_CASE("a hexahedron's shape leaves det J's validity test to validateShape, which the integrals run") {
+  const OpticalDepthTable tau(rampTf());
+  // A unit cube sheared along x (det J = 1; Hadamard's bound |e_w| = sqrt(1 + 1/16)), the same inverted
+  // (top and bottom faces swapped) and flat (the top face on the bottom one).
+  const std::vector<glm::dvec3> cube = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                                        {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+  auto make = [](const std::vector<glm::dvec3>& x) {
+    Partition part;
+    for (const auto& p : x) part.points.push_back(p + glm::dvec3(0.25 * p.z, 0, 0) + glm::dvec3(5, 1, -2));
+    for (size_t i = 0; i < x.size(); ++i) part.scalars.push_back(float(0.2 + 0.05 * double(i)));
+    const std::vector<uint32_t> ids = {0, 1, 2, 3, 4, 5, 6, 7};
+    part.addCell(CellType::Hexahedron, ids);
+    return part;
+  };
+  std::vector<glm::dvec3> inverted = cube, flat = cube;
+  for (size_t i = 0; i < 4; ++i) std::swap(inverted[i], inverted[i + 4]);
+  for (size_t i = 4; i < 8; ++i) flat[i].z = 0;
+
+  const Partition good = make(cube);
+  GatheredCell cell;
+  cell.gather(good, 0);
+  CellSummary shape;
+  summarizeShape(cell, tau, shape);
+  CHECK(shape.ok());
+  CHECK_FALSE(shape.validated);
+  CHECK(double(shape.jacobian) >= std::sqrt(1 + 0.25 * 0.25));
+  validateShape(cell, shape);
+  CHECK(shape.ok());
+  CHECK(shape.validated);
+  const geom::JacobianBounds b = geom::jacobianBounds(CellType::Hexahedron, cell.nodes());
+  CHECK(double(shape.jacobian) >= b.hi);
+  CHECK(double(shape.jacobian) <= b.hi * (1 + 1e-6));  // the Bernstein bound, rounded up to a float
+  CellSummary complete;
+  summarizeCell(good, 0, tau, complete);
+  CHECK(complete.validated);
+  CHECK(complete.jacobian == shape.jacobian);
+
+  // The inverted cell passes the shape pass (if its bound of N settles it, it draws nothing either
+  // way) and fails validation, which the integrals run first.
+  const Partition bad = make(inverted);
+  cell.gather(bad, 0);
+  CellSummary s;
+  summarizeShape(cell, tau, s);
+  CHECK(s.ok());
+  summarizeIntegrals(cell, tau, s);
+  CHECK(s.status == CellSummary::Status::Invalid);
+  CHECK_FALSE(s.integrals);
+  summarizeCell(bad, 0, tau, s);
+  CHECK(s.status == CellSummary::Status::Invalid);
+  // A flat cell has a zero bound: invalid at once.
+  cell.gather(make(flat), 0);
+  summarizeShape(cell, tau, s);
+  CHECK(s.status == CellSummary::Status::Invalid);
+}

@@ -2,7 +2,7 @@
 // draws exactly the particles that planning each repetition afresh draws, including the cells it
 // settles without N because the bound of N gives them no particle in any of the frame's repetitions
 // (and those cells draw none with their N either); from a summary with its shape only it adds the
-// same integrals a complete summary has, and only where it needs N.
+// same validation and integrals a complete summary has, and only where it needs N.
 #include <cstring>
 #include <string>
 #include <vector>
@@ -68,6 +68,7 @@ TEST_CASE("a frame's plan draws the particles of planning every repetition, cell
 
       GenerationStats frame_stats;
       uint64_t settled = 0, drawing = 0, particles = 0, completed = 0, skipped = 0, with_n = 0;
+      uint64_t lazily_settled = 0, settled_by_complete_only = 0, unvalidated = 0;
       bool all_same = true;
       for (size_t c = 0; c < part.cellCount(); ++c) {
         CellSummary summary;
@@ -94,18 +95,35 @@ TEST_CASE("a frame's plan draws the particles of planning every repetition, cell
           }
           with_n += exact.expected > 0;
         }
-        all_same = all_same &&
-                   std::memcmp(&from_lazy.expected, &frame.expected, sizeof frame.expected) == 0 &&
-                   from_lazy.subdivision == frame.subdivision;
-        if (was_settled && lazy.integrals) all_same = false;  // computed, though N was not needed
+        // The lazy summary's bound of N may be looser (a hexahedron's det J bound is Hadamard's until it
+        // is validated), so it may compute the N of a cell the complete summary settles: that N draws
+        // zero in each repetition. Otherwise both give the same N.
+        const bool lazy_settled = lazy_stats.cells_bounded > 0;
+        if (was_settled && !lazy_settled) {
+          for (uint32_t r = kFirst; r < kFirst + kRepetitions; ++r) {
+            CellRandom rng(gs.seed, part.cellId(c).value, r);
+            if (drawCount(mode, from_lazy.expected, rng) != 0) all_same = false;
+          }
+          ++settled_by_complete_only;
+        } else {
+          all_same = all_same &&
+                     std::memcmp(&from_lazy.expected, &frame.expected, sizeof frame.expected) == 0 &&
+                     from_lazy.subdivision == frame.subdivision;
+        }
+        if (lazy_settled && !was_settled) all_same = false;  // the complete summary's bound is the tighter
+        // Computed, though N was not needed: the integrals, or a hexahedron's validation.
+        if (lazy_settled && (lazy.integrals || (lazy.validated && part.types[c] == CellType::Hexahedron)))
+          all_same = false;
+        if (lazy_settled && part.types[c] == CellType::Hexahedron) ++unvalidated;
         if (lazy.integrals) {
           ++completed;
-          all_same = all_same && lazy.integral == summary.integral &&
-                     lazy.integral_error == summary.integral_error && lazy.moment[0] == summary.moment[0] &&
-                     lazy.moment_error == summary.moment_error;
+          all_same = all_same && lazy.validated && lazy.jacobian == summary.jacobian &&
+                     lazy.integral == summary.integral && lazy.integral_error == summary.integral_error &&
+                     lazy.moment[0] == summary.moment[0] && lazy.moment_error == summary.moment_error;
         } else {
           skipped += summary.ok();
         }
+        lazily_settled += lazy_settled;
         for (uint32_t r = kFirst; r < kFirst + kRepetitions; ++r) {
           CellPlan fresh, reused;
           GenerationStats fresh_stats, reused_stats;
@@ -130,9 +148,13 @@ TEST_CASE("a frame's plan draws the particles of planning every repetition, cell
       CHECK(with_n > 100);  // settled cells that do expect particles, only not in these repetitions
       CHECK(drawing > 100);
       CHECK(particles > 1000);
-      // Settled cells (and culled ones) never computed their integrals; the others did.
+      // Settled cells (and culled ones) never computed their integrals; the others did. Hexahedra
+      // settled from the shape alone were never validated.
       CHECK(completed > 100);
-      CHECK(skipped >= settled);
+      CHECK(skipped >= lazily_settled);
+      CHECK(lazily_settled > 100);
+      CHECK(unvalidated > 5);
+      CHECK(settled_by_complete_only < settled / 4);
     }
   }
 }
