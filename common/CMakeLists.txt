@@ -39,15 +39,18 @@ add_library(tessera_common STATIC
   protocol/tile_runs.cpp
   scene/scene.cpp
 )
-# The VTK XML readers decompress vtkLZ4DataCompressor and vtkLZMADataCompressor blocks (Debian: liblz4-dev,
-# liblzma-dev), besides zlib.
+# The VTK XML readers decompress vtkZLibDataCompressor blocks with libdeflate (faster than zlib for whole
+# blocks; zlib still writes them, and the PNGs), vtkLZ4DataCompressor and vtkLZMADataCompressor blocks
+# with liblz4 and liblzma (Debian: libdeflate-dev, liblz4-dev, liblzma-dev).
 find_package(PkgConfig REQUIRED)
+pkg_check_modules(TESSERA_DEFLATE REQUIRED IMPORTED_TARGET GLOBAL libdeflate)
 pkg_check_modules(TESSERA_LZ4 REQUIRED IMPORTED_TARGET GLOBAL liblz4)
 pkg_check_modules(TESSERA_LZMA REQUIRED IMPORTED_TARGET GLOBAL liblzma)
 target_include_directories(tessera_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tessera_common
   PUBLIC glm::glm nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE tessera_warnings PNG::PNG ZLIB::ZLIB PkgConfig::TESSERA_LZ4 PkgConfig::TESSERA_LZMA)
+  PRIVATE tessera_warnings PNG::PNG ZLIB::ZLIB PkgConfig::TESSERA_DEFLATE PkgConfig::TESSERA_LZ4
+          PkgConfig::TESSERA_LZMA)
 
 add_library(tessera_mpi STATIC mpi/mpi_communicator.cpp)
 target_link_libraries(tessera_mpi PUBLIC tessera_common PRIVATE tessera_warnings MPI::MPI_CXX)

@@ -1,10 +1,12 @@
 #include "common/io/detail/compressor.h"
 
+#include <libdeflate.h>
 #include <lz4.h>
 #include <lzma.h>
-#include <zlib.h>
 
 #include <climits>
+#include <memory>
+#include <new>
 
 namespace tessera::reader {
 
@@ -54,11 +56,23 @@ std::string decompressBlock(Compressor c, const unsigned char* src, size_t compr
     case Compressor::None:
       return "not a compressed array";
     case Compressor::ZLib: {
-      uLongf len = uLongf(size);
-      const int rc = uncompress(dst, &len, src, uLong(compressed));
-      if (rc != Z_OK) return zError(rc);
-      if (len != size) return "it holds " + std::to_string(len) + " bytes";
-      return {};
+      // libdeflate, not zlib's inflate: whole blocks into a buffer of their known size are its case, at
+      // 2.1-2.35x zlib's speed on the airflow set's 32 KiB blocks (docs/BENCHMARKS.md); the zlib header
+      // and the Adler-32 are checked the same. One decompressor per thread, made on first use.
+      struct Free {
+        void operator()(libdeflate_decompressor* d) const { libdeflate_free_decompressor(d); }
+      };
+      thread_local const std::unique_ptr<libdeflate_decompressor, Free> d(libdeflate_alloc_decompressor());
+      if (!d) throw std::bad_alloc();
+      size_t len = 0;
+      switch (libdeflate_zlib_decompress(d.get(), src, compressed, dst, size, &len)) {
+        case LIBDEFLATE_SUCCESS:
+          return len == size ? std::string() : "it holds " + std::to_string(len) + " bytes";
+        case LIBDEFLATE_INSUFFICIENT_SPACE:
+          return "it holds more than " + std::to_string(size) + " bytes";
+        default:
+          return "data error";  // a bad zlib header, deflate stream or Adler-32
+      }
     }
     case Compressor::LZ4: {
       if (compressed > size_t(INT_MAX) || size > size_t(INT_MAX)) return "a block larger than 2 GiB";

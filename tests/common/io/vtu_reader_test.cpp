@@ -380,7 +380,8 @@ TEST_CASE("malformed .vtu files give an InputError naming the file and the line 
     const auto path = dir.write("z.vtu", text);
     const auto msg = readError(path);
     CHECK(contains(msg, byteAt(path, first_stream)));
-    CHECK(contains(msg, "DataArray 'Points': zlib block 0 of 4 does not decompress to 40 bytes"));
+    CHECK(
+        contains(msg, "DataArray 'Points': zlib block 0 of 4 does not decompress to 40 bytes (data error)"));
   }
   SECTION("a missing field lists the fields that exist") {
     const auto path = dir.write("m.vtu", raw);
