@@ -164,9 +164,10 @@ ParticleGenerator::ViewCheck ParticleGenerator::check(const Partition& part, siz
   const DensityBounds b = density_.overBall(v.center, v.radius);
   v.inv_hi = b.inv_hi;
   v.may_clamp = double(s.tau_max) > b.cap_lo;
-  const double volume_hi =
+  v.clamp_ratio = double(s.tau_max) / b.cap_lo;
+  v.volume_hi =
       type == CellType::Tetra ? double(s.jacobian) : double(s.jacobian) * geom::parametricVolume(type);
-  v.n_hi = b.maxDensity(double(s.tau_max)) * volume_hi * kBoundSlack;
+  v.n_hi = b.maxDensity(double(s.tau_max)) * v.volume_hi * kBoundSlack;
   return v;
 }
 
@@ -240,10 +241,11 @@ FrameCell ParticleGenerator::frameFromCheck(const Partition& part, size_t cell, 
 
 // A cell whose count's random number already gives no particle under the upper bound of N draws none
 // under N either (N <= n_hi): Poisson inversion gives 0 iff u <= exp(-N) (means below 10), eq. 9 gives
-// 0 iff N < 1 and u > N. Cells that may be clamped or split are never settled so (their statistics
-// are reported).
+// 0 iff N < 1 and u > N. Cells split near the eye are never settled so (they are drawn from pieces
+// with their own counts). Cells the clamp may limit are (n_hi includes the clamp): a small or distant
+// view of a large mesh clamps most of its cells, which would otherwise all need the full count.
 bool ParticleGenerator::zeroByBound(uint64_t cell_id, uint32_t repetition, const ViewCheck& v) const {
-  if (v.culled || v.split || v.may_clamp) return false;
+  if (v.culled || v.split) return false;
   CellRandom rng(settings_.seed, cell_id, repetition);
   const double u = rng.uniform();
   if (settings_.count_mode != CountMode::Poisson) return v.n_hi < 1.0 && u > v.n_hi;
@@ -255,8 +257,16 @@ bool ParticleGenerator::zeroByBound(uint64_t cell_id, uint32_t repetition, const
 
 void ParticleGenerator::countBounded(const CellSummary& s, const ViewCheck& v, GenerationStats& stats) const {
   ++stats.cells_bounded;
-  // T w(centre), T from the summary: its integral or, without a claim, its one-point estimate.
-  stats.expected_particles += double(s.integral) * density_.at(v.center).inv_area_dt;
+  // T w(centre), T from the summary: its integral or, without a claim, its one-point estimate; where
+  // the clamp may act, at most rho_max(centre) times the volume's bound. The clamp's statistics are
+  // those of the ball's bounds (as the full count's are of the nodes' bounds).
+  const PointDensity d = density_.at(v.center);
+  double estimate = double(s.integral) * d.inv_area_dt;
+  if (v.may_clamp) {
+    estimate = std::min(estimate, d.rho_max * v.volume_hi);
+    countClamp(v.clamp_ratio, estimate, settings_.level, stats);
+  }
+  stats.expected_particles += estimate;
 }
 
 bool ParticleGenerator::complete(const Partition& part, size_t cell, const ViewCheck& v, CellSummary& s,

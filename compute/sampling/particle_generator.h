@@ -229,14 +229,17 @@ class ParticleGenerator {
     bool culled = false, split = false, may_clamp = false;
     glm::dvec3 center{0};  // absolute
     double radius = 0;
-    double inv_hi = 0;  // >= 1 / (A dt) over the ball
-    double n_hi = 0;    // >= N (and >= any N the full count computes)
+    double inv_hi = 0;       // >= 1 / (A dt) over the ball
+    double n_hi = 0;         // >= N (and >= any N the full count computes)
+    double volume_hi = 0;    // >= the cell's volume
+    double clamp_ratio = 0;  // tau_max / (the cap's lower bound over the ball): > 1 where it may clamp
   };
   ViewCheck check(const Partition& part, size_t cell, const glm::dvec3& origin, const CellSummary& s) const;
   // True if the count drawn in `repetition` is zero for every N below the check's bound.
   bool zeroByBound(uint64_t cell_id, uint32_t repetition, const ViewCheck& v) const;
   // Counts a cell settled by the bound, with an estimate of its N: the summary's T (or its one-point
-  // estimate, cell_summary.h) times the density at the centre.
+  // estimate, cell_summary.h) times the density at the centre (capped where the clamp may act, which
+  // it also counts).
   void countBounded(const CellSummary& s, const ViewCheck& v, GenerationStats& stats) const;
   // Completes the summary of a cell the bound did not settle: validates it (false, counted, if it is
   // invalid) unless it is culled, and adds its integrals where N will be taken from them and they are

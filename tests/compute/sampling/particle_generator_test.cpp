@@ -182,6 +182,48 @@ TEST_CASE("invalid, degenerate and non-finite cells are skipped and counted") {
   CHECK(emitted == 0);
 }
 
+TEST_CASE("cells the clamp may limit are settled by the bound too, and counted as clamped") {
+  // The clamp test's slab in 4096 cells, on 16 x 16 pixels of 1/16 (cap = L dt / l = 1.6 L, tau 15:
+  // clamped below L = 10): each expects 0.1 particles at L = 1, so most are settled by the bound of N,
+  // which includes the clamp. Each settled cell draws nothing with its N either, and its clamp is
+  // counted all the same.
+  const Partition slab = test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {1, 1, 0.1}, {32, 32, 4},
+                                       [](const glm::dvec3&) { return 0.5; });
+  Camera cam;
+  cam.eye = {0.5, 0.5, 2.0};
+  cam.center = {0.5, 0.5, 0.0};
+  cam.up = {0, 1, 0};
+  cam.orthographic = true;
+  cam.ortho_height = 1.0;
+  const View view(cam, 16, 16, slab.bounds());
+  const OpticalDepthTable tau(test::makeTf({{0.0, -std::expm1(-15.0)}, {1.0, -std::expm1(-15.0)}}));
+  GeneratorSettings gs;
+  gs.dt = 0.1;
+  const ParticleGenerator gen(tau, view, gs);
+  GenerationStats stats;
+  double exact_sum = 0;
+  uint64_t drawn_by_settled = 0;
+  for (size_t c = 0; c < slab.cellCount(); ++c) {
+    CellPlan plan;
+    const uint64_t bounded_before = stats.cells_bounded;
+    gen.plan(slab, c, 0, plan, stats);
+    CellSummary summary;
+    summarizeCell(slab, c, tau, summary);
+    GenerationStats unused;
+    const double n = gen.frameCell(slab, c, summary, 0, 0, unused).expected;  // N itself (no bound)
+    exact_sum += n;
+    CellRandom rng(gs.seed, slab.cellId(c).value, 0);
+    if (stats.cells_bounded > bounded_before) drawn_by_settled += drawCount(gs.count_mode, n, rng);
+  }
+  CHECK(stats.cells_bounded > slab.cellCount() / 2);
+  CHECK(drawn_by_settled == 0);
+  CHECK(stats.cells_clamped == slab.cellCount());
+  CHECK(stats.level_unclamped == 10);
+  // The settled cells' estimate is the clamped density times the volume: N itself here.
+  CHECK(stats.expected_particles == Approx(exact_sum).epsilon(1e-5));
+  CHECK(stats.expected_particles_clamped == Approx(stats.expected_particles));
+}
+
 TEST_CASE("tiny cells and slivers get exactly their share of particles") {
   const OpticalDepthTable tau(test::makeTf({{0.0, 0.3}, {1.0, 0.3}}));
   const double tau0 = -std::log1p(-0.3);
