@@ -368,8 +368,9 @@ glm::dvec3 ParticleGenerator::candidatePoint(double r0, double r1, double r2) {
 }
 
 template <CellType T, bool Uniform>
-bool ParticleGenerator::judge(const CellPlan& p, const glm::dvec3& q, double r3, double scalar, double tau,
-                              Particle& out, double& weight) const {
+inline __attribute__((always_inline)) bool ParticleGenerator::judge(const CellPlan& p, const glm::dvec3& q,
+                                                                    double r3, double scalar, double tau,
+                                                                    Particle& out, double& weight) const {
   const double bound = r3 * p.accept_max;
   // Three tests, all of which must pass: the density's bound in the cell times det J's bound (what
   // accept_max was made from), times det J at the point, and the density at the point (perspective).
