@@ -367,6 +367,8 @@ glm::dvec3 ParticleGenerator::candidatePoint(double r0, double r1, double r2) {
   }
 }
 
+// Forced inline: GCC kept it out of line (the staged loop and the retries both call it), a call per
+// candidate; inlined, spx's generation took 0.54 s against 0.61 s (docs/BENCHMARKS.md).
 template <CellType T, bool Uniform>
 inline __attribute__((always_inline)) bool ParticleGenerator::judge(const CellPlan& p, const glm::dvec3& q,
                                                                     double r3, double scalar, double tau,
