@@ -17,6 +17,7 @@
 #include "common/model/camera.h"
 #include "compute/reference/reference_raycaster.h"
 #include "tests/support/box_mesh.h"
+#include "tests/support/face_on_camera.h"
 #include "tests/support/particle_images.h"
 #include "tests/support/test_tf.h"
 
@@ -47,16 +48,6 @@ GeneratorSettings settings(int level, uint64_t seed) {
   return gs;
 }
 
-Camera faceOn() {
-  Camera cam;
-  cam.eye = {0.5, 0.5, 2.0};
-  cam.center = {0.5, 0.5, 0.0};
-  cam.up = {0, 1, 0};
-  cam.orthographic = true;
-  cam.ortho_height = 1.0;
-  return cam;
-}
-
 // The mean of `values` over `pixels`, and its 5-sigma bound for `samples_per_pixel` Bernoulli samples.
 struct Mean {
   double value = 0, bound = 0;
@@ -82,7 +73,7 @@ int repetitionsFor(int level, size_t pixels) {
 TEST_CASE("face on, slabs of cells covering 1 to 1024 sub-pixels render opacity 1/2 at L = 1, 2, 4") {
   const TransferFunction tf = slabTf();
   const Partition reference_mesh = slab(8);
-  const View view(faceOn(), kPixels, kPixels, reference_mesh.bounds());
+  const View view(test::faceOnCamera(), kPixels, kPixels, reference_mesh.bounds());
   std::vector<size_t> all(size_t(kPixels) * kPixels);
   for (size_t i = 0; i < all.size(); ++i) all[i] = i;
   // The reference ray caster over the same slab: a constant medium is integrated exactly.
@@ -116,7 +107,7 @@ TEST_CASE("the paper's rounding (CountMode::Paper) is too opaque where a cell co
   // it does and that the test above has power.
   const TransferFunction tf = slabTf();
   const Partition mesh = slab(kPixels * 2);
-  const View view(faceOn(), kPixels, kPixels, mesh.bounds());
+  const View view(test::faceOnCamera(), kPixels, kPixels, mesh.bounds());
   GeneratorSettings gs = settings(2, 7);
   gs.count_mode = CountMode::Paper;
   const test::CoverageImage img = test::renderCoverage(std::span<const Partition>(&mesh, 1), tf, view, gs, 8);
@@ -134,7 +125,7 @@ TEST_CASE("oblique and perspective views of fine slabs match the exact slab opac
     const char* name;
     Camera camera;
   };
-  Camera oblique = faceOn();
+  Camera oblique = test::faceOnCamera();
   oblique.eye = glm::dvec3(0.5, 0.5, 0.0) + 2.0 * glm::normalize(glm::dvec3(0.45, 0.3, 1.0));
   oblique.ortho_height = 0.8;
   Camera perspective;

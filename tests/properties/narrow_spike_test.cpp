@@ -12,6 +12,7 @@
 #include "compute/model/optical_depth_table.h"
 #include "compute/reference/reference_raycaster.h"
 #include "tests/support/box_mesh.h"
+#include "tests/support/face_on_camera.h"
 #include "tests/support/particle_images.h"
 #include "tests/support/test_tf.h"
 
@@ -45,23 +46,13 @@ double integralOfTable(const OpticalDepthTable& tau, double cap) {
   return sum;
 }
 
-Camera faceOn() {
-  Camera cam;
-  cam.eye = {0.5, 0.5, 3.0};
-  cam.center = {0.5, 0.5, 0.0};
-  cam.up = {0, 1, 0};
-  cam.orthographic = true;
-  cam.ortho_height = 1.0;
-  return cam;
-}
-
 }  // namespace
 
 TEST_CASE(
     "spikes down to 1e-5 of a cell's range: no particle given up, the exact count, particles in the spike") {
   // A unit cube with s = z (so every cell type reproduces the field exactly and the volume
   // distribution of s is uniform on [0, 1]): E[count] = integral of min(tau, cap) ds / (A dt).
-  const View view(faceOn(), 64, 64, Bounds{{0, 0, 0}, {1, 1, 1}});
+  const View view(test::faceOnCamera(3.0), 64, 64, Bounds{{0, 0, 0}, {1, 1, 1}});
   const int level = 2;
   const double dt = 0.01, l = 1.0 / 64, area = (l / level) * (l / level);
   const double cap = area * dt / std::pow(l / level, 3);  // A dt rho_max = L dt / l
@@ -117,7 +108,7 @@ TEST_CASE(
   // cap L dt / l = 2.56, so the clamp does not act and PBVR must converge to it. Coverages of
   // sub-pixels are independent Bernoulli(p): the mean of M samples is within 5 sqrt(p (1 - p) / M)
   // (false-alarm rate below 6e-7 per check).
-  const View view(faceOn(), 64, 64, Bounds{{0, 0, 0}, {1, 1, 1}});
+  const View view(test::faceOnCamera(3.0), 64, 64, Bounds{{0, 0, 0}, {1, 1, 1}});
   const double a = 0.9, dt = 0.01;
   const int level = 4, reps = 16;
   for (auto split : {test::BrickSplit::Tetra, test::BrickSplit::Hexahedron})

@@ -17,6 +17,7 @@
 #include "compute/projection/projector.h"
 #include "compute/sampling/cell_sampler.h"
 #include "tests/support/box_mesh.h"
+#include "tests/support/face_on_camera.h"
 #include "tests/support/test_tf.h"
 
 using namespace tessera;
@@ -182,20 +183,23 @@ TEST_CASE("invalid, degenerate and non-finite cells are skipped and counted") {
   CHECK(emitted == 0);
 }
 
+namespace {
+
+// The clamp tests' slab: [0, 1]^2 x [0, 0.1] in n x n x nz hexahedra, the scalar 0.5 everywhere.
+Partition clampSlab(int n, int nz) {
+  return test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {1, 1, 0.1}, {n, n, nz},
+                       [](const glm::dvec3&) { return 0.5; });
+}
+
+}  // namespace
+
 TEST_CASE("cells the clamp may limit are settled by the bound too, and counted as clamped") {
   // The clamp test's slab in 4096 cells, on 16 x 16 pixels of 1/16 (cap = L dt / l = 1.6 L, tau 15:
   // clamped below L = 10): each expects 0.1 particles at L = 1, so most are settled by the bound of N,
   // which includes the clamp. Each settled cell draws nothing with its N either, and its clamp is
   // counted all the same.
-  const Partition slab = test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {1, 1, 0.1}, {32, 32, 4},
-                                       [](const glm::dvec3&) { return 0.5; });
-  Camera cam;
-  cam.eye = {0.5, 0.5, 2.0};
-  cam.center = {0.5, 0.5, 0.0};
-  cam.up = {0, 1, 0};
-  cam.orthographic = true;
-  cam.ortho_height = 1.0;
-  const View view(cam, 16, 16, slab.bounds());
+  const Partition slab = clampSlab(32, 4);
+  const View view(test::faceOnCamera(), 16, 16, slab.bounds());
   const OpticalDepthTable tau(test::makeTf({{0.0, -std::expm1(-15.0)}, {1.0, -std::expm1(-15.0)}}));
   GeneratorSettings gs;
   gs.dt = 0.1;
@@ -620,15 +624,8 @@ TEST_CASE("a 1e-6 cell at an offset of 1e7 gives the particles of the same cell 
 TEST_CASE("clamped cells are counted, with the sub-pixel level that lifts the clamp") {
   // Orthographic, pixels of 1/64, dt = 0.1: cap = L dt / l = 6.4 L. Opacity 1 - e^-15 (tau 15) is
   // clamped at L = 1 and 2 and not at L = 3 = ceil(15 / 6.4).
-  const Partition slab = test::boxMesh(test::BrickSplit::Hexahedron, {0, 0, 0}, {1, 1, 0.1}, {4, 4, 1},
-                                       [](const glm::dvec3&) { return 0.5; });
-  Camera cam;
-  cam.eye = {0.5, 0.5, 2.0};
-  cam.center = {0.5, 0.5, 0.0};
-  cam.up = {0, 1, 0};
-  cam.orthographic = true;
-  cam.ortho_height = 1.0;
-  const View view(cam, 64, 64, slab.bounds());
+  const Partition slab = clampSlab(4, 1);
+  const View view(test::faceOnCamera(), 64, 64, slab.bounds());
   const double alpha = -std::expm1(-15.0);
   const OpticalDepthTable tau(test::makeTf({{0.0, alpha}, {1.0, alpha}}));
   for (int level : {1, 2, 3}) {
