@@ -482,16 +482,6 @@ double hexDetBound(std::span<const glm::dvec3> nodes) {
   return bound;
 }
 
-double hexCentreDet(std::span<const glm::dvec3> nodes) {
-  glm::dvec3 mean[3];
-  for (int a = 0; a < 3; ++a) {
-    mean[a] = glm::dvec3(0);
-    for (const auto& e : kHexEdgesByAxis[a]) mean[a] += nodes[size_t(e[1])] - nodes[size_t(e[0])];
-    mean[a] *= 0.25;
-  }
-  return glm::dot(mean[0], glm::cross(mean[1], mean[2]));
-}
-
 bool isValid(CellType type, std::span<const glm::dvec3> global_nodes, const JacobianBounds& bounds) {
   const LocalNodes local(type, global_nodes);
   const double h = longestEdge(type, local.nodes);

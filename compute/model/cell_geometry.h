@@ -80,8 +80,6 @@ JacobianBounds jacobianBounds(CellType type, std::span<const glm::dvec3> nodes);
 // |det [a b c]| <= |a| |b| |c|), likewise for v and w. Equal to det J for a box, at most a few times
 // it for skewed cells; about a tenth of jacobianBounds' work, for tests that need only an upper bound.
 double hexDetBound(std::span<const glm::dvec3> nodes);
-// A hexahedron's det J at its parametric centre: the triple product of its mean edges along u, v, w.
-double hexCentreDet(std::span<const glm::dvec3> nodes);
 
 // Quality check shared by the particle model and the reference renderer, so that both draw the same
 // cells: a cell is valid if det J > 1e-12 h^3 (h the longest edge: relative to the cell's size) on the

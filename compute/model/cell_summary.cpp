@@ -152,9 +152,10 @@ void summarizeShape(const GatheredCell& cell, const OpticalDepthTable& tau, Cell
     }
     out.jacobian = roundUp(volume);
   } else {
-    // The estimate's volume: det J at the centre for hexahedra (one triple product), the volume rule
-    // for the rarer wedges and pyramids (det J at their centre is far from its mean).
-    volume = hex ? std::abs(geom::hexCentreDet(nodes)) : geom::volume(cell.type, nodes);
+    // The estimate's volume: det J at the centre for hexahedra (one triple product of edge blends), the
+    // volume rule for the rarer wedges and pyramids (det J at their centre is far from its mean).
+    volume = hex ? std::abs(geom::jacobianDeterminant(cell.type, nodes, glm::dvec3(0.5)))
+                 : geom::volume(cell.type, nodes);
     out.jacobian = roundUp(jacobian_hi);
   }
   double mean = 0;

@@ -279,13 +279,12 @@ bool ParticleGenerator::complete(const Partition& part, size_t cell, const ViewC
     local.gather(part, cell);
     gathered = &local;
   }
-  validateShape(*gathered, s);
-  if (!s.ok()) {
-    ++stats.cells_invalid;
-    return false;
-  }
-  if (integrals) summarizeIntegrals(*gathered, tau_, s);
-  return true;
+  if (integrals)
+    summarizeIntegrals(*gathered, tau_, s);  // validates first
+  else
+    validateShape(*gathered, s);
+  if (!s.ok()) ++stats.cells_invalid;
+  return s.ok();
 }
 
 FrameCell ParticleGenerator::frameCell(const Partition& part, size_t cell, CellSummary& summary,

@@ -380,9 +380,6 @@ TEST_CASE("Hadamard's bound of a hexahedron's det J holds everywhere and is exac
         hi = std::max(hi, std::abs(glm::determinant(
                               jacobian(CellType::Hexahedron, nodes, {c & 1, (c >> 1) & 1, (c >> 2) & 1}))));
       CHECK(bound >= hi * (1 - 1e-12));
-      // The centre's det J is the generic Jacobian's there.
-      CHECK(hexCentreDet(nodes) ==
-            Approx(glm::determinant(jacobian(CellType::Hexahedron, nodes, {0.5, 0.5, 0.5}))).epsilon(1e-12));
     }
   }
   // A box, rotated and moved: the bound is det J (its volume), to rounding.
