@@ -65,6 +65,7 @@ tessera_test(tet_integral_test compute/model/tet_integral_test.cpp LIBS tessera_
 tessera_test(poisson_test compute/model/poisson_test.cpp LIBS tessera_compute)
 tessera_test(particle_count_test compute/model/particle_count_test.cpp LIBS tessera_compute)
 tessera_test(adaptive_count_test compute/model/adaptive_count_test.cpp LIBS tessera_compute)
+tessera_test(line_integral_test compute/model/line_integral_test.cpp LIBS tessera_compute)
 # Brute-force reference quadrature of many cells: about 80 s alone under the sanitizers.
 tessera_test(cell_summary_test compute/model/cell_summary_test.cpp LIBS tessera_compute TIMEOUT 300)
 tessera_test(particle_generator_test compute/sampling/particle_generator_test.cpp LIBS tessera_compute LABELS slow)

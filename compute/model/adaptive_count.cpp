@@ -12,6 +12,7 @@
 #include "compute/model/cell_map.h"
 #include "compute/model/cell_subdivision.h"
 #include "compute/model/gauss_rules.h"
+#include "compute/model/line_integral.h"
 #include "compute/model/tau_pieces.h"
 #include "compute/model/tau_polynomial.h"
 
@@ -26,6 +27,8 @@ constexpr int kMaxDepth = 4;
 // volume's share of kAbsoluteShare particles: together at most a fifth of the count's tolerance.
 constexpr double kFitShare = 2e-4;
 constexpr double kAbsoluteShare = 0.1 * kCountTolerance;
+// The line rule's finest grid: 33 x 33 lines (then the octants).
+constexpr int kMaxPanels = 32;
 
 constexpr int kCorner[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
                                {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
@@ -61,6 +64,15 @@ class Counter {
       gathered.values[size_t(i)] = cell.values[size_t(i)];
     }
     map_ = makeCellMap(gathered);
+    // The map with the parametric axes exchanged so that axis a comes first (lines along it).
+    axis_maps_[0] = map_;
+    constexpr int kSwapUV[8] = {0, 2, 1, 3, 4, 6, 5, 7}, kSwapUW[8] = {0, 3, 2, 1, 6, 5, 4, 7};
+    for (size_t i = 0; i < 8; ++i) {
+      axis_maps_[1].x[i] = map_.x[size_t(kSwapUV[i])];
+      axis_maps_[1].s[i] = map_.s[size_t(kSwapUV[i])];
+      axis_maps_[2].x[i] = map_.x[size_t(kSwapUW[i])];
+      axis_maps_[2].s[i] = map_.s[size_t(kSwapUW[i])];
+    }
     lo_ = *std::min_element(cell.values.begin(), cell.values.end());
     hi_ = *std::max_element(cell.values.begin(), cell.values.end());
     // The perspective weight is smooth enough for the Gauss rules over the whole cell, or the
@@ -166,6 +178,164 @@ class Counter {
     return sum * (volume * b.h * b.h * b.h / tet_volume);
   }
 
+  // 1/(A dt) over a sub-cube as a linear function of the position, inv + gradient . (x - centre): a
+  // constant (orthographic) or, in perspective, the first-order expansion about the sub-cube's centre
+  // where its remainder (|H| r^2 / 2 over the ball around the corners) is below 1e-5 of it. False if
+  // it is not.
+  struct LinearWeight {
+    double inv = 0;
+    glm::dvec3 gradient{0}, centre{0};
+    double relative = 0;  // |integral with the weight - with the linear weight| <= relative x the latter
+  };
+  bool linearWeight(const Box& b, const Corners& c, LinearWeight& out) const {
+    out.inv = density_.at(glm::dvec3(0)).inv_area_dt;
+    if (density_.constant()) return true;
+    out.centre = map_.position(CellMap::monomials(b.p0 + glm::dvec3(0.5 * b.h)));
+    double radius = 0;
+    for (const glm::dvec3& x : c.x) radius = std::max(radius, glm::length(x - out.centre));
+    ViewDensity::Expansion e;
+    if (!density_.view->expand(density_.origin + out.centre, radius, e)) return false;
+    // |1/(A dt) - linear| <= |H| r^2 / 2 over the ball, and the linear weight is at least
+    // value - |gradient| r there.
+    const double floor = e.value - glm::length(e.gradient) * radius;
+    if (!(floor > 0)) return false;
+    out.relative = 0.5 * e.hessian * radius * radius / floor;
+    if (!(out.relative <= 1e-3)) return false;
+    out.inv = e.value;
+    out.gradient = e.gradient;
+    return true;
+  }
+
+  // The count by the line rule (lines, below), if the cell stays below the cap and the weight is linear
+  // within tolerance: Simpson's rule on n = 2, 4, 8, ... panels per axis until two agree. Once the
+  // panels resolve the transfer function's pieces (firstPanels), halving them divides the error by 4
+  // to 8 (the integrand is C1 where lines end on a feature, analytic where none does), so the finer
+  // estimate is within a third of their difference: accepted where that difference and the weight's
+  // linearisation bound are within half the count's tolerance. On 600 random distorted hexahedra
+  // across a kink, a spike and steep pieces every count was within half the tolerance
+  // (adaptive_count_test); a stricter first comparison sent more cells to the octants, which were not.
+  bool lineRule(const Corners& rc, double& value) const {
+    LinearWeight lw;
+    if (!belowCap(rc) || !linearWeight(Box{glm::dvec3(0), 1.0}, rc, lw)) return false;
+    int axis = steepestAxis();
+    bool smooth = smoothAcross(rc, axis);
+    for (int a = 0; a < 3 && !smooth; ++a)
+      if (smoothAcross(rc, a)) {
+        axis = a;
+        smooth = true;
+      }
+    thread_local std::vector<double> grid;
+    grid.clear();
+    const int first = firstPanels(smooth);
+    double coarse = 0;
+    for (int n = first; n <= kMaxPanels; n *= 2) {
+      const double fine = lines(axis, lw, n, grid);
+      if (n == first) coarse = coarser(grid, n);
+      constexpr double share = 0.5;
+      if (std::abs(coarse - fine) + lw.relative * std::abs(fine) <=
+          share * countTolerance(std::max(fine, 0.0))) {
+        value = fine;
+        return true;
+      }
+      coarse = fine;
+    }
+    return false;
+  }
+
+  // The integral over the cube of tau(s) |det J| / (A dt) (uncapped) by Simpson's rule with n panels
+  // (n even) on each of the two axes across parametric axis `axis`, of integrals along that axis exact
+  // for the table (lineIntegral: s and x are linear and det J quadratic on such a line). The line
+  // integrals are continuous with their first derivatives across a transfer-function point (the kink
+  // is integrated out, line_integral.h), so the rule converges where one over the whole cube does not.
+  // `grid` keeps the line integrals at the (n + 1)^2 points; those of n / 2 are every other one.
+  double lines(int axis, const LinearWeight& lw, int n, std::vector<double>& grid) const {
+    // The grid of n / 2 (if `grid` holds it) gives every other line.
+    const bool reuse = grid.size() == size_t((n / 2 + 1) * (n / 2 + 1));
+    thread_local std::vector<double> previous;
+    if (reuse) previous.swap(grid);
+    const CellMap& map = axis_maps_[size_t(axis)];
+    const auto& X = map.x;
+    const auto& S = map.s;
+    // The sign of det J (constant over a valid cell) at the centre.
+    const double sign = map.jacobian(glm::dvec3(0.5)) < 0 ? -1.0 : 1.0;
+    grid.resize(size_t((n + 1) * (n + 1)));
+    double sum = 0;
+    for (int j = 0; j <= n; ++j)
+      for (int k = 0; k <= n; ++k) {
+        double& line = grid[size_t(j * (n + 1) + k)];
+        if (reuse && j % 2 == 0 && k % 2 == 0) {
+          line = previous[size_t(j / 2 * (n / 2 + 1) + k / 2)];
+          sum += simpson(j, n) * simpson(k, n) * line;
+          continue;
+        }
+        const double v = double(j) / n, w = double(k) / n, vw = v * w;
+        const double s0 = S[0] + v * S[2] + w * S[3] + vw * S[6], s1 = S[1] + v * S[4] + w * S[5] + vw * S[7];
+        const glm::dvec3 x0 = X[0] + v * X[2] + w * X[3] + vw * X[6],
+                         x1 = X[1] + v * X[4] + w * X[5] + vw * X[7];
+        // dx/du is x1; dx/dv = a0 + u a1 and dx/dw = c0 + u c1: det J = j0 + j1 u + j2 u^2.
+        const glm::dvec3 a0 = X[2] + w * X[6], a1 = X[4] + w * X[7];
+        const glm::dvec3 c0 = X[3] + v * X[6], c1 = X[5] + v * X[7];
+        const double j0 = sign * glm::dot(x1, glm::cross(a0, c0));
+        const double j1 = sign * glm::dot(x1, glm::cross(a0, c1) + glm::cross(a1, c0));
+        const double j2 = sign * glm::dot(x1, glm::cross(a1, c1));
+        // The weight e0 + e1 u along the line.
+        const double e0 = lw.inv + glm::dot(lw.gradient, x0 - lw.centre), e1 = glm::dot(lw.gradient, x1);
+        const std::array<double, 4> poly = {j0 * e0, j1 * e0 + j0 * e1, j2 * e0 + j1 * e1, j2 * e1};
+        line = lineIntegral(tau_, s0, s1, 1.0, poly);
+        sum += simpson(j, n) * simpson(k, n) * line;
+      }
+    return sum / (9.0 * n * n);
+  }
+  // Simpson's weights x 3 on n panels: 1, 4, 2, 4, ..., 4, 1.
+  static double simpson(int i, int n) { return i == 0 || i == n ? 1.0 : i % 2 ? 4.0 : 2.0; }
+  // The same rule with n / 2 panels from the grid of n.
+  static double coarser(const std::vector<double>& grid, int n) {
+    const int m = n / 2;
+    double sum = 0;
+    for (int j = 0; j <= m; ++j)
+      for (int k = 0; k <= m; ++k)
+        sum += simpson(j, m) * simpson(k, m) * grid[size_t(2 * j * (n + 1) + 2 * k)];
+    return sum / (9.0 * m * m);
+  }
+
+  // The parametric axis along which the scalar changes most (its mean derivative over the cell).
+  int steepestAxis() const {
+    const auto& S = map_.s;
+    const double du = std::abs(S[1] + 0.5 * (S[4] + S[5]) + 0.25 * S[7]);
+    const double dv = std::abs(S[2] + 0.5 * (S[4] + S[6]) + 0.25 * S[7]);
+    const double dw = std::abs(S[3] + 0.5 * (S[5] + S[6]) + 0.25 * S[7]);
+    return du >= dv && du >= dw ? 0 : dv >= dw ? 1 : 2;
+  }
+  // True if the faces of the cube across parametric axis `axis` hold no transfer-function point (their
+  // scalar ranges, bilinear on each face: the ranges of their corners): the line integrals along that
+  // axis are then analytic across the cube, the kink being crossed inside every line or by none.
+  bool smoothAcross(const Corners& c, int axis) const {
+    for (int side = 0; side < 2; ++side) {
+      double lo = INFINITY, hi = -INFINITY;
+      for (size_t k = 0; k < 8; ++k)
+        if (kCorner[k][axis] == side) {
+          lo = std::min(lo, c.s[k]);
+          hi = std::max(hi, c.s[k]);
+        }
+      if (hi > lo && !tau_.segmentOver(lo, hi)) return false;
+    }
+    return true;
+  }
+  // The panels the line rule starts from: 2 per axis at least (4 where the line integrals may have a
+  // kink across the cube), and at least as many as the transfer function's narrowest piece inside
+  // the cell's range fits into that range (a feature narrower than the panels is missed alike by two
+  // coarse grids, which then agree by chance). Above kMaxPanels: the octants.
+  int firstPanels(bool smooth) const {
+    double narrowest = INFINITY;
+    for (const OpticalDepthTable::Segment& seg : tau_.segments())
+      if (seg.s1 > lo_ && seg.s0 < hi_ && std::isfinite(seg.s0) && std::isfinite(seg.s1))
+        narrowest = std::min(narrowest, seg.s1 - seg.s0);
+    int n = smooth ? 4 : 8;
+    while (n <= kMaxPanels && n * narrowest < hi_ - lo_) n *= 2;
+    return n;
+  }
+  bool belowCap(const Corners& c) const { return tau_.maxOver(c.lo, c.hi) <= cap_lo_; }
+
  private:
   // `c`: the sub-cube's corners (their positions bound the ball the perspective expansion needs).
   const Samples& samples(const Box& b, const Corners& c, const GaussRule& rule) {
@@ -250,6 +420,7 @@ class Counter {
   const CountDensity& density_;
   double cap_lo_;
   CellMap map_;
+  std::array<CellMap, 3> axis_maps_;
   double lo_ = 0, hi_ = 0;
   bool depth_ok_ = true;
   std::vector<Fit> fits_;
@@ -259,7 +430,6 @@ class Counter {
 };
 
 }  // namespace
-
 CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, const CountDensity& density,
                         double cap_lo) {
   Counter counter(cell, tau, density, cap_lo);
@@ -270,6 +440,11 @@ CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, con
   if (counter.smooth(root, rc, value)) {
     result.expected = std::max(value, 0.0);
     result.subdivision = 1;
+    return result;
+  }
+  if (counter.lineRule(rc, value)) {
+    result.expected = std::max(value, 0.0);
+    result.subdivision = 0;  // none: exact sampling takes the level the refined count settles on
     return result;
   }
   // Sub-cubes still across the feature, and the integral of the others so far.
@@ -294,7 +469,7 @@ CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, con
       }
     }
     const double n = settled + split;
-    if (std::abs(n - previous) <= countTolerance(std::max(n, 0.0)) || next.empty()) {
+    if ((depth >= 2 && std::abs(n - previous) <= countTolerance(std::max(n, 0.0))) || next.empty()) {
       result.expected = std::max(n, 0.0);
       result.subdivision = std::min(1 << depth, kMaxSubdivision);
       return result;

@@ -1,18 +1,26 @@
 // The full count (eq. 8) of a hexahedron or pyramid whose scalar range holds a feature of tau (a
-// transfer-function point, the hard-core cap, or a flank too steep for one polynomial), by adaptive
-// subdivision of its parametric cube (issue 8: subdivide only where the feature is).
+// transfer-function point, the hard-core cap, or a flank too steep for one polynomial).
 //
-// The cube is cut into octants recursively. The scalar is trilinear, so its range over a sub-cube is
-// the range of the sub-cube's 8 corner values, exactly. A sub-cube whose range lies inside one analytic
-// piece of tau, below the cap, is integrated with a polynomial P of tau (tau_polynomial.h) by a tensor
-// Gauss rule that is exact for P(s) det J (degree 2 per axis with 3 points, degree 4 with 4), each such
-// sub-cube within 2e-4 of its share (or 1e-3 particles over the whole cell), proven; with the view's
-// density at each Gauss point in perspective. Only sub-cubes across the feature are split further;
-// at each depth they are integrated as the uniform split does (6 straight tetrahedra with linear
-// fields, tetMean exact for the piecewise-linear table, the density at each centroid), and the depths
-// are refined until two agree within the count's tolerance. The feature's sub-cubes shrink in number
-// as 4^d instead of 8^d, and their share of the error with their volume, so the count settles at a
-// coarser depth than the uniform split at a fraction of its tetrahedra.
+// First the line rule (issue 8), where the cell stays below the cap and 1/(A dt) is linear across it
+// within 1e-3: along a parametric axis s and x are linear and det J quadratic, so the integral of
+// tau(s) |det J| / (A dt) along each line is exact for the table (line_integral.h); what is left is a
+// function of the other two coordinates that is C1 or better across the feature, integrated by
+// Simpson's rule on 2, 4, 8, ... panels per axis until two agree (25 to 81 lines for most cells,
+// against ~100 000 instructions for the octants below).
+//
+// Else the parametric cube is cut into octants recursively. The scalar is trilinear, so its range over
+// a sub-cube is the range of the sub-cube's 8 corner values, exactly. A sub-cube whose range lies
+// inside one analytic piece of tau, below the cap, is integrated with a polynomial P of tau
+// (tau_polynomial.h) by a tensor Gauss rule that is exact for P(s) det J (degree 2 per axis with 3
+// points, degree 4 with 4), each such sub-cube within 2e-4 of its share (or 1e-3 particles over the
+// whole cell), proven; with the view's density at each Gauss point in perspective. Only sub-cubes
+// across the feature are split further; at each depth they are integrated as the uniform split does
+// (6 straight tetrahedra with linear fields, tetMean exact for the piecewise-linear table, the density
+// at each centroid), and the depths are refined until two agree within the count's tolerance (from
+// depth 2: depths 0 and 1 agreed by chance on random distorted cells, up to 10 times the tolerance
+// off). The feature's sub-cubes shrink in number as 4^d instead of 8^d, and their share of the error
+// with their volume, so the count settles at a coarser depth than the uniform split at a fraction of
+// its tetrahedra.
 #pragma once
 
 #include <glm/vec3.hpp>
@@ -33,10 +41,11 @@ struct CountDensity {
   bool constant() const { return !view || view->uniform(); }
 };
 
-// N of a hexahedron or pyramid (cell.type), nodes relative to cell.origin. `cap_lo` is a lower bound
-// of the cap over the cell (where tau stays below it, min(tau, cap) = tau). The result's subdivision
-// is the uniform split with the finest sub-cubes' size, 2^depth (at most kMaxSubdivision): what exact
-// sampling decomposes the cell with.
+// N of a valid hexahedron or pyramid (cell.type; det J of one sign), nodes relative to cell.origin.
+// `cap_lo` is a lower bound of the cap over the cell (where tau stays below it, min(tau, cap) = tau).
+// The result's subdivision is the uniform split with the finest sub-cubes' size, 2^depth (at most
+// kMaxSubdivision): what exact sampling decomposes the cell with; 0 from the line rule (exact
+// sampling then takes the level of the refined count, particle_count.h).
 CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, const CountDensity& density,
                         double cap_lo);
 

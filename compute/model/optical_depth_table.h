@@ -42,6 +42,8 @@ class OpticalDepthTable {
   // Knots in increasing s; equal consecutive knots mean a jump (a step in the transfer function).
   std::span<const double> knots() const { return s_; }
   std::span<const double> values() const { return tau_; }
+  // The slope of each knot's piece (to the next knot; 0 at a jump and after the last).
+  std::span<const double> slopes() const { return slope_; }
 
   // tau at s: the right-hand value at a jump; end values outside the knots.
   double operator()(double s) const;

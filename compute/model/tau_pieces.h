@@ -10,6 +10,8 @@
 // polynomial integrals, each exact with 4 Gauss points, and a bound on its error.
 #pragma once
 
+#include <array>
+#include <cstddef>
 #include <span>
 #include <vector>
 
@@ -20,6 +22,9 @@ namespace tessera {
 
 // The accuracy cappedTetMean asks of the pieces by default: a tenth of the count's tolerance.
 inline constexpr double kPiecesRelative = 2e-4;
+// cappedTetMean and lineIntegral walk the table where a range holds at most this many knots (the walk
+// is then as cheap as the pieces, and exact).
+inline constexpr size_t kWalkKnots = 4;
 
 class TauPieces {
  public:
@@ -36,6 +41,11 @@ class TauPieces {
   // E[tau(s)] for s linear on a tetrahedron with vertex values `values` (any order), uncapped. No
   // claim (error infinite) where the range reaches a piece that is not analytic (alpha = 1).
   Mean tetMean(const double values[4]) const;
+  // The integral over u in [0, h] of tau(s0 + u s1) w(u) for a cubic weight w(u) = sum_k w[k] u^k that
+  // is not negative there (a line of a trilinear cell: line_integral.h): each piece's quartic in u
+  // times w has degree 7, exact with 4 Gauss points. `error` bounds the difference from the exact tau's
+  // integral by the largest piece error times the integral of w; infinite where a piece is not analytic.
+  Mean lineIntegral(double s0, double s1, double h, const std::array<double, 4>& w) const;
 
   size_t size() const { return pieces_.size(); }
 

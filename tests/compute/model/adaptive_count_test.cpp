@@ -3,6 +3,7 @@
 #include "compute/model/adaptive_count.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -10,6 +11,7 @@
 #include "support/catch.h"
 
 #include "common/base/counter_rng.h"
+#include "common/model/camera.h"
 #include "compute/model/cell_geometry.h"
 #include "compute/model/tau_pieces.h"
 #include "compute/model/tet_integral.h"
@@ -146,4 +148,107 @@ TEST_CASE("cappedTetMean uses the pieces only where they are accurate enough, el
   // A range at zero opacity: the walk (the pieces' relative bound cannot hold at zero).
   const double clear[4] = {0.1, 0.2, 0.3, 0.4};
   CHECK(cappedTetMean(tau, clear, INFINITY) == 0.0);
+}
+
+TEST_CASE("counts of random distorted hexahedra across transfer-function points meet the count's tolerance") {
+  // Random hexahedra (every node moved by up to a quarter of the edge) with random trilinear fields
+  // across a kink, a narrow spike or three steep pieces, in an orthographic view and (cells a hundredth
+  // of their distance, where 1/(A dt) is linear across them within 1e-3) in perspective: most take the
+  // line rule, the rest the octants, which the orthographic cells also take with the cap at half their
+  // largest tau (there they used to accept depth 1 against depth 0: up to 10 times the tolerance off
+  // on such cells, 24 of 600 above it). The reference: the midpoint rule at m = 40 and 80 with each
+  // point's own density, extrapolated, its error taken as the change between the two; the check
+  // allows twice the count's tolerance plus that error (deterministic, no false alarms).
+  const std::vector<std::vector<TfOpacityPoint>> tfs = {
+      {{0.0, 0.0}, {0.5, 0.3}, {1.0, 0.05}},
+      {{0.0, 0.0}, {0.45, 0.0}, {0.5, 0.8}, {0.55, 0.0}, {1.0, 0.0}},
+      {{0.0, 0.02}, {0.3, 0.6}, {0.62, 0.1}, {1.0, 0.9}},
+  };
+  Camera cam;
+  cam.eye = {0.5, 0.5, 2.0};
+  cam.center = {0.5, 0.5, 0.0};
+  cam.up = {0, 1, 0};
+  Bounds scene;
+  scene.extend(glm::dvec3(0, 0, -1));
+  scene.extend(glm::dvec3(1, 1, 1));
+  const View view(cam, 1000, 1000, scene);
+  const ViewDensity perspective(view, 4, 0.1);
+  CellRandom rng(21, 3, 0);
+  int by_lines = 0, cells = 0, octant_cells = 0;
+  for (int t = 0; t < 32; ++t) {
+    const bool in_perspective = t % 2 == 1;
+    const auto& pts = tfs[size_t(t / 2) % tfs.size()];
+    const OpticalDepthTable tau(test::makeTf(pts));
+    const ExactTau exact{pts};
+    const double size = in_perspective ? 0.01 : 1.0;
+    const glm::dvec3 at = in_perspective
+                              ? glm::dvec3(0.3 + 0.4 * rng.uniform(), 0.3 + 0.4 * rng.uniform(), 0.0)
+                              : glm::dvec3(0.0);
+    std::vector<glm::dvec3> x(8);
+    std::vector<double> s(8);
+    const glm::dvec3 trend(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5);
+    const double kCube[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                                {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+    for (size_t i = 0; i < 8; ++i) {
+      const glm::dvec3 c(kCube[i][0], kCube[i][1], kCube[i][2]);
+      const glm::dvec3 jitter(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5);
+      x[i] = size * (c + 0.5 * jitter);
+      s[i] = std::clamp(0.5 + 1.2 * glm::dot(trend, c - glm::dvec3(0.5)) + 0.3 * (rng.uniform() - 0.5), 0.0,
+                        1.0);
+    }
+    if (!geom::isValid(CellType::Hexahedron, x)) continue;  // drawn by no one (cell_summary.h)
+    CountDensity density;
+    if (in_perspective) {
+      density.view = &perspective;
+      density.origin = at;
+    } else {
+      density.uniform = {500.0, 1e12};
+    }
+    const CellShape cell{CellType::Hexahedron, x, s, glm::dvec3(0)};
+    const CellCount c = adaptiveCount(cell, tau, density, 1e9);
+    // Orthographic cells also with the cap at half the largest tau on their range: the octants.
+    const double cap =
+        0.5 * tau.maxOver(*std::min_element(s.begin(), s.end()), *std::max_element(s.begin(), s.end()));
+    CountDensity capped = density;
+    capped.uniform.rho_max = cap * capped.uniform.inv_area_dt;
+    const CellCount cc = in_perspective ? CellCount{} : adaptiveCount(cell, tau, capped, cap);
+    // The reference without and with the cap.
+    auto reference = [&](int m) {
+      std::array<double, 2> sum = {0, 0};
+      for (int a = 0; a < m; ++a)
+        for (int b = 0; b < m; ++b)
+          for (int k = 0; k < m; ++k) {
+            const glm::dvec3 p((a + 0.5) / m, (b + 0.5) / m, (k + 0.5) / m);
+            const double j = std::abs(glm::determinant(geom::jacobian(CellType::Hexahedron, x, p)));
+            const glm::dvec3 pos = geom::toPhysical(CellType::Hexahedron, x, p);
+            const double tau_p = exact(geom::interpolate(CellType::Hexahedron, s, p));
+            const double inv = density.at(pos).inv_area_dt;
+            sum[0] += tau_p * inv * j;
+            sum[1] += std::min(tau_p, cap) * inv * j;
+          }
+      for (double& v : sum) v /= double(m) * m * m;
+      return sum;
+    };
+    const auto r40 = reference(40), r80 = reference(80);
+    for (int with_cap = 0; with_cap < (in_perspective ? 1 : 2); ++with_cap) {
+      const double ref = (4 * r80[size_t(with_cap)] - r40[size_t(with_cap)]) / 3;
+      const double ref_error = std::abs(r80[size_t(with_cap)] - r40[size_t(with_cap)]);
+      if (!(ref > 1.0)) continue;  // a cell that misses the opacity
+      const CellCount& count = with_cap ? cc : c;
+      if (with_cap) {
+        ++octant_cells;
+      } else {
+        ++cells;
+        by_lines += count.subdivision == 0;
+      }
+      INFO("cell " << t << (in_perspective ? " (perspective)" : "") << (with_cap ? " (capped)" : "")
+                   << ": count " << count.expected << " (subdivision " << count.subdivision << "), reference "
+                   << ref << " +- " << ref_error);
+      CHECK(std::abs(count.expected - ref) <= 2 * countTolerance(ref) + ref_error);
+    }
+  }
+  INFO(by_lines << " of " << cells << " cells by the line rule");
+  CHECK(cells >= 24);
+  CHECK(by_lines * 2 >= cells);
+  CHECK(octant_cells >= 12);
 }

@@ -1,0 +1,126 @@
+// The count's integral along one line of a trilinear cell (compute/model/line_integral.h).
+#include "compute/model/line_integral.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "support/catch.h"
+
+#include "common/base/counter_rng.h"
+#include "compute/model/gauss_rules.h"
+#include "compute/model/tau_pieces.h"
+#include "tests/support/test_tf.h"
+
+using namespace tessera;
+
+namespace {
+
+double cubic(const std::array<double, 4>& p, double u) {
+  return p[0] + u * (p[1] + u * (p[2] + u * p[3]));
+}
+
+// The integral over u in [0, h] of f(s0 + u s1) P(u) by 4-point Gauss rules on 64 equal parts of each
+// interval between the parameters where s crosses one of `breaks`: exact to rounding where f is a
+// polynomial of degree <= 4 between the breaks, and within ~1e-13 for an analytic f.
+template <class F>
+double reference(F&& f, const std::vector<double>& breaks, double s0, double s1, double h,
+                 const std::array<double, 4>& p) {
+  std::vector<double> us = {0.0, h};
+  for (double b : breaks) {
+    const double u = s1 != 0 ? (b - s0) / s1 : -1.0;
+    if (u > 0 && u < h) us.push_back(u);
+  }
+  std::sort(us.begin(), us.end());
+  double sum = 0;
+  for (size_t i = 0; i + 1 < us.size(); ++i)
+    for (int part = 0; part < 64; ++part) {
+      const double a = us[i] + (us[i + 1] - us[i]) * part / 64.0, d = (us[i + 1] - us[i]) / 64.0;
+      for (int q = 0; q < 4; ++q) {
+        const double u = a + d * kGauss4.x[q];
+        sum += d * kGauss4.w[q] * f(s0 + u * s1) * cubic(p, u);
+      }
+    }
+  return sum;
+}
+
+// The exact optical depth of a piecewise-linear opacity (steps allowed: right-continuous).
+double exactTau(const std::vector<TfOpacityPoint>& pts, double s) {
+  if (s < pts.front().s) return -std::log1p(-pts.front().alpha);
+  for (size_t i = 1; i < pts.size(); ++i)
+    if (s < pts[i].s) {
+      const double t = (s - pts[i - 1].s) / (pts[i].s - pts[i - 1].s);
+      return -std::log1p(-(pts[i - 1].alpha + t * (pts[i].alpha - pts[i - 1].alpha)));
+    }
+  return -std::log1p(-pts.back().alpha);
+}
+
+}  // namespace
+
+TEST_CASE("line integrals of tau are exact for the table and within the pieces' bound of the exact tau") {
+  // Random lines (forwards, backwards, constant) with positive cubic weights (det J times a linear
+  // 1/(A dt)) across a kink, a step, a curved flank with many knots and a spike 1e-9 wide. Two
+  // deterministic checks, no false alarms: against the exact tau within the larger of the table's
+  // tolerance and the pieces' accepted error (2e-4, the value's bound when the pieces are used), and,
+  // where the line crosses few knots (the table is walked), against the table itself to rounding.
+  const std::vector<std::vector<TfOpacityPoint>> tfs = {
+      {{0.0, 0.0}, {0.5, 0.3}, {1.0, 0.05}},
+      {{0.0, 0.1}, {0.4, 0.1}, {0.4, 0.7}, {0.7, 0.7}, {0.7, 0.2}, {1.0, 0.2}},
+      {{0.0, 0.0}, {0.3, 0.9}, {1.0, 0.1}},
+      {{0.0, 0.0}, {0.5 - 5e-10, 0.0}, {0.5, 0.8}, {0.5 + 5e-10, 0.0}, {1.0, 0.0}},
+  };
+  CellRandom rng(11, 2, 0);
+  int walked = 0, by_pieces = 0;
+  for (const auto& pts : tfs) {
+    const OpticalDepthTable tau(test::makeTf(pts));
+    std::vector<double> points;
+    for (const TfOpacityPoint& p : pts) points.push_back(p.s);
+    const std::vector<double> knots(tau.knots().begin(), tau.knots().end());
+    for (int t = 0; t < 400; ++t) {
+      const double h = 0.1 + 0.9 * rng.uniform();
+      double s0 = 1.4 * rng.uniform() - 0.2, s1 = 4.0 * rng.uniform() - 2.0;
+      if (t % 10 == 0) s1 = 0;
+      if (t % 10 == 1) s1 = (0.5 - s0) / (0.5 * h);  // through the spike, the step or the kink
+      const double g0 = 0.5 + 1.5 * rng.uniform(), g1 = 0.6 * rng.uniform() - 0.3,
+                   g2 = 0.4 * rng.uniform() - 0.2;
+      const double e0 = 0.5 + 1.5 * rng.uniform(), e1 = 0.4 * rng.uniform() - 0.2;
+      const std::array<double, 4> p = {g0 * e0, g1 * e0 + g0 * e1, g2 * e0 + g1 * e1, g2 * e1};
+      const double value = lineIntegral(tau, s0, s1, h, p);
+      const double exact = reference([&](double s) { return exactTau(pts, s); }, points, s0, s1, h, p);
+      INFO("tf " << pts.size() << " points, s0 " << s0 << ", s1 " << s1 << ", h " << h);
+      CHECK(std::abs(value - exact) <= 2e-4 * exact + 1e-15);
+      const double lo = std::min(s0, s0 + s1 * h), hi = std::max(s0, s0 + s1 * h);
+      if (tau.upper(hi) - tau.upper(lo) <= kWalkKnots) {
+        ++walked;
+        const double table = reference([&](double s) { return tau(s); }, knots, s0, s1, h, p);
+        CHECK(std::abs(value - table) <= 1e-12 * table + 1e-15);
+      } else {
+        ++by_pieces;
+      }
+    }
+  }
+  // Both paths are exercised.
+  CHECK(walked > 200);
+  CHECK(by_pieces > 200);
+}
+
+TEST_CASE("a line through a spike 1e-9 wide integrates it with full relative precision") {
+  // The spike holds the whole integral: a sum of antiderivative differences would cancel to ~1e-8
+  // relative error there. Against the exact tau with the line's weight 1 (the integral is that of tau
+  // over s, divided by the slope).
+  const double w = 1e-9;
+  const std::vector<TfOpacityPoint> pts = {
+      {0.0, 0.0}, {0.5 - 0.5 * w, 0.0}, {0.5, 0.6}, {0.5 + 0.5 * w, 0.0}, {1.0, 0.0}};
+  const OpticalDepthTable tau(test::makeTf(pts));
+  for (const double s1 : {1.0, -1.0, 3.7}) {
+    const double s0 = s1 > 0 ? 0.5 - 0.3 * s1 : 0.5 + 0.3 * std::abs(s1);
+    const double value = lineIntegral(tau, s0, s1, 0.6, {1.0, 0.0, 0.0, 0.0});
+    // On each flank of width w / 2: (w / 2) times the integral of -ln(1 - a t) for t from 0 to 1,
+    // 1 + (1 - a) ln(1 - a) / a; over |s1|.
+    const double a = 0.6;
+    const double per_flank = (0.5 * w) * ((1 - a) * std::log1p(-a) / a + 1.0);
+    const double exact = 2 * per_flank / std::abs(s1);
+    INFO("s1 " << s1 << ": " << value << " against " << exact);
+    CHECK(std::abs(value - exact) <= 2e-4 * exact);
+  }
+}
