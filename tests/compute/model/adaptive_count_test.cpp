@@ -52,18 +52,10 @@ double midpoint(std::span<const glm::dvec3> x, std::span<const double> s, Tau&& 
   return sum / (double(m) * m * m) * inv;
 }
 
-// The exact tau of a piecewise-linear opacity (no steps).
+// The exact tau of a piecewise-linear opacity.
 struct ExactTau {
   std::vector<TfOpacityPoint> pts;
-  double operator()(double s) const {
-    if (s <= pts.front().s) return -std::log1p(-pts.front().alpha);
-    for (size_t i = 1; i < pts.size(); ++i)
-      if (s <= pts[i].s) {
-        const double t = (s - pts[i - 1].s) / (pts[i].s - pts[i - 1].s);
-        return -std::log1p(-(pts[i - 1].alpha + t * (pts[i].alpha - pts[i - 1].alpha)));
-      }
-    return -std::log1p(-pts.back().alpha);
-  }
+  double operator()(double s) const { return test::exactTau(pts, s); }
 };
 
 }  // namespace

@@ -44,17 +44,6 @@ double reference(F&& f, const std::vector<double>& breaks, double s0, double s1,
   return sum;
 }
 
-// The exact optical depth of a piecewise-linear opacity (steps allowed: right-continuous).
-double exactTau(const std::vector<TfOpacityPoint>& pts, double s) {
-  if (s < pts.front().s) return -std::log1p(-pts.front().alpha);
-  for (size_t i = 1; i < pts.size(); ++i)
-    if (s < pts[i].s) {
-      const double t = (s - pts[i - 1].s) / (pts[i].s - pts[i - 1].s);
-      return -std::log1p(-(pts[i - 1].alpha + t * (pts[i].alpha - pts[i - 1].alpha)));
-    }
-  return -std::log1p(-pts.back().alpha);
-}
-
 }  // namespace
 
 TEST_CASE("line integrals of tau are exact for the table and within the pieces' bound of the exact tau") {
@@ -86,7 +75,7 @@ TEST_CASE("line integrals of tau are exact for the table and within the pieces' 
       const double e0 = 0.5 + 1.5 * rng.uniform(), e1 = 0.4 * rng.uniform() - 0.2;
       const std::array<double, 4> p = {g0 * e0, g1 * e0 + g0 * e1, g2 * e0 + g1 * e1, g2 * e1};
       const double value = lineIntegral(tau, s0, s1, h, p);
-      const double exact = reference([&](double s) { return exactTau(pts, s); }, points, s0, s1, h, p);
+      const double exact = reference([&](double s) { return test::exactTau(pts, s); }, points, s0, s1, h, p);
       INFO("tf " << pts.size() << " points, s0 " << s0 << ", s1 " << s1 << ", h " << h);
       CHECK(std::abs(value - exact) <= 2e-4 * exact + 1e-15);
       const double lo = std::min(s0, s0 + s1 * h), hi = std::max(s0, s0 + s1 * h);
