@@ -11,7 +11,6 @@ add_library(tessera_compute STATIC
   model/cell_map.cpp
   model/cell_subdivision.cpp
   model/adaptive_count.cpp
-  model/line_integral.cpp
   model/cell_summary.cpp
   model/optical_depth_table.cpp
   model/particle_count.cpp

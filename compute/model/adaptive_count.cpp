@@ -87,6 +87,8 @@ class Counter {
         b = density.view->over(std::span<const glm::dvec3>(corners.data(), size_t(gathered.n)));
       }
       depth_ok_ = b.depth_hi <= kGaussDepthRatio * b.depth_lo;
+      depth_lo_ = b.depth_lo;
+      depth_hi_ = b.depth_hi;
     }
   }
 
@@ -178,48 +180,63 @@ class Counter {
     return sum * (volume * b.h * b.h * b.h / tet_volume);
   }
 
-  // 1/(A dt) over a sub-cube as a linear function of the position, inv + gradient . (x - centre): a
-  // constant (orthographic) or, in perspective, the first-order expansion about the sub-cube's centre
-  // where its remainder (|H| r^2 / 2 over the ball around the corners) is below 1e-5 of it. False if
-  // it is not.
-  struct LinearWeight {
+  // 1/(A dt) along the lines. Linear in the position, inv + gradient . (x - centre), where that is
+  // exact (orthographic) or, in perspective, the first-order expansion about the centre is within 1e-3
+  // of it (its remainder |H| r^2 / 2 over the ball around the corners, against the linear weight's
+  // least value there: `relative` bounds the integral's share). Else the view's own at each point, each
+  // line cut into `parts` along which the depth changes by at most a quarter of the cell's least
+  // depth: the 4-point rule's remainder for the z^-3 in 1/(A dt) is then (4!)^4 / (9 (8!)^3) (10! / 2)
+  // (1/4)^8 = 1.5e-8 of it (|d| is smoother). False where the ball reaches the near plane (a kink) or
+  // the cell spans more than 3 times its least depth (the near-eye split takes those).
+  struct LineWeight {
+    bool linear = true;
     double inv = 0;
     glm::dvec3 gradient{0}, centre{0};
     double relative = 0;  // |integral with the weight - with the linear weight| <= relative x the latter
+    int parts = 1;
   };
-  bool linearWeight(const Box& b, const Corners& c, LinearWeight& out) const {
+  bool lineWeight(const Corners& c, LineWeight& out) const {
     out.inv = density_.at(glm::dvec3(0)).inv_area_dt;
     if (density_.constant()) return true;
-    out.centre = map_.position(CellMap::monomials(b.p0 + glm::dvec3(0.5 * b.h)));
+    out.centre = map_.position(CellMap::monomials(glm::dvec3(0.5)));
     double radius = 0;
     for (const glm::dvec3& x : c.x) radius = std::max(radius, glm::length(x - out.centre));
     ViewDensity::Expansion e;
     if (!density_.view->expand(density_.origin + out.centre, radius, e)) return false;
-    // |1/(A dt) - linear| <= |H| r^2 / 2 over the ball, and the linear weight is at least
-    // value - |gradient| r there.
     const double floor = e.value - glm::length(e.gradient) * radius;
-    if (!(floor > 0)) return false;
-    out.relative = 0.5 * e.hessian * radius * radius / floor;
-    if (!(out.relative <= 1e-3)) return false;
-    out.inv = e.value;
-    out.gradient = e.gradient;
-    return true;
+    out.relative = floor > 0 ? 0.5 * e.hessian * radius * radius / floor : INFINITY;
+    if (out.relative <= 1e-3) {
+      out.inv = e.value;
+      out.gradient = e.gradient;
+      return true;
+    }
+    out.linear = false;
+    out.relative = 0;
+    const double spread = (depth_hi_ - depth_lo_) / depth_lo_;
+    while (out.parts <= 8 && spread > 0.25 * out.parts) out.parts *= 2;
+    return out.parts <= 8;
   }
 
-  // The count by the line rule (lines, below), if the cell stays below the cap and the weight is linear
-  // within tolerance: Simpson's rule on n = 2, 4, 8, ... panels per axis until two agree. Once the
-  // panels resolve the transfer function's pieces (firstPanels), halving them divides the error by 4
-  // to 8 (the integrand is C1 where lines end on a feature, analytic where none does), so the finer
-  // estimate is within a third of their difference: accepted where that difference and the weight's
-  // linearisation bound are within half the count's tolerance. On 600 random distorted hexahedra
-  // across a kink, a spike and steep pieces every count was within half the tolerance
-  // (adaptive_count_test); a stricter first comparison sent more cells to the octants, which were not.
-  bool lineRule(const Corners& rc, double& value) const {
-    LinearWeight lw;
-    if (!belowCap(rc) || !linearWeight(Box{glm::dvec3(0), 1.0}, rc, lw)) return false;
+  // The count by the line rule (lines, below), where the weight allows it (lineWeight) and the cell stays
+  // below the cap or the cap is one constant: Simpson's rule on n = 2, 4, 8, ... panels per axis until
+  // two agree. Once the panels resolve the transfer function's pieces (firstPanels), halving them
+  // divides the error by 4 to 8 (the integrand is C1 where lines end on a kink at a slant, analytic
+  // where none ends on a feature; only continuous at a step, where the error still falls by 2 or more),
+  // so the finer estimate is within their difference: accepted where that difference and the weight's
+  // linearisation bound are within half the count's tolerance. A convergence test, not a proof: on 600
+  // random distorted hexahedra (adaptive_count_test run with 600) every line-rule count was within the
+  // tolerance; a stricter first comparison sent more cells to the octants, which were not.
+  bool lineRule(const Corners& rc, double& value, int& panels) const {
+    LineWeight lw;
+    if (!lineWeight(rc, lw)) return false;
+    // A cap the cell may reach: only where it is one constant (orthographic), walking the table with
+    // it; its crossings are kinks the faces' test does not see.
+    const bool capped = !belowCap(rc);
+    if (capped && !density_.constant()) return false;
+    const double cap = capped ? cap_lo_ : INFINITY;
     int axis = steepestAxis();
-    bool smooth = smoothAcross(rc, axis);
-    for (int a = 0; a < 3 && !smooth; ++a)
+    bool smooth = !capped && smoothAcross(rc, axis);
+    for (int a = 0; a < 3 && !smooth && !capped; ++a)
       if (smoothAcross(rc, a)) {
         axis = a;
         smooth = true;
@@ -229,12 +246,13 @@ class Counter {
     const int first = firstPanels(smooth);
     double coarse = 0;
     for (int n = first; n <= kMaxPanels; n *= 2) {
-      const double fine = lines(axis, lw, n, grid);
+      const double fine = lines(axis, lw, cap, n, grid);
       if (n == first) coarse = coarser(grid, n);
       constexpr double share = 0.5;
       if (std::abs(coarse - fine) + lw.relative * std::abs(fine) <=
           share * countTolerance(std::max(fine, 0.0))) {
         value = fine;
+        panels = n;
         return true;
       }
       coarse = fine;
@@ -242,13 +260,14 @@ class Counter {
     return false;
   }
 
-  // The integral over the cube of tau(s) |det J| / (A dt) (uncapped) by Simpson's rule with n panels
-  // (n even) on each of the two axes across parametric axis `axis`, of integrals along that axis exact
-  // for the table (lineIntegral: s and x are linear and det J quadratic on such a line). The line
+  // The integral over the cube of min(tau(s), cap) |det J| / (A dt) by Simpson's rule with n panels
+  // (n even) on each of the two axes across parametric axis `axis`, of integrals along that axis
+  // (lineIntegral: s and x are linear and det J quadratic on such a line; exact for the table, or within
+  // 2e-4 of the exact tau from its quartics, with a linear weight). The line
   // integrals are continuous with their first derivatives across a transfer-function point (the kink
   // is integrated out, line_integral.h), so the rule converges where one over the whole cube does not.
   // `grid` keeps the line integrals at the (n + 1)^2 points; those of n / 2 are every other one.
-  double lines(int axis, const LinearWeight& lw, int n, std::vector<double>& grid) const {
+  double lines(int axis, const LineWeight& lw, double cap, int n, std::vector<double>& grid) const {
     // The grid of n / 2 (if `grid` holds it) gives every other line.
     const bool reuse = grid.size() == size_t((n / 2 + 1) * (n / 2 + 1));
     thread_local std::vector<double> previous;
@@ -278,10 +297,22 @@ class Counter {
         const double j0 = sign * glm::dot(x1, glm::cross(a0, c0));
         const double j1 = sign * glm::dot(x1, glm::cross(a0, c1) + glm::cross(a1, c0));
         const double j2 = sign * glm::dot(x1, glm::cross(a1, c1));
-        // The weight e0 + e1 u along the line.
-        const double e0 = lw.inv + glm::dot(lw.gradient, x0 - lw.centre), e1 = glm::dot(lw.gradient, x1);
-        const std::array<double, 4> poly = {j0 * e0, j1 * e0 + j0 * e1, j2 * e0 + j1 * e1, j2 * e1};
-        line = lineIntegral(tau_, s0, s1, 1.0, poly);
+        if (lw.linear) {
+          // The weight e0 + e1 u along the line.
+          const double e0 = lw.inv + glm::dot(lw.gradient, x0 - lw.centre), e1 = glm::dot(lw.gradient, x1);
+          line = lineIntegral(tau_, s0, s1, 1.0,
+                              CubicWeight{{j0 * e0, j1 * e0 + j0 * e1, j2 * e0 + j1 * e1, j2 * e1}}, cap);
+        } else {
+          line = 0;
+          const double step = 1.0 / lw.parts;
+          for (int part = 0; part < lw.parts; ++part) {
+            const double u0 = part * step;
+            line += lineIntegral(tau_, s0 + u0 * s1, s1, step, [&](double t) {
+              const double u = u0 + t;
+              return (j0 + u * (j1 + u * j2)) * density_.at(x0 + u * x1).inv_area_dt;
+            });
+          }
+        }
         sum += simpson(j, n) * simpson(k, n) * line;
       }
     return sum / (9.0 * n * n);
@@ -306,31 +337,48 @@ class Counter {
     const double dw = std::abs(S[3] + 0.5 * (S[5] + S[6]) + 0.25 * S[7]);
     return du >= dv && du >= dw ? 0 : dv >= dw ? 1 : 2;
   }
-  // True if the faces of the cube across parametric axis `axis` hold no transfer-function point (their
-  // scalar ranges, bilinear on each face: the ranges of their corners): the line integrals along that
-  // axis are then analytic across the cube, the kink being crossed inside every line or by none.
+  // True if the line integrals along parametric axis `axis` are smooth across the cube: the faces across
+  // the axis hold no transfer-function point (their scalar ranges, bilinear on each face: the ranges of
+  // their corners), so that a feature is crossed inside every line or by none, and where lines do
+  // cross one, s changes along each by at least a quarter of the cell's range (ds/du is bilinear in the
+  // other two coordinates: its extremes are the 4 edges' differences), so that no line runs along the
+  // feature's level set and smooths its kink over a tiny width only.
   bool smoothAcross(const Corners& c, int axis) const {
-    for (int side = 0; side < 2; ++side) {
-      double lo = INFINITY, hi = -INFINITY;
-      for (size_t k = 0; k < 8; ++k)
-        if (kCorner[k][axis] == side) {
-          lo = std::min(lo, c.s[k]);
-          hi = std::max(hi, c.s[k]);
-        }
-      if (hi > lo && !tau_.segmentOver(lo, hi)) return false;
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    for (size_t k = 0; k < 8; ++k) {
+      const int side = kCorner[k][axis];
+      lo[side] = std::min(lo[side], c.s[k]);
+      hi[side] = std::max(hi[side], c.s[k]);
     }
-    return true;
+    if (tau_.segmentOver(std::min(lo[0], lo[1]), std::max(hi[0], hi[1]))) return true;  // no line crosses one
+    for (int side = 0; side < 2; ++side)
+      if (hi[side] > lo[side] && !tau_.segmentOver(lo[side], hi[side])) return false;
+    double d_lo = INFINITY, d_hi = -INFINITY;
+    for (size_t k = 0; k < 8; ++k)
+      if (kCorner[k][axis] == 0) {
+        // The corner across the axis from corner k.
+        int o[3] = {kCorner[k][0], kCorner[k][1], kCorner[k][2]};
+        o[axis] = 1;
+        for (size_t m = 0; m < 8; ++m)
+          if (kCorner[m][0] == o[0] && kCorner[m][1] == o[1] && kCorner[m][2] == o[2]) {
+            d_lo = std::min(d_lo, c.s[m] - c.s[k]);
+            d_hi = std::max(d_hi, c.s[m] - c.s[k]);
+          }
+      }
+    const double margin = 0.25 * (hi_ - lo_);
+    return d_lo >= margin || d_hi <= -margin;
   }
-  // The panels the line rule starts from: 2 per axis at least (4 where the line integrals may have a
-  // kink across the cube), and at least as many as the transfer function's narrowest piece inside
-  // the cell's range fits into that range (a feature narrower than the panels is missed alike by two
-  // coarse grids, which then agree by chance). Above kMaxPanels: the octants.
+  // The panels the line rule starts from: 2 per axis where the line integrals are smooth; else 4, and
+  // at least as many as the transfer function's narrowest piece inside the cell's range fits into that
+  // range (a feature narrower than the panels is missed alike by two coarse grids, which then agree by
+  // chance). Above kMaxPanels: the octants.
   int firstPanels(bool smooth) const {
+    if (smooth) return 4;
     double narrowest = INFINITY;
     for (const OpticalDepthTable::Segment& seg : tau_.segments())
       if (seg.s1 > lo_ && seg.s0 < hi_ && std::isfinite(seg.s0) && std::isfinite(seg.s1))
         narrowest = std::min(narrowest, seg.s1 - seg.s0);
-    int n = smooth ? 4 : 8;
+    int n = 8;
     while (n <= kMaxPanels && n * narrowest < hi_ - lo_) n *= 2;
     return n;
   }
@@ -423,6 +471,7 @@ class Counter {
   std::array<CellMap, 3> axis_maps_;
   double lo_ = 0, hi_ = 0;
   bool depth_ok_ = true;
+  double depth_lo_ = 0, depth_hi_ = 0;  // perspective: the cell's depth range
   std::vector<Fit> fits_;
   Samples s2_, s3_, s4_;
   glm::dvec3 sampled_p0_[3] = {glm::dvec3(-1), glm::dvec3(-1), glm::dvec3(-1)};
@@ -430,6 +479,7 @@ class Counter {
 };
 
 }  // namespace
+
 CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, const CountDensity& density,
                         double cap_lo) {
   Counter counter(cell, tau, density, cap_lo);
@@ -442,9 +492,13 @@ CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, con
     result.subdivision = 1;
     return result;
   }
-  if (counter.lineRule(rc, value)) {
+  int panels = 0;
+  if (counter.lineRule(rc, value, panels)) {
     result.expected = std::max(value, 0.0);
-    result.subdivision = 0;  // none: exact sampling takes the level the refined count settles on
+    // The split exact sampling decomposes the cell with: as fine as the rule's Simpson panels, and at
+    // least what the octants' first depth gave.
+    result.subdivision = std::clamp(panels / 2, 2, kMaxSubdivision);
+    result.line_rule = true;
     return result;
   }
   // Sub-cubes still across the feature, and the integral of the others so far.

@@ -1,23 +1,150 @@
-// The count's integral (eq. 8) along one line of a trilinear cell, exact for the optical-depth table.
+// The count's integral (eq. 8) along one line of a trilinear cell.
 //
 // On a line along a parametric axis of a hexahedron or pyramid the scalar and the position are linear
-// and det J is quadratic; with a weight 1/(A dt) linear along the line and the table's piecewise-linear
-// tau, the integrand is a polynomial of degree 4 between consecutive knots, which the 3-point Gauss rule
-// integrates exactly. Integrating the line out leaves a function of the other two parametric
-// coordinates that is continuous with its first derivatives across a transfer-function point (the kink
-// of tau is integrated over), where a rule over the whole cube meets the kink itself (adaptive_count.h).
+// and det J is quadratic. With a weight 1/(A dt) linear along the line, the integrand is a polynomial
+// of degree 4 between consecutive knots of the table's piecewise-linear tau (degree 7 on a piece of
+// tau's quartics), which 4 Gauss points integrate exactly (the table's or the quartics' tau); with the view's
+// own weight at each point (perspective, cells near the eye) the rule's remainder is that of a smooth factor
+// (adaptive_count.cpp bounds its share). Integrating the line out leaves a function of the other two
+// parametric coordinates that is continuous with its first derivatives across a transfer-function point (the
+// kink of tau is integrated over), where a rule over the whole cube meets the kink itself (adaptive_count.h).
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 
+#include "compute/model/gauss_rules.h"
 #include "compute/model/optical_depth_table.h"
+#include "compute/model/tau_pieces.h"
 
 namespace tessera {
 
-// The integral over u in [0, h] of tau(s0 + u s1) P(u), P(u) = p[0] + p[1] u + p[2] u^2 + p[3] u^3, tau
-// the table's (right-continuous at a jump), exact to rounding. Each piece between knots is integrated
-// on its own with positive weights, so a narrow spike keeps its relative precision.
-double lineIntegral(const OpticalDepthTable& tau, double s0, double s1, double h,
-                    const std::array<double, 4>& p);
+// A cubic weight along a line: w(u) = p[0] + p[1] u + p[2] u^2 + p[3] u^3.
+struct CubicWeight {
+  std::array<double, 4> p;
+  double operator()(double u) const { return p[0] + u * (p[1] + u * (p[2] + u * p[3])); }
+};
+
+namespace detail {
+
+// The 4-point rule for f(u) w(u) on [ua, ub] (either order), f given at the rule's points by `at`.
+template <class F, class Weight>
+double gaussOn(double ua, double ub, F&& at, const Weight& w) {
+  const double d = ub - ua;
+  double sum = 0;
+  for (int q = 0; q < 4; ++q) sum += kGauss4.w[q] * at(q) * w(ua + kGauss4.x[q] * d);
+  return std::abs(d) * sum;
+}
+
+// The table's min(tau, cap) walked piece by piece, a piece that crosses the cap cut there (exact for a
+// cubic weight).
+template <class Weight>
+double tableLine(const OpticalDepthTable& tau, double s0, double s1, double h, const Weight& w, double cap) {
+  // f linear from fa at a to fb at b.
+  auto linear = [&](double a, double b, double fa, double fb) {
+    return gaussOn(
+        a, b, [&](int q) { return fa + kGauss4.x[q] * (fb - fa); }, w);
+  };
+  auto capped = [&](double ua, double ub, double ta, double tb) {
+    if (ta <= cap && tb <= cap) return linear(ua, ub, ta, tb);
+    if (ta >= cap && tb >= cap) return linear(ua, ub, cap, cap);
+    const double uc = ua + (cap - ta) / (tb - ta) * (ub - ua);
+    return ta < cap ? linear(ua, uc, ta, cap) + linear(uc, ub, cap, cap)
+                    : linear(ua, uc, cap, cap) + linear(uc, ub, cap, tb);
+  };
+  const double s_end = s0 + s1 * h;
+  if (!(s_end != s0)) {
+    const double t = std::min(tau.at(s0), cap);
+    return linear(0.0, h, t, t);
+  }
+  const auto ks = tau.knots();
+  const auto vs = tau.values();
+  const auto ms = tau.slopes();
+  const size_t n = ks.size();
+  // The pieces in increasing s; u runs forwards (s1 > 0) or backwards.
+  const bool forward = s1 > 0;
+  const double lo = forward ? s0 : s_end, hi = forward ? s_end : s0;
+  const double u_hi = forward ? h : 0.0, inv_s1 = 1.0 / s1;
+  double sa = lo, ua = forward ? 0.0 : h;
+  double total = 0;
+  for (size_t k = tau.upper(lo);; ++k) {
+    const bool last = !(k < n && ks[k] < hi);
+    const double sb = last ? hi : ks[k];
+    // (Clamped: where s1 h is a few ulps of s0, rounding could put a knot's u outside the line.)
+    const double ub = last ? u_hi : std::clamp((sb - s0) * inv_s1, 0.0, h);
+    // tau on [sa, sb]: the piece from knot k - 1 (constant outside the knots), linear in u.
+    double ta, tb;
+    if (k == 0 || k == n) {
+      ta = tb = vs[k == 0 ? 0 : n - 1];
+    } else {
+      ta = vs[k - 1] + (sa - ks[k - 1]) * ms[k - 1];
+      tb = vs[k - 1] + (sb - ks[k - 1]) * ms[k - 1];
+    }
+    if (sb > sa) total += capped(ua, ub, ta, tb);
+    if (last) break;
+    sa = sb;
+    ua = ub;
+  }
+  return total;
+}
+
+// The piecewise quartics: false where a piece makes no claim or their error bound (the largest piece
+// error times the integral of w) exceeds kPiecesRelative of the value.
+template <class Weight>
+bool piecesLine(const TauPieces& pieces, double s0, double s1, double h, const Weight& w, double& value) {
+  const double s_end = s0 + s1 * h;
+  const double lo = std::min(s0, s_end), hi = std::max(s0, s_end);
+  const auto span = pieces.over(lo, hi);
+  if (span.empty()) return false;
+  const double inv_s1 = 1.0 / s1;
+  double s = lo, error = 0, sum = 0, w_integral = 0;
+  for (const TauPieces::Piece& piece : span) {
+    if (!(piece.error < INFINITY)) return false;
+    error = std::max(error, piece.error);
+    const double end = std::min(piece.s1, hi);
+    if (end > s) {
+      // u and the polynomial's variable t are both linear along the piece; its coefficients past its
+      // degree are zero (fitTau), so it is evaluated as a quartic.
+      const TauPolynomial& p = piece.p;
+      const double ua = std::clamp((s - s0) * inv_s1, 0.0, h), ub = std::clamp((end - s0) * inv_s1, 0.0, h);
+      const double inv_half = 1.0 / p.half, ta = (s - p.mid) * inv_half, dt = (end - s) * inv_half;
+      sum += gaussOn(
+          ua, ub,
+          [&](int q) {
+            const double t = ta + dt * kGauss4.x[q];
+            return p.c[0] + t * (p.c[1] + t * (p.c[2] + t * (p.c[3] + t * p.c[4])));
+          },
+          w);
+      w_integral += gaussOn(
+          ua, ub, [](int) { return 1.0; }, w);
+    }
+    s = end;
+  }
+  value = sum;
+  return error * w_integral <= kPiecesRelative * value;
+}
+
+}  // namespace detail
+
+// The integral over u in [0, h] of min(tau(s0 + u s1), cap) w(u) for a weight w >= 0 there. Where the
+// cap is reached, the table's (exact with a CubicWeight). Else across at most
+// kWalkKnots knots the table's (right-continuous at a jump), exact to rounding with a CubicWeight;
+// across more from tau's piecewise quartics where their error bound is within kPiecesRelative of the
+// value (then the bound against the exact tau, which the table approximates within its tolerance), else
+// the table. Each piece is integrated on its own with positive weights, so a narrow spike keeps its
+// relative precision.
+template <class Weight>
+double lineIntegral(const OpticalDepthTable& tau, double s0, double s1, double h, const Weight& w,
+                    double cap = INFINITY) {
+  const double s_end = s0 + s1 * h;
+  const double lo = std::min(s0, s_end), hi = std::max(s0, s_end);
+  if (cap < INFINITY && tau.maxOver(lo, hi) > cap) return detail::tableLine(tau, s0, s1, h, w, cap);
+  double value = 0;
+  if (hi > lo && tau.upper(hi) - tau.upper(lo) > kWalkKnots &&
+      detail::piecesLine(tau.pieces(), s0, s1, h, w, value))
+    return value;
+  return detail::tableLine(tau, s0, s1, h, w, INFINITY);
+}
 
 }  // namespace tessera

@@ -133,6 +133,7 @@ CellCount countWith(const CellShape& cell, const CellMoments& m, const OpticalDe
                                                                 : adaptiveCount(cell, tau, density, cap);
     result.expected = r.expected;
     result.subdivision = r.subdivision;
+    result.line_rule = r.line_rule;
     return result;
   }
 
@@ -197,6 +198,7 @@ CellCount countWith(const CellShape& cell, const CellMoments& m, const OpticalDe
                           : adaptiveCount(cell, tau, density, b.cap_lo);
   result.expected = r.expected;
   result.subdivision = r.subdivision;
+  result.line_rule = r.line_rule;
   return result;
 }
 

@@ -88,6 +88,7 @@ struct CellCount {
   // hard-core clamp (eq. 7) may limit the density somewhere in the cell. The cap grows as L, so
   // L * clamp_ratio is the level that lifts it.
   double clamp_ratio = 0;
+  bool line_rule = false;  // settled by adaptive_count.h's line rule
 };
 
 // Eq. 8 for one cell. With `refined`, the closed forms for non-tetrahedral cells are skipped and the

@@ -88,47 +88,12 @@ TauPieces::Mean TauPieces::tetMean(const double values[4]) const {
   return m;
 }
 
-TauPieces::Mean TauPieces::lineIntegral(double s0, double s1, double h,
-                                        const std::array<double, 4>& w) const {
-  auto weight = [&](double u) { return w[0] + u * (w[1] + u * (w[2] + u * w[3])); };
-  const double s_end = s0 + s1 * h;
-  const double lo = std::min(s0, s_end), hi = std::max(s0, s_end);
-  auto it =
+std::span<const TauPieces::Piece> TauPieces::over(double lo, double hi) const {
+  const auto first =
       std::lower_bound(pieces_.begin(), pieces_.end(), lo, [](const Piece& p, double s) { return p.s1 < s; });
-  if (it == pieces_.end()) return {0.0, INFINITY};
-  // The integral of w: the error bound's weight.
-  const double w_integral = h * (w[0] + h * (0.5 * w[1] + h * (w[2] / 3.0 + h * 0.25 * w[3])));
-  Mean m;
-  if (!(hi > lo)) {
-    m.value = it->p(lo) * w_integral;
-    m.error = it->error * w_integral;
-    return m;
-  }
-  // The pieces in increasing s, each between the parameters u where the line enters and leaves it.
-  const double inv_s1 = 1.0 / s1;
-  double s = lo, piece_error = 0;
-  for (; it != pieces_.end() && s < hi; ++it) {
-    if (!(it->error < INFINITY)) return {0.0, INFINITY};
-    piece_error = std::max(piece_error, it->error);
-    const double end = std::min(it->s1, hi);
-    if (end > s) {
-      // u and the polynomial's variable t are both linear along the piece.
-      const TauPolynomial& p = it->p;
-      const double ua = (s - s0) * inv_s1, d = (end - s) * inv_s1;
-      const double inv_half = 1.0 / p.half, ta = (s - p.mid) * inv_half, dt = (end - s) * inv_half;
-      double sum = 0;
-      for (int q = 0; q < 4; ++q) {
-        const double t = ta + dt * kGauss4.x[q];
-        // Degree 4 with the unused coefficients zero (fitTau's, and the constant pieces').
-        const double value = p.c[0] + t * (p.c[1] + t * (p.c[2] + t * (p.c[3] + t * p.c[4])));
-        sum += kGauss4.w[q] * value * weight(ua + d * kGauss4.x[q]);
-      }
-      m.value += std::abs(d) * sum;
-    }
-    s = end;
-  }
-  m.error = piece_error * w_integral;
-  return m;
+  auto last = first;
+  while (last != pieces_.end() && last->s0 <= hi) ++last;
+  return {first, last};
 }
 
 double cappedTetMean(const OpticalDepthTable& tau, const double values[4], double cap, double relative) {

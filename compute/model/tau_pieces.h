@@ -10,7 +10,6 @@
 // polynomial integrals, each exact with 4 Gauss points, and a bound on its error.
 #pragma once
 
-#include <array>
 #include <cstddef>
 #include <span>
 #include <vector>
@@ -41,20 +40,17 @@ class TauPieces {
   // E[tau(s)] for s linear on a tetrahedron with vertex values `values` (any order), uncapped. No
   // claim (error infinite) where the range reaches a piece that is not analytic (alpha = 1).
   Mean tetMean(const double values[4]) const;
-  // The integral over u in [0, h] of tau(s0 + u s1) w(u) for a cubic weight w(u) = sum_k w[k] u^k that
-  // is not negative there (a line of a trilinear cell: line_integral.h): each piece's quartic in u
-  // times w has degree 7, exact with 4 Gauss points. `error` bounds the difference from the exact tau's
-  // integral by the largest piece error times the integral of w; infinite where a piece is not analytic.
-  Mean lineIntegral(double s0, double s1, double h, const std::array<double, 4>& w) const;
-
   size_t size() const { return pieces_.size(); }
 
- private:
   struct Piece {
     double s0, s1;  // [s0, s1]; the first and last reach -inf and +inf
     TauPolynomial p;
     double error;  // >= |P - tau| on the piece; infinite: no claim
   };
+  // The pieces that overlap [lo, hi] (lo <= hi), in increasing s (line_integral.h walks them).
+  std::span<const Piece> over(double lo, double hi) const;
+
+ private:
   void addSegment(const OpticalDepthTable::Segment& seg, double lo, double hi, int depth);
   std::vector<Piece> pieces_;
 };

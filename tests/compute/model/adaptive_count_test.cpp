@@ -80,6 +80,7 @@ TEST_CASE("the adaptive count across transfer-function points and the cap meets 
   const Shape shapes[] = {{CellType::Hexahedron, kHex, kHexValues},
                           {CellType::Pyramid, kPyramid, kPyramidValues}};
   const double inv = 2000.0;  // 1/(A dt): N of a few hundred to a few thousand particles
+  int by_lines = 0;
   for (const auto& pts : tfs)
     for (const Shape& shape : shapes)
       for (const double cap : {1e9, 0.5}) {  // never clamped; clamped over part of the cell
@@ -88,15 +89,20 @@ TEST_CASE("the adaptive count across transfer-function points and the cap meets 
         CountDensity density;
         density.uniform = {inv, cap * inv};
         const CellShape cell{shape.type, shape.x, shape.s, glm::dvec3(0)};
-        const double n = adaptiveCount(cell, tau, density, cap).expected;
+        const CellCount count = adaptiveCount(cell, tau, density, cap);
+        const double n = count.expected;
         const double r128 = midpoint(shape.x, shape.s, exact, cap, inv, 64);
         const double r256 = midpoint(shape.x, shape.s, exact, cap, inv, 128);
         const double ref = (4 * r256 - r128) / 3, ref_error = std::abs(r256 - r128);
         INFO("tf points " << pts.size() << ", type " << int(shape.type) << ", cap " << cap << ": count " << n
-                          << ", reference " << ref << " +- " << ref_error);
+                          << (count.line_rule ? " (line rule)" : " (octants)") << ", reference " << ref
+                          << " +- " << ref_error);
         REQUIRE(ref > 100);
         CHECK(std::abs(n - ref) <= 2 * countTolerance(ref) + ref_error);
+        by_lines += count.line_rule;
       }
+  INFO(by_lines << " of 12 counts by the line rule");
+  CHECK(by_lines >= 6);  // the pyramids' too: the line rule handles the collapsed face
 }
 
 TEST_CASE(
@@ -144,17 +150,19 @@ TEST_CASE("cappedTetMean uses the pieces only where they are accurate enough, el
 
 TEST_CASE("counts of random distorted hexahedra across transfer-function points meet the count's tolerance") {
   // Random hexahedra (every node moved by up to a quarter of the edge) with random trilinear fields
-  // across a kink, a narrow spike or three steep pieces, in an orthographic view and (cells a hundredth
-  // of their distance, where 1/(A dt) is linear across them within 1e-3) in perspective: most take the
-  // line rule, the rest the octants, which the orthographic cells also take with the cap at half their
-  // largest tau (there they used to accept depth 1 against depth 0: up to 10 times the tolerance off
-  // on such cells, 24 of 600 above it). The reference: the midpoint rule at m = 40 and 80 with each
-  // point's own density, extrapolated, its error taken as the change between the two; the check
-  // allows twice the count's tolerance plus that error (deterministic, no false alarms).
+  // across a kink, a narrow spike, three steep pieces or a step, in an orthographic view and in perspective
+  // (cells a hundredth of their distance, where 1/(A dt) is linear across them within 1e-3, and cells
+  // up to 0.8 of their distance deep, the weight then taken at each point): most take the line rule, the rest
+  // the octants, which the orthographic cells also take with the cap at half their largest tau (there they
+  // used to accept depth 1 against depth 0: up to 10 times the tolerance off on such cells, 24 of 600 above
+  // it). The reference: the midpoint rule at m = 40 and 80 with each point's own density, extrapolated, its
+  // error taken as the change between the two; the check allows twice the count's tolerance plus that error
+  // (deterministic, no false alarms).
   const std::vector<std::vector<TfOpacityPoint>> tfs = {
       {{0.0, 0.0}, {0.5, 0.3}, {1.0, 0.05}},
       {{0.0, 0.0}, {0.45, 0.0}, {0.5, 0.8}, {0.55, 0.0}, {1.0, 0.0}},
       {{0.0, 0.02}, {0.3, 0.6}, {0.62, 0.1}, {1.0, 0.9}},
+      {{0.0, 0.1}, {0.5, 0.1}, {0.5, 0.6}, {1.0, 0.2}},  // a step
   };
   Camera cam;
   cam.eye = {0.5, 0.5, 2.0};
@@ -167,14 +175,17 @@ TEST_CASE("counts of random distorted hexahedra across transfer-function points 
   const ViewDensity perspective(view, 4, 0.1);
   CellRandom rng(21, 3, 0);
   int by_lines = 0, cells = 0, octant_cells = 0;
-  for (int t = 0; t < 32; ++t) {
-    const bool in_perspective = t % 2 == 1;
-    const auto& pts = tfs[size_t(t / 2) % tfs.size()];
+  for (int t = 0; t < 48; ++t) {
+    // Orthographic; in perspective far (a hundredth of the distance) or near (up to 0.8 of it deep).
+    const int kind = t % 3;
+    const bool in_perspective = kind > 0;
+    const auto& pts = tfs[size_t(t / 3) % tfs.size()];
     const OpticalDepthTable tau(test::makeTf(pts));
     const ExactTau exact{pts};
-    const double size = in_perspective ? 0.01 : 1.0;
+    const double size = kind == 0 ? 1.0 : kind == 1 ? 0.01 : 0.4;
     const glm::dvec3 at = in_perspective
-                              ? glm::dvec3(0.3 + 0.4 * rng.uniform(), 0.3 + 0.4 * rng.uniform(), 0.0)
+                              ? glm::dvec3(0.3 + 0.4 * rng.uniform() - 0.5 * size,
+                                           0.3 + 0.4 * rng.uniform() - 0.5 * size, 0.5 * rng.uniform())
                               : glm::dvec3(0.0);
     std::vector<glm::dvec3> x(8);
     std::vector<double> s(8);
@@ -231,16 +242,20 @@ TEST_CASE("counts of random distorted hexahedra across transfer-function points 
         ++octant_cells;
       } else {
         ++cells;
-        by_lines += count.subdivision == 0;
+        by_lines += count.line_rule;
       }
-      INFO("cell " << t << (in_perspective ? " (perspective)" : "") << (with_cap ? " (capped)" : "")
-                   << ": count " << count.expected << " (subdivision " << count.subdivision << "), reference "
-                   << ref << " +- " << ref_error);
+      INFO("cell " << t
+                   << (kind == 1   ? " (perspective, far)"
+                       : kind == 2 ? " (perspective, near)"
+                                   : "")
+                   << (with_cap ? " (capped)" : "") << ": count " << count.expected
+                   << (count.line_rule ? " (line rule)" : " (octants)") << ", reference " << ref << " +- "
+                   << ref_error);
       CHECK(std::abs(count.expected - ref) <= 2 * countTolerance(ref) + ref_error);
     }
   }
   INFO(by_lines << " of " << cells << " cells by the line rule");
-  CHECK(cells >= 24);
+  CHECK(cells >= 36);
   CHECK(by_lines * 2 >= cells);
   CHECK(octant_cells >= 12);
 }

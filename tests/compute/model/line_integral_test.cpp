@@ -48,10 +48,11 @@ double reference(F&& f, const std::vector<double>& breaks, double s0, double s1,
 
 TEST_CASE("line integrals of tau are exact for the table and within the pieces' bound of the exact tau") {
   // Random lines (forwards, backwards, constant) with positive cubic weights (det J times a linear
-  // 1/(A dt)) across a kink, a step, a curved flank with many knots and a spike 1e-9 wide. Two
+  // 1/(A dt)) across a kink, a step, a curved flank with many knots and a spike 1e-9 wide. Three
   // deterministic checks, no false alarms: against the exact tau within the larger of the table's
   // tolerance and the pieces' accepted error (2e-4, the value's bound when the pieces are used), and,
-  // where the line crosses few knots (the table is walked), against the table itself to rounding.
+  // where the line crosses few knots (the table is walked), against the table itself to rounding; with
+  // a cap, against the table's min(tau, cap) to rounding.
   const std::vector<std::vector<TfOpacityPoint>> tfs = {
       {{0.0, 0.0}, {0.5, 0.3}, {1.0, 0.05}},
       {{0.0, 0.1}, {0.4, 0.1}, {0.4, 0.7}, {0.7, 0.7}, {0.7, 0.2}, {1.0, 0.2}},
@@ -59,7 +60,7 @@ TEST_CASE("line integrals of tau are exact for the table and within the pieces' 
       {{0.0, 0.0}, {0.5 - 5e-10, 0.0}, {0.5, 0.8}, {0.5 + 5e-10, 0.0}, {1.0, 0.0}},
   };
   CellRandom rng(11, 2, 0);
-  int walked = 0, by_pieces = 0;
+  int walked = 0, by_pieces = 0, capped = 0;
   for (const auto& pts : tfs) {
     const OpticalDepthTable tau(test::makeTf(pts));
     std::vector<double> points;
@@ -69,12 +70,12 @@ TEST_CASE("line integrals of tau are exact for the table and within the pieces' 
       const double h = 0.1 + 0.9 * rng.uniform();
       double s0 = 1.4 * rng.uniform() - 0.2, s1 = 4.0 * rng.uniform() - 2.0;
       if (t % 10 == 0) s1 = 0;
-      if (t % 10 == 1) s1 = (0.5 - s0) / (0.5 * h);  // through the spike, the step or the kink
+      if (t % 10 == 1) s1 = (0.5 - s0) / (0.5 * h);  // s = 0.5 at mid-line: the kink, the spike
       const double g0 = 0.5 + 1.5 * rng.uniform(), g1 = 0.6 * rng.uniform() - 0.3,
                    g2 = 0.4 * rng.uniform() - 0.2;
       const double e0 = 0.5 + 1.5 * rng.uniform(), e1 = 0.4 * rng.uniform() - 0.2;
       const std::array<double, 4> p = {g0 * e0, g1 * e0 + g0 * e1, g2 * e0 + g1 * e1, g2 * e1};
-      const double value = lineIntegral(tau, s0, s1, h, p);
+      const double value = lineIntegral(tau, s0, s1, h, CubicWeight{p});
       const double exact = reference([&](double s) { return test::exactTau(pts, s); }, points, s0, s1, h, p);
       INFO("tf " << pts.size() << " points, s0 " << s0 << ", s1 " << s1 << ", h " << h);
       CHECK(std::abs(value - exact) <= 2e-4 * exact + 1e-15);
@@ -86,11 +87,25 @@ TEST_CASE("line integrals of tau are exact for the table and within the pieces' 
       } else {
         ++by_pieces;
       }
+      // Capped at half the largest tau on the line: the table's min(tau, cap), exact to rounding
+      // (the reference cut at the knots and where the table crosses the cap).
+      const double cap = 0.5 * tau.maxOver(lo, hi);
+      if (cap > 0) {
+        ++capped;
+        std::vector<double> breaks = knots;
+        const auto vs = tau.values();
+        for (size_t k = 0; k + 1 < knots.size(); ++k)
+          if ((vs[k] - cap) * (vs[k + 1] - cap) < 0)
+            breaks.push_back(knots[k] + (cap - vs[k]) / (vs[k + 1] - vs[k]) * (knots[k + 1] - knots[k]));
+        const double table = reference([&](double s) { return std::min(tau(s), cap); }, breaks, s0, s1, h, p);
+        CHECK(std::abs(lineIntegral(tau, s0, s1, h, CubicWeight{p}, cap) - table) <= 1e-12 * table + 1e-15);
+      }
     }
   }
-  // Both paths are exercised.
+  // Every path is exercised.
   CHECK(walked > 200);
   CHECK(by_pieces > 200);
+  CHECK(capped > 1000);
 }
 
 TEST_CASE("a line through a spike 1e-9 wide integrates it with full relative precision") {
@@ -103,7 +118,7 @@ TEST_CASE("a line through a spike 1e-9 wide integrates it with full relative pre
   const OpticalDepthTable tau(test::makeTf(pts));
   for (const double s1 : {1.0, -1.0, 3.7}) {
     const double s0 = s1 > 0 ? 0.5 - 0.3 * s1 : 0.5 + 0.3 * std::abs(s1);
-    const double value = lineIntegral(tau, s0, s1, 0.6, {1.0, 0.0, 0.0, 0.0});
+    const double value = lineIntegral(tau, s0, s1, 0.6, CubicWeight{{1.0, 0.0, 0.0, 0.0}});
     // On each flank of width w / 2: (w / 2) times the integral of -ln(1 - a t) for t from 0 to 1,
     // 1 + (1 - a) ln(1 - a) / a; over |s1|.
     const double a = 0.6;
