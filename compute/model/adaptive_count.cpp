@@ -181,13 +181,15 @@ class Counter {
   }
 
   // 1/(A dt) along the lines. Linear in the position, inv + gradient . (x - centre), where that is
-  // exact (orthographic) or, in perspective, the first-order expansion about the centre is within 1e-3
-  // of it (its remainder |H| r^2 / 2 over the ball around the corners, against the linear weight's
-  // least value there: `relative` bounds the integral's share). Else the view's own at each point, each
-  // line cut into `parts` along which the depth changes by at most a quarter of the cell's least
-  // depth: the 4-point rule's remainder for the z^-3 in 1/(A dt) is then (4!)^4 / (9 (8!)^3) (10! / 2)
-  // (1/4)^8 = 1.5e-8 of it (|d| is smoother). False where the ball reaches the near plane (a kink) or
-  // the cell spans more than 3 times its least depth (the near-eye split takes those).
+  // exact (orthographic) or, in perspective, the first-order expansion about the centre is within
+  // 2.5e-4 of it (its remainder |H| r^2 / 2 over the ball around the corners, against the linear
+  // weight's least value there: `relative` bounds the integral's share, a quarter of what lineRule
+  // accepts). Else the view's own at each point, each line cut into `parts` along which the depth
+  // changes by at most a quarter of the cell's least depth and which are at most half of it long: the
+  // 4-point rule's remainder for the z^-3 in 1/(A dt) is then (4!)^4 / (9 (8!)^3) (10! / 2) (1/4)^8
+  // = 1.5e-8 of it (times (z_max / z_min)^3 <= 2), and for |d| along a part half the distance long
+  // 3e-9 (measured; as long as the distance: 6e-7), not budgeted: against the 1e-3 lineRule accepts. False where the ball reaches
+  // the near plane (a kink) or the cell needs more than 8 parts (the near-eye split takes such cells).
   struct LineWeight {
     bool linear = true;
     double inv = 0;
@@ -205,15 +207,15 @@ class Counter {
     if (!density_.view->expand(density_.origin + out.centre, radius, e)) return false;
     const double floor = e.value - glm::length(e.gradient) * radius;
     out.relative = floor > 0 ? 0.5 * e.hessian * radius * radius / floor : INFINITY;
-    if (out.relative <= 1e-3) {
+    if (out.relative <= 2.5e-4) {
       out.inv = e.value;
       out.gradient = e.gradient;
       return true;
     }
     out.linear = false;
     out.relative = 0;
-    const double spread = (depth_hi_ - depth_lo_) / depth_lo_;
-    while (out.parts <= 8 && spread > 0.25 * out.parts) out.parts *= 2;
+    const double spread = (depth_hi_ - depth_lo_) / depth_lo_, length = 2.0 * radius / depth_lo_;
+    while (out.parts <= 8 && (spread > 0.25 * out.parts || length > 0.5 * out.parts)) out.parts *= 2;
     return out.parts <= 8;
   }
 
@@ -233,7 +235,7 @@ class Counter {
     // it; its crossings are kinks the faces' test does not see.
     const bool capped = !belowCap(rc);
     if (capped && !density_.constant()) return false;
-    const double cap = capped ? cap_lo_ : INFINITY;
+    const double cap = capped ? density_.at(glm::dvec3(0)).cap() : INFINITY;  // the cap, not a bound
     int axis = steepestAxis();
     bool smooth = !capped && smoothAcross(rc, axis);
     for (int a = 0; a < 3 && !smooth && !capped; ++a)
@@ -307,10 +309,13 @@ class Counter {
           const double step = 1.0 / lw.parts;
           for (int part = 0; part < lw.parts; ++part) {
             const double u0 = part * step;
-            line += lineIntegral(tau_, s0 + u0 * s1, s1, step, [&](double t) {
-              const double u = u0 + t;
-              return (j0 + u * (j1 + u * j2)) * density_.at(x0 + u * x1).inv_area_dt;
-            });
+            line += lineIntegral(
+                tau_, s0 + u0 * s1, s1, step,
+                [&](double t) {
+                  const double u = u0 + t;
+                  return (j0 + u * (j1 + u * j2)) * density_.at(x0 + u * x1).inv_area_dt;
+                },
+                cap);
           }
         }
         sum += simpson(j, n) * simpson(k, n) * line;
@@ -495,8 +500,8 @@ CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, con
   int panels = 0;
   if (counter.lineRule(rc, value, panels)) {
     result.expected = std::max(value, 0.0);
-    // The split exact sampling decomposes the cell with: as fine as the rule's Simpson panels, and at
-    // least what the octants' first depth gave.
+    // The split exact sampling starts from (it refines it until its tetrahedra give N): half the rule's
+    // Simpson panels per axis, 2 to kMaxSubdivision.
     result.subdivision = std::clamp(panels / 2, 2, kMaxSubdivision);
     result.line_rule = true;
     return result;

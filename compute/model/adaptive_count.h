@@ -1,14 +1,16 @@
 // The full count (eq. 8) of a hexahedron or pyramid whose scalar range holds a feature of tau (a
 // transfer-function point, the hard-core cap, or a flank too steep for one polynomial).
 //
-// First the line rule (issue 8), where the cell stays below the cap and in front of the near plane:
+// First the line rule (issue 8), where the cell's ball is in front of the near plane and the cell
+// stays below the cap or the cap is one constant (orthographic, min(tau, cap) walked exactly):
 // along a parametric axis s and x are linear and det J quadratic, so the integral of
 // tau(s) |det J| / (A dt) along each line is exact for the table with 1/(A dt) linear (orthographic,
-// or within 1e-3 in perspective), else within 2e-8 with the view's own weight at each point
-// (line_integral.h); what is left is a function of the other two coordinates, continuous with its
-// first derivatives across a kink of tau where lines cross it at a slant (only continuous across a
-// step), integrated by Simpson's rule on 2, 4, 8, ... panels per axis until two agree (25 to 81 lines
-// for most cells, against ~100 000 instructions for the octants below).
+// or within 2.5e-4 in perspective), else within about 3e-8 with the view's own weight at each point,
+// the lines cut into parts short against the distance (line_integral.h, adaptive_count.cpp); what is left is
+// a function of the other two coordinates, continuous with its first derivatives across a kink of tau where
+// lines cross it at a slant (only continuous across a step), integrated by Simpson's rule on 2, 4, 8, ...
+// panels per axis until two agree (25 to 81 lines for most cells, against ~100 000 instructions for the
+// octants below).
 //
 // Else the parametric cube is cut into octants recursively. The scalar is trilinear, so its range over
 // a sub-cube is the range of the sub-cube's 8 corner values, exactly. A sub-cube whose range lies
@@ -46,8 +48,8 @@ struct CountDensity {
 // N of a valid hexahedron or pyramid (cell.type; det J of one sign), nodes relative to cell.origin.
 // `cap_lo` is a lower bound of the cap over the cell (where tau stays below it, min(tau, cap) = tau).
 // The result's subdivision is the uniform split with the finest sub-cubes' size, 2^depth (at most
-// kMaxSubdivision): what exact sampling decomposes the cell with; from the line rule, as many as its
-// Simpson panels per axis (2 to kMaxSubdivision).
+// kMaxSubdivision): the split exact sampling starts from; from the line rule, half its Simpson panels
+// per axis (2 to kMaxSubdivision).
 CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, const CountDensity& density,
                         double cap_lo);
 

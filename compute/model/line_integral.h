@@ -5,9 +5,10 @@
 // of degree 4 between consecutive knots of the table's piecewise-linear tau (degree 7 on a piece of
 // tau's quartics), which 4 Gauss points integrate exactly (the table's or the quartics' tau); with the view's
 // own weight at each point (perspective, cells near the eye) the rule's remainder is that of a smooth factor
-// (adaptive_count.cpp bounds its share). Integrating the line out leaves a function of the other two
-// parametric coordinates that is continuous with its first derivatives across a transfer-function point (the
-// kink of tau is integrated over), where a rule over the whole cube meets the kink itself (adaptive_count.h).
+// (adaptive_count.cpp cuts the lines so that it stays near 1e-8). Integrating the line out leaves a function
+// of the other two parametric coordinates that is continuous with its first derivatives across a
+// transfer-function point (the kink of tau is integrated over), where a rule over the whole cube meets the
+// kink itself (adaptive_count.h).
 #pragma once
 
 #include <algorithm>

@@ -92,7 +92,7 @@ std::span<const TauPieces::Piece> TauPieces::over(double lo, double hi) const {
   const auto first =
       std::lower_bound(pieces_.begin(), pieces_.end(), lo, [](const Piece& p, double s) { return p.s1 < s; });
   auto last = first;
-  while (last != pieces_.end() && last->s0 <= hi) ++last;
+  while (last != pieces_.end() && (last->s0 < hi || last == first)) ++last;
   return {first, last};
 }
 

@@ -524,19 +524,27 @@ bool ParticleGenerator::planExact(CellPlan& p, const CellShape& shape, double ex
   // with its share of N.
   int k = subdivision;
   if (k == 0) k = std::max(1, countParticles(shape, cellMoments(shape), tau_, density_, true).subdivision);
+  // The split is refined while its tetrahedra's own N misses the cell's by more than the count's
+  // tolerance: their linear fields would misplace the feature.
   std::vector<std::pair<SubTet, double>> tets;
   double total = 0;
-  forEachSubTet(shape.type, shape.nodes, shape.values, k, [&](const SubTet& t) {
-    const double v = geom::tetVolume(t.x[0], t.x[1], t.x[2], t.x[3]);
-    if (!(v > 0) ||
-        tau_.zeroOver(std::min({t.s[0], t.s[1], t.s[2], t.s[3]}), std::max({t.s[0], t.s[1], t.s[2], t.s[3]})))
-      return;
-    const PointDensity d = density_.at(p.origin + 0.25 * (t.x[0] + t.x[1] + t.x[2] + t.x[3]));
-    const double w = v * d.inv_area_dt * cappedTetMean(tau_, t.s.data(), d.cap());
-    if (!(w > 0)) return;
-    tets.push_back({t, w});
-    total += w;
-  });
+  for (;;) {
+    tets.clear();
+    total = 0;
+    forEachSubTet(shape.type, shape.nodes, shape.values, k, [&](const SubTet& t) {
+      const double v = geom::tetVolume(t.x[0], t.x[1], t.x[2], t.x[3]);
+      if (!(v > 0) || tau_.zeroOver(std::min({t.s[0], t.s[1], t.s[2], t.s[3]}),
+                                    std::max({t.s[0], t.s[1], t.s[2], t.s[3]})))
+        return;
+      const PointDensity d = density_.at(p.origin + 0.25 * (t.x[0] + t.x[1] + t.x[2] + t.x[3]));
+      const double w = v * d.inv_area_dt * cappedTetMean(tau_, t.s.data(), d.cap());
+      if (!(w > 0)) return;
+      tets.push_back({t, w});
+      total += w;
+    });
+    if (k >= kMaxSubdivision || std::abs(total - expected) <= countTolerance(expected)) break;
+    k *= 2;
+  }
   if (!(total > 0)) return false;
   for (const auto& [t, w] : tets) addPiece(p, t, w * (expected / total));
   return !p.pieces.empty();

@@ -80,7 +80,7 @@ TEST_CASE("the adaptive count across transfer-function points and the cap meets 
   const Shape shapes[] = {{CellType::Hexahedron, kHex, kHexValues},
                           {CellType::Pyramid, kPyramid, kPyramidValues}};
   const double inv = 2000.0;  // 1/(A dt): N of a few hundred to a few thousand particles
-  int by_lines = 0;
+  int pyramid_lines = 0;
   for (const auto& pts : tfs)
     for (const Shape& shape : shapes)
       for (const double cap : {1e9, 0.5}) {  // never clamped; clamped over part of the cell
@@ -99,10 +99,11 @@ TEST_CASE("the adaptive count across transfer-function points and the cap meets 
                           << " +- " << ref_error);
         REQUIRE(ref > 100);
         CHECK(std::abs(n - ref) <= 2 * countTolerance(ref) + ref_error);
-        by_lines += count.line_rule;
+        pyramid_lines += shape.type == CellType::Pyramid && count.line_rule;
       }
-  INFO(by_lines << " of 12 counts by the line rule");
-  CHECK(by_lines >= 6);  // the pyramids' too: the line rule handles the collapsed face
+  // The line rule takes the pyramids too (the collapsed face contributes nothing): all but the spike
+  // without the cap, which its grids do not resolve.
+  CHECK(pyramid_lines >= 5);
 }
 
 TEST_CASE(
@@ -150,14 +151,16 @@ TEST_CASE("cappedTetMean uses the pieces only where they are accurate enough, el
 
 TEST_CASE("counts of random distorted hexahedra across transfer-function points meet the count's tolerance") {
   // Random hexahedra (every node moved by up to a quarter of the edge) with random trilinear fields
-  // across a kink, a narrow spike, three steep pieces or a step, in an orthographic view and in perspective
-  // (cells a hundredth of their distance, where 1/(A dt) is linear across them within 1e-3, and cells
-  // up to 0.8 of their distance deep, the weight then taken at each point): most take the line rule, the rest
-  // the octants, which the orthographic cells also take with the cap at half their largest tau (there they
-  // used to accept depth 1 against depth 0: up to 10 times the tolerance off on such cells, 24 of 600 above
-  // it). The reference: the midpoint rule at m = 40 and 80 with each point's own density, extrapolated, its
-  // error taken as the change between the two; the check allows twice the count's tolerance plus that error
-  // (deterministic, no false alarms).
+  // across a kink, a narrow spike, three steep pieces or a step, in an orthographic view and in
+  // perspective (cells a hundredth of their distance, where 1/(A dt) is linear across them within
+  // 2.5e-4, and cells up to 0.8 of their distance deep, the weight then taken at each point); the
+  // orthographic ones also with the cap at half their largest tau. Most take the line rule, every kind
+  // of them; the octants take the rest (they used to accept depth 1 against depth 0: up to 10 times the
+  // tolerance off on such cells, 24 of 600 above it). The reference: the midpoint rule at m = 40 and 80
+  // with each point's own density, extrapolated, its error taken as the change between the two; the
+  // check allows twice the count's tolerance plus that error (deterministic, no false alarms). With
+  // kCells = 600 (a one-off run, 40 s) every count was within 0.53 of the tolerance.
+  constexpr int kCells = 48;
   const std::vector<std::vector<TfOpacityPoint>> tfs = {
       {{0.0, 0.0}, {0.5, 0.3}, {1.0, 0.05}},
       {{0.0, 0.0}, {0.45, 0.0}, {0.5, 0.8}, {0.55, 0.0}, {1.0, 0.0}},
@@ -174,8 +177,9 @@ TEST_CASE("counts of random distorted hexahedra across transfer-function points 
   const View view(cam, 1000, 1000, scene);
   const ViewDensity perspective(view, 4, 0.1);
   CellRandom rng(21, 3, 0);
-  int by_lines = 0, cells = 0, octant_cells = 0;
-  for (int t = 0; t < 48; ++t) {
+  // Per kind (orthographic, far, near, capped): counts checked and those by the line rule.
+  int counts[4] = {}, by_lines[4] = {};
+  for (int t = 0; t < kCells; ++t) {
     // Orthographic; in perspective far (a hundredth of the distance) or near (up to 0.8 of it deep).
     const int kind = t % 3;
     const bool in_perspective = kind > 0;
@@ -208,8 +212,12 @@ TEST_CASE("counts of random distorted hexahedra across transfer-function points 
       density.uniform = {500.0, 1e12};
     }
     const CellShape cell{CellType::Hexahedron, x, s, glm::dvec3(0)};
-    const CellCount c = adaptiveCount(cell, tau, density, 1e9);
-    // Orthographic cells also with the cap at half the largest tau on their range: the octants.
+    // The cap's lower bound over the cell (perspective: far above tau, which then never reaches it).
+    std::array<glm::dvec3, 8> corners;
+    for (size_t i = 0; i < 8; ++i) corners[i] = at + x[i];
+    const double cap_lo = in_perspective ? perspective.over(corners).cap_lo : 1e9;
+    const CellCount c = adaptiveCount(cell, tau, density, cap_lo);
+    // Orthographic cells also with the cap at half the largest tau on their range.
     const double cap =
         0.5 * tau.maxOver(*std::min_element(s.begin(), s.end()), *std::max_element(s.begin(), s.end()));
     CountDensity capped = density;
@@ -238,12 +246,9 @@ TEST_CASE("counts of random distorted hexahedra across transfer-function points 
       const double ref_error = std::abs(r80[size_t(with_cap)] - r40[size_t(with_cap)]);
       if (!(ref > 1.0)) continue;  // a cell that misses the opacity
       const CellCount& count = with_cap ? cc : c;
-      if (with_cap) {
-        ++octant_cells;
-      } else {
-        ++cells;
-        by_lines += count.line_rule;
-      }
+      const int k = with_cap ? 3 : kind;
+      ++counts[k];
+      by_lines[k] += count.line_rule;
       INFO("cell " << t
                    << (kind == 1   ? " (perspective, far)"
                        : kind == 2 ? " (perspective, near)"
@@ -254,8 +259,9 @@ TEST_CASE("counts of random distorted hexahedra across transfer-function points 
       CHECK(std::abs(count.expected - ref) <= 2 * countTolerance(ref) + ref_error);
     }
   }
-  INFO(by_lines << " of " << cells << " cells by the line rule");
-  CHECK(cells >= 36);
-  CHECK(by_lines * 2 >= cells);
-  CHECK(octant_cells >= 12);
+  for (int k = 0; k < 4; ++k) {
+    INFO("kind " << k << ": " << by_lines[k] << " of " << counts[k] << " counts by the line rule");
+    CHECK(counts[k] >= kCells / 4);
+    CHECK(by_lines[k] * 4 >= counts[k] * 3);
+  }
 }

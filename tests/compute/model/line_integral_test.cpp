@@ -16,16 +16,11 @@ using namespace tessera;
 
 namespace {
 
-double cubic(const std::array<double, 4>& p, double u) {
-  return p[0] + u * (p[1] + u * (p[2] + u * p[3]));
-}
-
 // The integral over u in [0, h] of f(s0 + u s1) P(u) by 4-point Gauss rules on 64 equal parts of each
 // interval between the parameters where s crosses one of `breaks`: exact to rounding where f is a
 // polynomial of degree <= 4 between the breaks, and within ~1e-13 for an analytic f.
-template <class F>
-double reference(F&& f, const std::vector<double>& breaks, double s0, double s1, double h,
-                 const std::array<double, 4>& p) {
+template <class F, class W>
+double reference(F&& f, const std::vector<double>& breaks, double s0, double s1, double h, W&& weight) {
   std::vector<double> us = {0.0, h};
   for (double b : breaks) {
     const double u = s1 != 0 ? (b - s0) / s1 : -1.0;
@@ -38,7 +33,7 @@ double reference(F&& f, const std::vector<double>& breaks, double s0, double s1,
       const double a = us[i] + (us[i + 1] - us[i]) * part / 64.0, d = (us[i + 1] - us[i]) / 64.0;
       for (int q = 0; q < 4; ++q) {
         const double u = a + d * kGauss4.x[q];
-        sum += d * kGauss4.w[q] * f(s0 + u * s1) * cubic(p, u);
+        sum += d * kGauss4.w[q] * f(s0 + u * s1) * weight(u);
       }
     }
   return sum;
@@ -76,17 +71,25 @@ TEST_CASE("line integrals of tau are exact for the table and within the pieces' 
       const double e0 = 0.5 + 1.5 * rng.uniform(), e1 = 0.4 * rng.uniform() - 0.2;
       const std::array<double, 4> p = {g0 * e0, g1 * e0 + g0 * e1, g2 * e0 + g1 * e1, g2 * e1};
       const double value = lineIntegral(tau, s0, s1, h, CubicWeight{p});
-      const double exact = reference([&](double s) { return test::exactTau(pts, s); }, points, s0, s1, h, p);
+      const double exact =
+          reference([&](double s) { return test::exactTau(pts, s); }, points, s0, s1, h, CubicWeight{p});
       INFO("tf " << pts.size() << " points, s0 " << s0 << ", s1 " << s1 << ", h " << h);
       CHECK(std::abs(value - exact) <= 2e-4 * exact + 1e-15);
       const double lo = std::min(s0, s0 + s1 * h), hi = std::max(s0, s0 + s1 * h);
       if (tau.upper(hi) - tau.upper(lo) <= kWalkKnots) {
         ++walked;
-        const double table = reference([&](double s) { return tau(s); }, knots, s0, s1, h, p);
+        const double table = reference([&](double s) { return tau(s); }, knots, s0, s1, h, CubicWeight{p});
         CHECK(std::abs(value - table) <= 1e-12 * table + 1e-15);
       } else {
         ++by_pieces;
       }
+      // A cap above tau changes nothing; a weight that is no polynomial (like the view's z^-3 along
+      // a line whose depth changes by half: the 4-point rule's remainder about 4e-6 of it).
+      CHECK(lineIntegral(tau, s0, s1, h, CubicWeight{p}, 2.0 * tau.maxOver(lo, hi) + 1.0) == value);
+      auto smooth = [&](double u) { return CubicWeight{p}(u) / std::pow(1.0 + 0.5 * u, 3); };
+      const double smooth_exact =
+          reference([&](double s) { return test::exactTau(pts, s); }, points, s0, s1, h, smooth);
+      CHECK(std::abs(lineIntegral(tau, s0, s1, h, smooth) - smooth_exact) <= 2.1e-4 * smooth_exact + 1e-15);
       // Capped at half the largest tau on the line: the table's min(tau, cap), exact to rounding
       // (the reference cut at the knots and where the table crosses the cap).
       const double cap = 0.5 * tau.maxOver(lo, hi);
@@ -97,7 +100,8 @@ TEST_CASE("line integrals of tau are exact for the table and within the pieces' 
         for (size_t k = 0; k + 1 < knots.size(); ++k)
           if ((vs[k] - cap) * (vs[k + 1] - cap) < 0)
             breaks.push_back(knots[k] + (cap - vs[k]) / (vs[k + 1] - vs[k]) * (knots[k + 1] - knots[k]));
-        const double table = reference([&](double s) { return std::min(tau(s), cap); }, breaks, s0, s1, h, p);
+        const double table =
+            reference([&](double s) { return std::min(tau(s), cap); }, breaks, s0, s1, h, CubicWeight{p});
         CHECK(std::abs(lineIntegral(tau, s0, s1, h, CubicWeight{p}, cap) - table) <= 1e-12 * table + 1e-15);
       }
     }
