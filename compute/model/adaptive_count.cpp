@@ -188,8 +188,9 @@ class Counter {
   // changes by at most a quarter of the cell's least depth and which are at most half of it long: the
   // 4-point rule's remainder for the z^-3 in 1/(A dt) is then (4!)^4 / (9 (8!)^3) (10! / 2) (1/4)^8
   // = 1.5e-8 of it (times (z_max / z_min)^3 <= 2), and for |d| along a part half the distance long
-  // 3e-9 (measured; as long as the distance: 6e-7), not budgeted: against the 1e-3 lineRule accepts. False where the ball reaches
-  // the near plane (a kink) or the cell needs more than 8 parts (the near-eye split takes such cells).
+  // 3e-9 (measured; as long as the distance: 6e-7), not budgeted: against the 1e-3 lineRule accepts. False
+  // where the ball reaches the near plane (a kink) or the cell needs more than 8 parts (the near-eye split
+  // takes such cells).
   struct LineWeight {
     bool linear = true;
     double inv = 0;
@@ -226,8 +227,8 @@ class Counter {
   // where none ends on a feature; only continuous at a step, where the error still falls by 2 or more),
   // so the finer estimate is within their difference: accepted where that difference and the weight's
   // linearisation bound are within half the count's tolerance. A convergence test, not a proof: on 600
-  // random distorted hexahedra (adaptive_count_test run with 600) every line-rule count was within the
-  // tolerance; a stricter first comparison sent more cells to the octants, which were not.
+  // random distorted hexahedra (adaptive_count_test with kCells = 600) every count was within 0.53 of
+  // the tolerance; a stricter first comparison sent more cells to the octants, which were not.
   bool lineRule(const Corners& rc, double& value, int& panels) const {
     LineWeight lw;
     if (!lineWeight(rc, lw)) return false;
@@ -275,8 +276,6 @@ class Counter {
     thread_local std::vector<double> previous;
     if (reuse) previous.swap(grid);
     const CellMap& map = axis_maps_[size_t(axis)];
-    const auto& X = map.x;
-    const auto& S = map.s;
     // The sign of det J (constant over a valid cell) at the centre.
     const double sign = map.jacobian(glm::dvec3(0.5)) < 0 ? -1.0 : 1.0;
     grid.resize(size_t((n + 1) * (n + 1)));
@@ -289,16 +288,9 @@ class Counter {
           sum += simpson(j, n) * simpson(k, n) * line;
           continue;
         }
-        const double v = double(j) / n, w = double(k) / n, vw = v * w;
-        const double s0 = S[0] + v * S[2] + w * S[3] + vw * S[6], s1 = S[1] + v * S[4] + w * S[5] + vw * S[7];
-        const glm::dvec3 x0 = X[0] + v * X[2] + w * X[3] + vw * X[6],
-                         x1 = X[1] + v * X[4] + w * X[5] + vw * X[7];
-        // dx/du is x1; dx/dv = a0 + u a1 and dx/dw = c0 + u c1: det J = j0 + j1 u + j2 u^2.
-        const glm::dvec3 a0 = X[2] + w * X[6], a1 = X[4] + w * X[7];
-        const glm::dvec3 c0 = X[3] + v * X[6], c1 = X[5] + v * X[7];
-        const double j0 = sign * glm::dot(x1, glm::cross(a0, c0));
-        const double j1 = sign * glm::dot(x1, glm::cross(a0, c1) + glm::cross(a1, c0));
-        const double j2 = sign * glm::dot(x1, glm::cross(a1, c1));
+        const CellMap::Line l = map.alongU(double(j) / n, double(k) / n);
+        const double s0 = l.s0, s1 = l.s1, j0 = sign * l.j0, j1 = sign * l.j1, j2 = sign * l.j2;
+        const glm::dvec3 x0 = l.x0, x1 = l.x1;
         if (lw.linear) {
           // The weight e0 + e1 u along the line.
           const double e0 = lw.inv + glm::dot(lw.gradient, x0 - lw.centre), e1 = glm::dot(lw.gradient, x1);
@@ -421,20 +413,11 @@ class Counter {
     }
     // Along u, for fixed (v, w), the scalar and position are linear and det J quadratic in u: each
     // line of points costs one set of coefficients, each point a few multiply-adds.
-    const auto& X = map_.x;
-    const auto& S = map_.s;
     for (int j = 0; j < rule.n; ++j)
       for (int k = 0; k < rule.n; ++k) {
-        const double v = b.p0.y + b.h * rule.x[j], w = b.p0.z + b.h * rule.x[k], vw = v * w;
-        const double s0 = S[0] + v * S[2] + w * S[3] + vw * S[6], s1 = S[1] + v * S[4] + w * S[5] + vw * S[7];
-        const glm::dvec3 x0 = X[0] + v * X[2] + w * X[3] + vw * X[6],
-                         x1 = X[1] + v * X[4] + w * X[5] + vw * X[7];
-        // dx/du is x1; dx/dv = a0 + u a1 and dx/dw = c0 + u c1.
-        const glm::dvec3 a0 = X[2] + w * X[6], a1 = X[4] + w * X[7];
-        const glm::dvec3 c0 = X[3] + v * X[6], c1 = X[5] + v * X[7];
-        const double j0 = glm::dot(x1, glm::cross(a0, c0));
-        const double j1 = glm::dot(x1, glm::cross(a0, c1) + glm::cross(a1, c0));
-        const double j2 = glm::dot(x1, glm::cross(a1, c1));
+        const CellMap::Line l = map_.alongU(b.p0.y + b.h * rule.x[j], b.p0.z + b.h * rule.x[k]);
+        const double s0 = l.s0, s1 = l.s1, j0 = l.j0, j1 = l.j1, j2 = l.j2;
+        const glm::dvec3 x0 = l.x0, x1 = l.x1;
         const double wjk = rule.w[j] * rule.w[k] * h3;
         for (int i = 0; i < rule.n; ++i) {
           const double u = b.p0.x + b.h * rule.x[i];

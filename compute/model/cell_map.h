@@ -83,6 +83,29 @@ struct CellMap {
       return c[0] + q.x * c[1] + q.y * c[2] + q.z * c[3] + (q.x * q.y) * (c[4] + q.z * c[7]) +
              q.z * (q.x * c[5] + q.y * c[6]);
   }
+  // The map along the line of u at fixed (v, w): s = s0 + u s1 and x = x0 + u x1 are linear, and
+  // det J = j0 + j1 u + j2 u^2 is quadratic (dx/du = x1, dx/dv and dx/dw linear in u). What the
+  // counts' quadratures along such lines take per line (adaptive_count.cpp).
+  struct Line {
+    double s0, s1;
+    glm::dvec3 x0, x1;
+    double j0, j1, j2;
+  };
+  Line alongU(double v, double w) const {
+    const double vw = v * w;
+    Line l;
+    l.s0 = s[0] + v * s[2] + w * s[3] + vw * s[6];
+    l.s1 = s[1] + v * s[4] + w * s[5] + vw * s[7];
+    l.x0 = x[0] + v * x[2] + w * x[3] + vw * x[6];
+    l.x1 = x[1] + v * x[4] + w * x[5] + vw * x[7];
+    // dx/dv = a0 + u a1 and dx/dw = c0 + u c1.
+    const glm::dvec3 a0 = x[2] + w * x[6], a1 = x[4] + w * x[7];
+    const glm::dvec3 c0 = x[3] + v * x[6], c1 = x[5] + v * x[7];
+    l.j0 = glm::dot(l.x1, glm::cross(a0, c0));
+    l.j1 = glm::dot(l.x1, glm::cross(a0, c1) + glm::cross(a1, c0));
+    l.j2 = glm::dot(l.x1, glm::cross(a1, c1));
+    return l;
+  }
   // det J at p (the columns dx/du, dx/dv, dx/dw are bilinear in the other two variables).
   double jacobian(const glm::dvec3& p) const {
     const glm::dvec3 du = x[1] + p.y * x[4] + p.z * x[5] + (p.y * p.z) * x[7];
