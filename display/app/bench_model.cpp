@@ -12,6 +12,7 @@
 #include <map>
 #include <memory>
 #include <sstream>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -363,9 +364,11 @@ struct FrameTotals {
   double cells = 0, particles = 0, active = 0, bytes = 0, received = 0, pixels = 0;
   StageSeconds cpu;  // summed over the ranks
   double compute_cpu = 0, display_cpu = 0, master_cpu = 0;
+  double computes = 0, displays = 0;
 };
 FrameTotals totals(const FrameRecord& f) {
   FrameTotals t;
+  t.computes = f.computes, t.displays = f.displays;
   for (const RankRecord& r : f.ranks) {
     if (r.role == RankRole::Compute) {
       t.cells += double(r.cells), t.particles += double(r.particles), t.active += double(r.active);
@@ -382,12 +385,41 @@ FrameTotals totals(const FrameRecord& f) {
   return t;
 }
 
+// One row of the fits per measured configuration (wall, n, L): its counts, which are the same in every
+// run, and each stage's median CPU seconds over the runs. The machine's noise only adds time, and a
+// stage whose per-unit work is small next to its fixed cost (encoding a small scene) is otherwise
+// pulled to a zero or negative slope by one slow frame.
+std::vector<FrameTotals> medianTotals(const std::vector<FrameRecord>& frames) {
+  std::map<std::tuple<std::string, int, int>, std::vector<FrameTotals>> by_config;
+  std::vector<std::tuple<std::string, int, int>> order;
+  for (const FrameRecord& f : frames) {
+    const auto key = std::make_tuple(f.wall, f.computes, f.level);
+    auto& runs = by_config[key];
+    if (runs.empty()) order.push_back(key);
+    runs.push_back(totals(f));
+  }
+  std::vector<FrameTotals> out;
+  for (const auto& key : order) {
+    const std::vector<FrameTotals>& runs = by_config.at(key);
+    FrameTotals t = runs.front();
+    auto med = [&](double StageSeconds::*stage) {
+      std::vector<double> v;
+      for (const FrameTotals& r : runs) v.push_back(r.cpu.*stage);
+      return median(v);
+    };
+    for (double StageSeconds::*s : {&StageSeconds::generate, &StageSeconds::project, &StageSeconds::encode,
+                                    &StageSeconds::send, &StageSeconds::composite, &StageSeconds::resolve})
+      t.cpu.*s = med(s);
+    out.push_back(t);
+  }
+  return out;
+}
+
 UnitCosts fitUnitCosts(const std::vector<FrameRecord>& frames) {
   std::vector<std::vector<double>> xg, xp, xe, xs, xc, xr;
   std::vector<double> yg, yp, ye, ys, yc, yr;
-  for (const FrameRecord& f : frames) {
-    const FrameTotals t = totals(f);
-    const double n = f.computes, d = f.displays;
+  for (const FrameTotals& t : medianTotals(frames)) {
+    const double n = t.computes, d = t.displays;
     xg.push_back({t.cells, t.particles, n}), yg.push_back(t.cpu.generate);
     xp.push_back({t.particles, n}), yp.push_back(t.cpu.project);
     xe.push_back({t.active, n}), ye.push_back(t.cpu.encode);
@@ -699,11 +731,14 @@ int runBenchModel(const Args& args) {
                 rs.c_str(), ls.c_str(), runs, frames.size());
   line(b);
   line("");
-  line("## Per-unit costs (least squares of each stage's CPU seconds per frame against its counts)");
+  line(
+      "## Per-unit costs (least squares of each stage's median CPU seconds per frame over the runs against "
+      "its counts)");
   auto fitLine = [&](const char* what, const Fit& f, const std::string& coefs) {
-    std::snprintf(b, sizeof b,
-                  "%-10s %s   [%zu frames, rms residual %.3g s = %.1f %% of the stage's rms, R^2 %.4f]", what,
-                  coefs.c_str(), f.rows, f.rms, 100 * f.nrms, f.r2);
+    std::snprintf(
+        b, sizeof b,
+        "%-10s %s   [%zu configurations, rms residual %.3g s = %.1f %% of the stage's rms, R^2 %.4f]", what,
+        coefs.c_str(), f.rows, f.rms, 100 * f.nrms, f.r2);
     line(b);
   };
   fitLine("generate", u.gen,

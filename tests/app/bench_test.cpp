@@ -137,7 +137,7 @@ TEST_CASE("the performance model: counts that hold for any rank count, a fit, an
   REQUIRE(run("bench --model --data " + dir + "/air/airflow.pvtu --field pressure --tf " +
                   test::sourcePath("examples/tf/pressure.json") + " --wall " + wall + " --wall " +
                   test::sourcePath("wallconfig/examples/wall-2x2.json") +
-                  " --scale 4 --ranks 1,2,5 --levels 1,2 --out " + dir + "/model",
+                  " --scale 4 --ranks 1,2,5 --levels 1,2 --runs 3 --out " + dir + "/model",
               dir, "model") == 0);
   for (const char* f : {"model_fit.txt", "model_runs.csv", "model_params.csv", "model_fit.png",
                         "model_extrapolation.png", "walls/wall-2x2-scale4.json"})
