@@ -54,17 +54,21 @@ DensityBounds ViewDensity::over(std::span<const glm::dvec3> points) const {
     b.depth_hi = z_hi;
     return b;
   }
-  auto lateral = [&](const glm::dvec3& p) {
+  // Squared distances, and one root of each largest: the root is correctly rounded and monotonic, so
+  // the root of the maximum is the maximum of the roots, bit for bit (two roots instead of 2n + 1).
+  auto lateral2 = [&](const glm::dvec3& p) {
     const glm::dvec3 d = p - eye_;
     const double z = glm::dot(d, forward_);
-    return std::sqrt(std::max(0.0, glm::dot(d, d) - z * z));
+    return std::max(0.0, glm::dot(d, d) - z * z);
   };
-  double lat_hi = 0, radius = 0;
+  double lat2_hi = 0, radius2 = 0;
   for (const glm::dvec3& p : points) {
-    lat_hi = std::max(lat_hi, lateral(p));
-    radius = std::max(radius, glm::length(p - centroid));
+    lat2_hi = std::max(lat2_hi, lateral2(p));
+    const glm::dvec3 e = p - centroid;
+    radius2 = std::max(radius2, glm::dot(e, e));
   }
-  const double lat_lo = std::max(0.0, lateral(centroid) - radius);
+  const double lat_hi = std::sqrt(lat2_hi), radius = std::sqrt(radius2);
+  const double lat_lo = std::max(0.0, std::sqrt(lateral2(centroid)) - radius);
   return perspectiveBounds(std::max(z_lo, near_), std::max(z_hi, near_), lat_lo, lat_hi);
 }
 

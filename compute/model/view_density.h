@@ -45,7 +45,8 @@ class ViewDensity {
  public:
   ViewDensity(const View& view, int level, double dt);
 
-  PointDensity at(const glm::dvec3& x) const {
+  // Forced inline: the sampler calls it per candidate, and GCC kept it out of line.
+  __attribute__((always_inline)) PointDensity at(const glm::dvec3& x) const {
     if (orthographic_) return ortho_;
     const glm::dvec3 d = x - eye_;
     const double z = glm::dot(d, forward_);

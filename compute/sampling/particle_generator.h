@@ -271,16 +271,29 @@ class ParticleGenerator {
   bool test(const CellPlan& p, const std::array<double, 4>& r, Particle& out, double& weight) const {
     const glm::dvec3 q = candidatePoint<T>(r[0], r[1], r[2]);
     const double scalar = CellMap::evaluate<T>(p.map.s, q);
-    return judge<T, Uniform>(p, q, r[3], scalar, tauAt(scalar), out, weight);
+    const glm::dvec3 x = positionOf<T>(p, q);
+    return judge<T, Uniform>(p, q, r[3], scalar, tauAt(scalar), x, densityAt<Uniform>(x), out, weight);
   }
   // The candidate's parts, which the staged loop of drawRange runs lane by lane (the same expressions,
-  // so the same bits): the point in the parametric domain from three uniforms, and the acceptance
-  // test at it with uniform r3, its scalar and tau.
+  // so the same bits): the point in the parametric domain from three uniforms, its position and the
+  // view's density there (perspective), and the acceptance test at it with uniform r3, its scalar
+  // and tau.
   template <CellType T>
   static glm::dvec3 candidatePoint(double r0, double r1, double r2);
+  template <CellType T>
+  static glm::dvec3 positionOf(const CellPlan& p, const glm::dvec3& q) {
+    return p.origin + CellMap::evaluate<T>(p.map.x, q);
+  }
+  template <bool Uniform>
+  PointDensity densityAt(const glm::dvec3& x) const {
+    if constexpr (Uniform)
+      return {};  // the plan's own (p.density) is used
+    else
+      return density_.at(x);
+  }
   template <CellType T, bool Uniform>
-  bool judge(const CellPlan& p, const glm::dvec3& q, double r3, double scalar, double tau, Particle& out,
-             double& weight) const;
+  bool judge(const CellPlan& p, const glm::dvec3& q, double r3, double scalar, double tau,
+             const glm::dvec3& x, const PointDensity& d, Particle& out, double& weight) const;
   // Attempts from attempt `first_attempt` on, with the stream positioned there.
   template <CellType T, bool Uniform>
   bool drawOne(const CellPlan& p, CellRandom& rng, uint32_t first_attempt, Particle& out,
@@ -311,7 +324,8 @@ class ParticleGenerator {
   void drawRange(const CellPlan& p, uint64_t first, uint64_t last, GenerationStats& stats, Sink& sink) const {
     constexpr uint64_t kLanes = 16;
     double r[4][kLanes], scalar[kLanes], tau[kLanes], weights[kLanes];
-    glm::dvec3 q[kLanes];
+    glm::dvec3 q[kLanes], x[kLanes];
+    PointDensity d[kLanes];
     Particle candidates[kLanes];
     bool ok[kLanes];
     for (uint64_t k0 = first, n; k0 < last; k0 += n) {
@@ -325,8 +339,11 @@ class ParticleGenerator {
         scalar[i] = CellMap::evaluate<T>(p.map.s, q[i]);
       }
       for (uint64_t i = 0; i < n; ++i) tau[i] = tauAt(scalar[i]);
+      for (uint64_t i = 0; i < n; ++i) x[i] = positionOf<T>(p, q[i]);
+      if constexpr (!Uniform)
+        for (uint64_t i = 0; i < n; ++i) d[i] = density_.at(x[i]);
       for (uint64_t i = 0; i < n; ++i)
-        ok[i] = judge<T, Uniform>(p, q[i], r[3][i], scalar[i], tau[i], candidates[i], weights[i]);
+        ok[i] = judge<T, Uniform>(p, q[i], r[3][i], scalar[i], tau[i], x[i], d[i], candidates[i], weights[i]);
       for (uint64_t i = 0; i < n; ++i) {
         if (ok[i]) {
           accepted(p, weights[i], stats);
@@ -372,7 +389,9 @@ glm::dvec3 ParticleGenerator::candidatePoint(double r0, double r1, double r2) {
 template <CellType T, bool Uniform>
 inline __attribute__((always_inline)) bool ParticleGenerator::judge(const CellPlan& p, const glm::dvec3& q,
                                                                     double r3, double scalar, double tau,
-                                                                    Particle& out, double& weight) const {
+                                                                    const glm::dvec3& x,
+                                                                    const PointDensity& d, Particle& out,
+                                                                    double& weight) const {
   const double bound = r3 * p.accept_max;
   // Three tests, all of which must pass: the density's bound in the cell times det J's bound (what
   // accept_max was made from), times det J at the point, and the density at the point (perspective).
@@ -381,9 +400,9 @@ inline __attribute__((always_inline)) bool ParticleGenerator::judge(const CellPl
   const double rho_hi = Uniform ? p.density(tau) : std::min(tau * p.inv_hi, p.rho_max_hi);
   double j = 1.0;
   if constexpr (T != CellType::Tetra) j = std::abs(p.map.jacobian(q));
-  out.position = p.origin + CellMap::evaluate<T>(p.map.x, q);
+  out.position = x;
   out.scalar = scalar;
-  weight = Uniform ? rho_hi * j : density_.at(out.position)(tau) * j;
+  weight = Uniform ? rho_hi * j : d(tau) * j;
   return (bound < rho_hi * p.jacobian_hi) & (bound < rho_hi * j) & (bound < weight);
 }
 
