@@ -58,6 +58,7 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
   if (spec.make_presenter) presenter = spec.make_presenter(spec.display_index);
 
   std::vector<PixelAccumulator> accumulators;  // kept from frame to frame for progressive refinement
+  std::vector<Image> images;                   // the tiles' images, their memory kept likewise
   int level = 0;
   for (;;) {
     const FrameSpec frame = nextFrame(comm, presenter.get(), spec.frame_wait_s);
@@ -75,12 +76,18 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
                          " accumulates at L = " + std::to_string(frame.level) + " onto " +
                          (accumulators.empty() ? "nothing" : "L = " + std::to_string(level)));
     if (!frame.accumulate) {
-      accumulators.clear();
       const std::optional<uint32_t> noise =
           frame.track_noise ? std::optional(packRgb(frame.background)) : std::nullopt;
-      for (const wall::TileId tile : tiles) {
-        const wall::PixelRect& r = layout.tileRect(tile);
-        accumulators.emplace_back(r.x, r.y, r.width, r.height, frame.level, noise);
+      // The same tiles at the same level: the sums start over in the memory they had (reallocated,
+      // 16-28 bytes a tile pixel faulted in every frame were a fifth of a display rank's time).
+      if (!accumulators.empty() && accumulators.front().matches(frame.level, noise)) {
+        for (PixelAccumulator& a : accumulators) a.restart();
+      } else {
+        accumulators.clear();
+        for (const wall::TileId tile : tiles) {
+          const wall::PixelRect& r = layout.tileRect(tile);
+          accumulators.emplace_back(r.x, r.y, r.width, r.height, frame.level, noise);
+        }
       }
       level = frame.level;
     }
@@ -88,9 +95,10 @@ void runDisplayRank(Communicator& comm, const DisplayRankSpec& spec) {
 
     auto t0 = Clock::now();
     const uint32_t background = packRgb(frame.background);
-    std::vector<Image> images;
-    for (const PixelAccumulator& a : accumulators) {
-      images.push_back(a.resolve(background));
+    images.resize(accumulators.size());
+    for (size_t i = 0; i < accumulators.size(); ++i) {
+      const PixelAccumulator& a = accumulators[i];
+      a.resolve(background, images[i]);
       if (const auto noise = a.noise()) {
         stats.noise_sum_squared += noise->sum_squared_error;
         stats.noise_samples += noise->samples;

@@ -27,6 +27,19 @@ PixelAccumulator::PixelAccumulator(int x0, int y0, int width, int height, int le
   }
 }
 
+MeanRounding::MeanRounding(uint64_t total) : half_(0.5 * double(total)), inverse_(1.0 / double(total)) {
+  TESSERA_CHECK(total >= 1 && total <= kMaxSamplesPerPixel);
+}
+
+void PixelAccumulator::restart() {
+  repetitions_ = 0;
+  std::fill(sum_.begin(), sum_.end(), 0u);
+  std::fill(active_.begin(), active_.end(), 0u);
+  std::fill(square_sum_.begin(), square_sum_.end(), uint64_t(0));
+  std::fill(touched_.begin(), touched_.end(), 0u);
+  // row_sum_ and row_active_ are zero between repetitions (foldRow clears what it folds).
+}
+
 void PixelAccumulator::foldRow(int row) {
   const uint32_t bg = *noise_background_;
   const uint64_t bgc[3] = {(bg >> 16) & 0xff, (bg >> 8) & 0xff, bg & 0xff};
@@ -116,17 +129,31 @@ std::optional<PixelAccumulator::Noise> PixelAccumulator::noise() const {
 }
 
 Image PixelAccumulator::resolve(uint32_t background_rgb) const {
-  Image img(width_, height_);
+  Image img;
+  resolve(background_rgb, img);
+  return img;
+}
+
+void PixelAccumulator::resolve(uint32_t background_rgb, Image& img) const {
+  img.width = width_;
+  img.height = height_;
+  img.rgb.resize(size_t(width_) * size_t(height_) * 3);
   const uint64_t total = uint64_t(level_) * uint64_t(level_) * uint64_t(repetitions_ > 0 ? repetitions_ : 1);
   const uint64_t bg[3] = {(background_rgb >> 16) & 0xff, (background_rgb >> 8) & 0xff, background_rgb & 0xff};
-  for (size_t p = 0; p < active_.size(); ++p) {
-    const uint64_t empty = total - (repetitions_ > 0 ? active_[p] : 0);
-    for (int c = 0; c < 3; ++c) {
-      const uint64_t sum = (repetitions_ > 0 ? uint64_t(sum_[p * 3 + c]) : 0) + empty * bg[c];
-      img.rgb[p * 3 + c] = uint8_t((2 * sum + total) / (2 * total));  // round to nearest
+  const MeanRounding round(total);
+  // Locals: a byte store may alias anything, so members read in the loop would be reloaded per store.
+  const bool any = repetitions_ > 0;
+  const uint32_t* const sums = sum_.data();
+  const uint32_t* const active = active_.data();
+  uint8_t* const out = img.rgb.data();
+  const size_t pixels = active_.size();
+  for (size_t p = 0; p < pixels; ++p) {
+    const uint64_t empty = total - (any ? active[p] : 0);
+    for (size_t c = 0; c < 3; ++c) {
+      const uint64_t sum = (any ? uint64_t(sums[p * 3 + c]) : 0) + empty * bg[c];
+      out[p * 3 + c] = round(sum);
     }
   }
-  return img;
 }
 
 std::vector<double> PixelAccumulator::mean(uint32_t background_rgb) const {

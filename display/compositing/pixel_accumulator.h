@@ -21,6 +21,21 @@
 
 namespace tessera {
 
+// round(sum / total) with halves up, as (2 sum + total) / (2 total) in integers gives it, for 0 <= sum
+// <= 255 total and 1 <= total <= kMaxSamplesPerPixel, by a multiply instead of a 64-bit division per
+// channel: floor((sum + total / 2) * (1 / total) + 2^-30) in doubles. The sum and total / 2 are exact;
+// the reciprocal and the product are within 2.3e-16 relative, so within 6e-14 of the exact quotient
+// q (at most 255.5). Where q is an integer the 2^-30 lifts the result over it; elsewhere q is at least
+// 1 / (2 total) >= 2.9e-8 below the next integer, which 2^-30 + 6e-14 does not reach.
+class MeanRounding {
+ public:
+  explicit MeanRounding(uint64_t total);
+  uint8_t operator()(uint64_t sum) const { return uint8_t((double(sum) + half_) * inverse_ + 0x1p-30); }
+
+ private:
+  double half_, inverse_;
+};
+
 class PixelAccumulator {
  public:
   // Largest L^2 R whose sums of 8-bit values fit in 32 bits (the scene rules refuse more).
@@ -31,6 +46,14 @@ class PixelAccumulator {
   PixelAccumulator(int x0, int y0, int width, int height, int level,
                    std::optional<uint32_t> noise_background = std::nullopt);
 
+  // Starts over with no repetitions, keeping the memory (a new frame on the same tile: zeroing the
+  // sums in place costs less than faulting a fresh allocation's pages in).
+  void restart();
+  // Whether this accumulator is the one the constructor would make for this level and noise setting.
+  bool matches(int level, std::optional<uint32_t> noise_background) const {
+    return level == level_ && noise_background == noise_background_;
+  }
+
   // Adds one repetition's sub-pixel buffer (covering exactly this rectangle at this level); returns
   // the number of active sub-pixels it held.
   uint64_t add(const SubpixelBuffer& buffer);
@@ -40,6 +63,8 @@ class PixelAccumulator {
 
   // The mean per pixel as 8-bit RGB (rounded to nearest), background where empty.
   Image resolve(uint32_t background_rgb) const;
+  // The same into `out`, reusing its memory.
+  void resolve(uint32_t background_rgb, Image& out) const;
   // The same, as floating-point values in [0, 1] (for statistics).
   std::vector<double> mean(uint32_t background_rgb) const;
 
