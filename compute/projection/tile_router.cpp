@@ -8,6 +8,9 @@ TileRouter::TileRouter(const View& view, int level, const TransferFunction& tf,
       level_(level),
       layout_(layout),
       overlaps_(layout.hasOverlaps()),
+      whole_canvas_(layout.tileCount() == 1 && layout.tileRectAt(0).x == 0 && layout.tileRectAt(0).y == 0 &&
+                    layout.tileRectAt(0).width == layout.canvasWidth() &&
+                    layout.tileRectAt(0).height == layout.canvasHeight()),
       canvas_(Projector::boundsOf(0, 0, int64_t(layout.canvasWidth()) * level,
                                   int64_t(layout.canvasHeight()) * level)),
       reciprocal_(((uint64_t(1) << 40) + uint64_t(level) - 1) / uint64_t(level)),

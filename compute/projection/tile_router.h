@@ -47,7 +47,7 @@ class TileRouter {
       for (size_t i = begin; i < end; ++i) {
         ProjectedParticle q;
         if (!projector_.locate(particles[i], canvas_, q)) continue;
-        const int owner = layout_.ownerIndex(pixelOf(q.sx), pixelOf(q.sy));
+        const int owner = whole_canvas_ ? 0 : layout_.ownerIndex(pixelOf(q.sx), pixelOf(q.sy));
         if (owner < 0) continue;
         Subpixel& slot = bufferFor(owner).slotInside(q.sx, q.sy);
         __builtin_prefetch(&slot, 1);
@@ -99,6 +99,9 @@ class TileRouter {
   int level_;
   const wall::TileLayout& layout_;
   bool overlaps_;
+  // One tile covering the whole canvas (a single-process render, a 1 x 1 wall): every sub-pixel inside
+  // the canvas is tile 0's, with no owner lookup.
+  bool whole_canvas_;
   Projector::Bounds2 canvas_;
   uint64_t reciprocal_;
   size_t bytes_ = 0;  // declared before buffers_: the buffers subtract from it when destroyed
