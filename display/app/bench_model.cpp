@@ -636,7 +636,14 @@ int runBenchModel(const Args& args) {
 
   const SceneRequest request = validateScene(sceneOptions(args));
   std::vector<ModelWall> model_walls;
-  for (const std::string& w : walls) model_walls.push_back(loadModelWall(w, int(scale), out));
+  for (const std::string& w : walls) {
+    model_walls.push_back(loadModelWall(w, int(scale), out));
+    // The name keys the fit's rows, the report and the scaled configuration's file.
+    for (size_t i = 0; i + 1 < model_walls.size(); ++i)
+      if (model_walls[i].name == model_walls.back().name)
+        throw InputError("option '--wall': " + model_walls[i].path + " and " + w + " are both named '" +
+                         model_walls.back().name + "' (give each wall its own \"name\")");
+  }
 
   // T_A(1): reading the whole dataset in one process.
   const auto t_load = Clock::now();

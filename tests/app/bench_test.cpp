@@ -115,6 +115,9 @@ TEST_CASE("bad options exit with status 2 and say what is wrong") {
        "'--size' is not used with '--wall'"},
       {"bench" + spx + " --model --ranks 0,2", "option '--ranks' expects"},
       {"bench" + spx + " --model", "--model needs at least one '--wall'"},
+      {"bench" + spx + " --model --wall " + test::sourcePath("wallconfig/examples/wall-2x2.json") +
+           " --wall " + test::sourcePath("wallconfig/examples/wall-2x2.json"),
+       "are both named 'wall-2x2'"},
   };
   int k = 0;
   for (const auto& [args, message] : cases) {
@@ -142,6 +145,11 @@ TEST_CASE("the performance model: counts that hold for any rank count, a fit, an
   for (const char* f : {"model_fit.txt", "model_runs.csv", "model_params.csv", "model_fit.png",
                         "model_extrapolation.png", "walls/wall-2x2-scale4.json"})
     CHECK(fs::exists(dir + "/model/" + f));
+  // One fitted row per configuration (2 walls x 3 rank counts x 2 levels), each the median of 3 runs.
+  const std::string fit = slurp(dir + "/model/model_fit.txt");
+  INFO(fit);
+  CHECK(fit.find("3 run(s): 36 frames") != std::string::npos);
+  CHECK(fit.find("[12 configurations,") != std::string::npos);
   const Image img = readPng(dir + "/model/model_extrapolation.png");
   CHECK(img.width == kPlotWidth);
   CHECK(img.height == kPlotHeight);
