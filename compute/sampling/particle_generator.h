@@ -340,8 +340,7 @@ class ParticleGenerator {
       }
       for (uint64_t i = 0; i < n; ++i) tau[i] = tauAt(scalar[i]);
       for (uint64_t i = 0; i < n; ++i) x[i] = positionOf<T>(p, q[i]);
-      if constexpr (!Uniform)
-        for (uint64_t i = 0; i < n; ++i) d[i] = density_.at(x[i]);
+      for (uint64_t i = 0; i < n; ++i) d[i] = densityAt<Uniform>(x[i]);
       for (uint64_t i = 0; i < n; ++i)
         ok[i] = judge<T, Uniform>(p, q[i], r[3][i], scalar[i], tau[i], x[i], d[i], candidates[i], weights[i]);
       for (uint64_t i = 0; i < n; ++i) {

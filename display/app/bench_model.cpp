@@ -391,16 +391,10 @@ FrameTotals totals(const FrameRecord& f) {
 // pulled to a zero or negative slope by one slow frame.
 std::vector<FrameTotals> medianTotals(const std::vector<FrameRecord>& frames) {
   std::map<std::tuple<std::string, int, int>, std::vector<FrameTotals>> by_config;
-  std::vector<std::tuple<std::string, int, int>> order;
-  for (const FrameRecord& f : frames) {
-    const auto key = std::make_tuple(f.wall, f.computes, f.level);
-    auto& runs = by_config[key];
-    if (runs.empty()) order.push_back(key);
-    runs.push_back(totals(f));
-  }
+  for (const FrameRecord& f : frames)
+    by_config[std::make_tuple(f.wall, f.computes, f.level)].push_back(totals(f));
   std::vector<FrameTotals> out;
-  for (const auto& key : order) {
-    const std::vector<FrameTotals>& runs = by_config.at(key);
+  for (const auto& [key, runs] : by_config) {
     FrameTotals t = runs.front();
     auto med = [&](double StageSeconds::*stage) {
       std::vector<double> v;
