@@ -394,7 +394,9 @@ std::vector<FrameTotals> medianTotals(const std::vector<FrameRecord>& frames) {
   for (const FrameRecord& f : frames)
     by_config[std::make_tuple(f.wall, f.computes, f.level)].push_back(totals(f));
   std::vector<FrameTotals> out;
-  for (const auto& [key, runs] : by_config) {
+  for (const auto& config : by_config) {
+    // Not a structured binding: clang 14 cannot capture one in the lambda below.
+    const std::vector<FrameTotals>& runs = config.second;
     FrameTotals t = runs.front();
     auto med = [&](double StageSeconds::*stage) {
       std::vector<double> v;
