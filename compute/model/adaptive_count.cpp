@@ -237,13 +237,8 @@ class Counter {
     const bool capped = !belowCap(rc);
     if (capped && !density_.constant()) return false;
     const double cap = capped ? density_.at(glm::dvec3(0)).cap() : INFINITY;  // the cap, not a bound
-    int axis = steepestAxis();
-    bool smooth = !capped && smoothAcross(rc, axis);
-    for (int a = 0; a < 3 && !smooth && !capped; ++a)
-      if (smoothAcross(rc, a)) {
-        axis = a;
-        smooth = true;
-      }
+    int axis;
+    const bool smooth = lineAxis(rc, capped, axis);
     thread_local std::vector<double> grid;
     grid.clear();
     const int first = firstPanels(smooth);
@@ -271,61 +266,124 @@ class Counter {
   // is integrated out, line_integral.h), so the rule converges where one over the whole cube does not.
   // `grid` keeps the line integrals at the (n + 1)^2 points; those of n / 2 are every other one.
   double lines(int axis, const LineWeight& lw, double cap, int n, std::vector<double>& grid) const {
-    // The grid of n / 2 (if `grid` holds it) gives every other line.
-    const bool reuse = grid.size() == size_t((n / 2 + 1) * (n / 2 + 1));
-    thread_local std::vector<double> previous;
-    if (reuse) previous.swap(grid);
     const CellMap& map = axis_maps_[size_t(axis)];
     // The sign of det J (constant over a valid cell) at the centre.
     const double sign = map.jacobian(glm::dvec3(0.5)) < 0 ? -1.0 : 1.0;
+    return simpsonGrid(n, grid, [&](int j, int k) {
+      const CellMap::Line l = map.alongU(double(j) / n, double(k) / n);
+      const double s0 = l.s0, s1 = l.s1, j0 = sign * l.j0, j1 = sign * l.j1, j2 = sign * l.j2;
+      const glm::dvec3 x0 = l.x0, x1 = l.x1;
+      if (lw.linear) {
+        // The weight e0 + e1 u along the line.
+        const double e0 = lw.inv + glm::dot(lw.gradient, x0 - lw.centre), e1 = glm::dot(lw.gradient, x1);
+        return lineIntegral(tau_, s0, s1, 1.0,
+                            CubicWeight{{j0 * e0, j1 * e0 + j0 * e1, j2 * e0 + j1 * e1, j2 * e1}}, cap);
+      }
+      double line = 0;
+      const double step = 1.0 / lw.parts;
+      for (int part = 0; part < lw.parts; ++part) {
+        const double u0 = part * step;
+        line += lineIntegral(
+            tau_, s0 + u0 * s1, s1, step,
+            [&](double t) {
+              const double u = u0 + t;
+              return (j0 + u * (j1 + u * j2)) * density_.at(x0 + u * x1).inv_area_dt;
+            },
+            cap);
+      }
+      return line;
+    });
+  }
+  // The same lines with the weights of the summary's integrals (cell_summary.h): |det J| and |det J|
+  // (x - centre), giving (T, D) over the cube, exact along each line for the table's tau.
+  glm::dvec4 momentLines(int axis, const glm::dvec3& centre, int n, std::vector<glm::dvec4>& grid) const {
+    const CellMap& map = axis_maps_[size_t(axis)];
+    const double sign = map.jacobian(glm::dvec3(0.5)) < 0 ? -1.0 : 1.0;
+    return simpsonGrid(n, grid, [&](int j, int k) {
+      const CellMap::Line l = map.alongU(double(j) / n, double(k) / n);
+      const double j0 = sign * l.j0, j1 = sign * l.j1, j2 = sign * l.j2;
+      const glm::dvec3 a = l.x0 - centre, b = l.x1;
+      auto times = [&](double a0, double a1) {  // det J (a0 + a1 u)
+        return CubicWeight{{j0 * a0, j1 * a0 + j0 * a1, j2 * a0 + j1 * a1, j2 * a1}};
+      };
+      return lineIntegral(tau_, l.s0, l.s1, 1.0,
+                          CubicWeights4{{times(1, 0), times(a.x, b.x), times(a.y, b.y), times(a.z, b.z)}});
+    });
+  }
+  // Simpson's rule with n panels (n even) on each axis of the grid of lines: line(j, k) is the integral
+  // along the line through (j / n, k / n), kept in `grid` at the (n + 1)^2 points; a grid of n / 2 there
+  // gives every other one.
+  template <class Value, class Line>
+  static Value simpsonGrid(int n, std::vector<Value>& grid, Line&& line) {
+    const bool reuse = grid.size() == size_t((n / 2 + 1) * (n / 2 + 1));
+    thread_local std::vector<Value> previous;
+    if (reuse) previous.swap(grid);
     grid.resize(size_t((n + 1) * (n + 1)));
-    double sum = 0;
+    Value sum(0);
     for (int j = 0; j <= n; ++j)
       for (int k = 0; k <= n; ++k) {
-        double& line = grid[size_t(j * (n + 1) + k)];
-        if (reuse && j % 2 == 0 && k % 2 == 0) {
-          line = previous[size_t(j / 2 * (n / 2 + 1) + k / 2)];
-          sum += simpson(j, n) * simpson(k, n) * line;
-          continue;
-        }
-        const CellMap::Line l = map.alongU(double(j) / n, double(k) / n);
-        const double s0 = l.s0, s1 = l.s1, j0 = sign * l.j0, j1 = sign * l.j1, j2 = sign * l.j2;
-        const glm::dvec3 x0 = l.x0, x1 = l.x1;
-        if (lw.linear) {
-          // The weight e0 + e1 u along the line.
-          const double e0 = lw.inv + glm::dot(lw.gradient, x0 - lw.centre), e1 = glm::dot(lw.gradient, x1);
-          line = lineIntegral(tau_, s0, s1, 1.0,
-                              CubicWeight{{j0 * e0, j1 * e0 + j0 * e1, j2 * e0 + j1 * e1, j2 * e1}}, cap);
-        } else {
-          line = 0;
-          const double step = 1.0 / lw.parts;
-          for (int part = 0; part < lw.parts; ++part) {
-            const double u0 = part * step;
-            line += lineIntegral(
-                tau_, s0 + u0 * s1, s1, step,
-                [&](double t) {
-                  const double u = u0 + t;
-                  return (j0 + u * (j1 + u * j2)) * density_.at(x0 + u * x1).inv_area_dt;
-                },
-                cap);
-          }
-        }
-        sum += simpson(j, n) * simpson(k, n) * line;
+        Value& value = grid[size_t(j * (n + 1) + k)];
+        value =
+            reuse && j % 2 == 0 && k % 2 == 0 ? previous[size_t(j / 2 * (n / 2 + 1) + k / 2)] : line(j, k);
+        sum += simpson(j, n) * simpson(k, n) * value;
       }
     return sum / (9.0 * n * n);
   }
   // Simpson's weights x 3 on n panels: 1, 4, 2, 4, ..., 4, 1.
   static double simpson(int i, int n) { return i == 0 || i == n ? 1.0 : i % 2 ? 4.0 : 2.0; }
   // The same rule with n / 2 panels from the grid of n.
-  static double coarser(const std::vector<double>& grid, int n) {
+  template <class Value>
+  static Value coarser(const std::vector<Value>& grid, int n) {
     const int m = n / 2;
-    double sum = 0;
+    Value sum(0);
     for (int j = 0; j <= m; ++j)
       for (int k = 0; k <= m; ++k)
         sum += simpson(j, m) * simpson(k, m) * grid[size_t(2 * j * (n + 1) + 2 * k)];
     return sum / (9.0 * m * m);
   }
 
+  // T and D by the lines (lineMoments in adaptive_count.h): the panels doubled as in lineRule until two
+  // levels agree within `relative` of T, and D's within `relative` R T.
+  bool lineMoments(const Corners& rc, const glm::dvec3& centre, double radius, double relative,
+                   LineMoments& out) const {
+    int axis;
+    const bool smooth = lineAxis(rc, false, axis);
+    thread_local std::vector<glm::dvec4> grid;
+    grid.clear();
+    const int first = firstPanels(smooth);
+    glm::dvec4 coarse(0);
+    for (int n = first; n <= kMaxPanels; n *= 2) {
+      const glm::dvec4 fine = momentLines(axis, centre, n, grid);
+      if (n == first) coarse = coarser(grid, n);
+      const glm::dvec3 d(fine.y, fine.z, fine.w);
+      const double t_err = std::abs(coarse.x - fine.x);
+      const double d_err = glm::length(glm::dvec3(coarse.y, coarse.z, coarse.w) - d);
+      if (t_err <= relative * std::abs(fine.x) && d_err <= relative * radius * std::abs(fine.x)) {
+        out.t = fine.x;
+        out.t_err = t_err;
+        out.d = d;
+        out.d_err = d_err;
+        out.subdivision = std::clamp(n / 2, 2, kMaxSubdivision);
+        return true;
+      }
+      coarse = fine;
+    }
+    return false;
+  }
+
+  // The axis the lines run along: the steepest (steepestAxis), or, unless the cap may be reached, the first
+  // one across which the line integrals are smooth (smoothAcross) if that one is not. True if smooth.
+  bool lineAxis(const Corners& rc, bool capped, int& axis) const {
+    axis = steepestAxis();
+    if (capped) return false;
+    if (smoothAcross(rc, axis)) return true;
+    for (int a = 0; a < 3; ++a)
+      if (smoothAcross(rc, a)) {
+        axis = a;
+        return true;
+      }
+    return false;
+  }
   // The parametric axis along which the scalar changes most (its mean derivative over the cell).
   int steepestAxis() const {
     const auto& S = map_.s;
@@ -467,6 +525,14 @@ class Counter {
 };
 
 }  // namespace
+
+bool lineMoments(const CellShape& cell, const OpticalDepthTable& tau, const glm::dvec3& centre, double radius,
+                 double relative, LineMoments& out) {
+  CountDensity one;  // the integrals without the view's density
+  one.uniform = {1.0, INFINITY};
+  const Counter counter(cell, tau, one, INFINITY);
+  return counter.lineMoments(counter.corners({glm::dvec3(0), 1.0}), centre, radius, relative, out);
+}
 
 CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, const CountDensity& density,
                         double cap_lo) {

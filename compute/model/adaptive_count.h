@@ -45,6 +45,22 @@ struct CountDensity {
   bool constant() const { return !view || view->uniform(); }
 };
 
+// A cell summary's integrals (cell_summary.h) by the line rule, for the cells whose scalar range holds a
+// feature of tau, where no polynomial of tau is accurate: T = integral of tau |det J| and D = integral of
+// tau |det J| (x - centre) over the parametric cube, exact along each line for the table's tau (one walk
+// for the four weights, line_integral.h), Simpson's rule across. The panels are doubled as the count's
+// line rule does until two levels agree within `relative` of T (D: of `radius` T, radius >= |x - centre|
+// over the cell); the errors are those differences (the same convergence test as the count's, not a
+// proof). False where the finest grid does not settle them. No cap: T is of tau itself.
+struct LineMoments {
+  double t = 0, t_err = 0;
+  glm::dvec3 d{0};
+  double d_err = 0;
+  int subdivision = 0;  // as adaptiveCount's from the line rule, for exact sampling
+};
+bool lineMoments(const CellShape& cell, const OpticalDepthTable& tau, const glm::dvec3& centre, double radius,
+                 double relative, LineMoments& out);
+
 // N of a valid hexahedron or pyramid (cell.type; det J of one sign), nodes relative to cell.origin.
 // `cap_lo` is a lower bound of the cap over the cell (where tau stays below it, min(tau, cap) = tau).
 // The result's subdivision is the uniform split with the finest sub-cubes' size, 2^depth (at most

@@ -6,6 +6,7 @@
 
 #include <glm/geometric.hpp>
 
+#include "compute/model/adaptive_count.h"
 #include "compute/model/gauss_rules.h"
 #include "compute/model/particle_count.h"
 #include "compute/model/tau_polynomial.h"
@@ -24,6 +25,17 @@ float roundUp(double v) {
 
 // Relative rounding of a float: |float(v) - v| <= kFloatUlp |v|.
 constexpr double kFloatUlp = 0x1p-24;
+
+// Stores T and D as floats: their rounding joins the error bounds.
+void store(double t, double t_err, const glm::dvec3& d, double d_err, CellSummary& out) {
+  out.integral = float(t);
+  out.integral_error = roundUp((t_err + 2 * kFloatUlp * std::abs(t)) * (1.0 + 1e-6));
+  for (int a = 0; a < 3; ++a) out.moment[a] = float(d[a]);
+  out.moment_error = roundUp((d_err + 2 * kFloatUlp * glm::length(d)) * (1.0 + 1e-6));
+}
+
+// The line rule's T and D across a feature of tau: within this fraction of T (D: of R T).
+constexpr double kLineRelative = 1e-3;
 
 // A polynomial fit counts as accurate once its integral's error is within this fraction of the
 // integral (a tenth of the count's tolerance, which the view-dependent part must also meet).
@@ -265,21 +277,26 @@ void summarizeIntegrals(const GatheredCell& cell, const OpticalDepthTable& tau, 
       d = r.moment - c * r.tau;
       d_err = radius * t_err;
     } else {
-      // A transfer-function point, step or spike inside the range: no claim (the frame's count
-      // subdivides with the view's density, particle_count.cpp). A view-independent T would need
-      // the relative tolerance at every size, which costs refinement to the finest level (130 us a
-      // cell on the 10^6-cell airflow, 8x the count it would save): the count's own tolerance,
-      // 0.01 particles or 2e-3 of N, is met at a coarse level for the few particles a cell holds.
-      out.integral_error = INFINITY;  // `integral` keeps the shape's estimate
-      out.moment_error = INFINITY;
-      return;
+      // A transfer-function point, step or spike inside the range: hexahedra and pyramids by the line
+      // rule to kLineRelative of T (adaptive_count.h), which a frame's count needs of N at every size
+      // (the relative tolerance, 2e-3, is the stricter one from 5 particles on). Where the rule does
+      // not settle them, and for wedges, no claim: the frame's count subdivides with the view's
+      // density (particle_count.cpp).
+      LineMoments m;
+      if (cell.type == CellType::Wedge ||
+          !lineMoments({cell.type, nodes, cell.scalars(), cell.origin}, tau, c, radius, kLineRelative, m)) {
+        out.integral_error = INFINITY;  // `integral` keeps the shape's estimate
+        out.moment_error = INFINITY;
+        return;
+      }
+      t = m.t;
+      t_err = m.t_err;
+      d = m.d;
+      d_err = m.d_err;
+      out.subdivision = uint8_t(m.subdivision);
     }
   }
-  // Stored as floats: the rounding of T and D joins their error bounds.
-  out.integral = float(t);
-  out.integral_error = roundUp((t_err + 2 * kFloatUlp * std::abs(t)) * (1.0 + 1e-6));
-  for (int a = 0; a < 3; ++a) out.moment[a] = float(d[a]);
-  out.moment_error = roundUp((d_err + 2 * kFloatUlp * glm::length(d)) * (1.0 + 1e-6));
+  store(t, t_err, d, d_err, out);
 }
 
 void summarizeCell(const Partition& part, size_t cell, const OpticalDepthTable& tau, CellSummary& out) {

@@ -12,8 +12,10 @@
 // tensor Gauss rule of n points per parametric axis (the wedge's triangle by the collapsed, Duffy,
 // map), exact for P(s) |det J| (x - c) because s, x and det J are polynomials of low degree per axis.
 // Otherwise (a transfer-function point, step or spike inside the range): T exact for tetrahedra
-// (tetMean) and D only bounded; other cells make no claim (infinite errors), so the frame's count
-// subdivides them with the view's density and its own tolerance.
+// (tetMean) and D only bounded; hexahedra and pyramids by the line rule (adaptive_count.h's
+// lineMoments: exact integrals along lines, Simpson's rule across, to a relative tolerance that any
+// frame's count can use); where that does not settle them, and for wedges, no claim (infinite
+// errors), so the frame's count subdivides them with the view's density and its own tolerance.
 #pragma once
 
 #include <cmath>
@@ -54,6 +56,9 @@ struct CellSummary {
   // (geom::hexDetBound): enough for the bound of N, which settles most cells as drawing nothing, and
   // those never need their validity (an invalid cell draws nothing either).
   bool validated = false;
+  // Hexahedra and pyramids across a feature of tau, whose integrals came from the line rule: the split
+  // exact sampling starts from, as the full count's (0 otherwise).
+  uint8_t subdivision = 0;
   bool ok() const { return status == Status::Ok; }
 };
 

@@ -15,6 +15,8 @@
 #include <array>
 #include <cmath>
 
+#include <glm/vec4.hpp>
+
 #include "compute/model/gauss_rules.h"
 #include "compute/model/optical_depth_table.h"
 #include "compute/model/tau_pieces.h"
@@ -27,13 +29,28 @@ struct CubicWeight {
   double operator()(double u) const { return p[0] + u * (p[1] + u * (p[2] + u * p[3])); }
 };
 
+// Four cubic weights at once (a cell summary's T and D: det J, and det J times each coordinate), the
+// first one >= 0: the integrals of tau with each, walked once.
+struct CubicWeights4 {
+  std::array<CubicWeight, 4> w;
+  glm::dvec4 operator()(double u) const { return {w[0](u), w[1](u), w[2](u), w[3](u)}; }
+};
+
 namespace detail {
+
+// The integral a tolerance refers to: the value itself, or of several weights the first's.
+inline double leading(double v) {
+  return v;
+}
+inline double leading(const glm::dvec4& v) {
+  return v.x;
+}
 
 // The 4-point rule for f(u) w(u) on [ua, ub] (either order), f given at the rule's points by `at`.
 template <class F, class Weight>
-double gaussOn(double ua, double ub, F&& at, const Weight& w) {
+auto gaussOn(double ua, double ub, F&& at, const Weight& w) {
   const double d = ub - ua;
-  double sum = 0;
+  decltype(w(0.0)) sum(0);
   for (int q = 0; q < 4; ++q) sum += kGauss4.w[q] * at(q) * w(ua + kGauss4.x[q] * d);
   return std::abs(d) * sum;
 }
@@ -41,7 +58,7 @@ double gaussOn(double ua, double ub, F&& at, const Weight& w) {
 // The table's min(tau, cap) walked piece by piece, a piece that crosses the cap cut there (exact for a
 // cubic weight).
 template <class Weight>
-double tableLine(const OpticalDepthTable& tau, double s0, double s1, double h, const Weight& w, double cap) {
+auto tableLine(const OpticalDepthTable& tau, double s0, double s1, double h, const Weight& w, double cap) {
   // f linear from fa at a to fb at b.
   auto linear = [&](double a, double b, double fa, double fb) {
     return gaussOn(
@@ -68,7 +85,7 @@ double tableLine(const OpticalDepthTable& tau, double s0, double s1, double h, c
   const double lo = forward ? s0 : s_end, hi = forward ? s_end : s0;
   const double u_hi = forward ? h : 0.0, inv_s1 = 1.0 / s1;
   double sa = lo, ua = forward ? 0.0 : h;
-  double total = 0;
+  decltype(w(0.0)) total(0);
   for (size_t k = tau.upper(lo);; ++k) {
     const bool last = !(k < n && ks[k] < hi);
     const double sb = last ? hi : ks[k];
@@ -91,15 +108,17 @@ double tableLine(const OpticalDepthTable& tau, double s0, double s1, double h, c
 }
 
 // The piecewise quartics: false where a piece makes no claim or their error bound (the largest piece
-// error times the integral of w) exceeds kPiecesRelative of the value.
-template <class Weight>
-bool piecesLine(const TauPieces& pieces, double s0, double s1, double h, const Weight& w, double& value) {
+// error times the integral of w) exceeds kPiecesRelative of the value (of several weights: of the
+// first's, which bounds the others' errors relative to it if |w_i| <= R w_0).
+template <class Weight, class Value>
+bool piecesLine(const TauPieces& pieces, double s0, double s1, double h, const Weight& w, Value& value) {
   const double s_end = s0 + s1 * h;
   const double lo = std::min(s0, s_end), hi = std::max(s0, s_end);
   const auto span = pieces.over(lo, hi);
   if (span.empty()) return false;
   const double inv_s1 = 1.0 / s1;
-  double s = lo, error = 0, sum = 0, w_integral = 0;
+  double s = lo, error = 0;
+  Value sum(0), w_integral(0);
   for (const TauPieces::Piece& piece : span) {
     if (!(piece.error < INFINITY)) return false;
     error = std::max(error, piece.error);
@@ -123,7 +142,7 @@ bool piecesLine(const TauPieces& pieces, double s0, double s1, double h, const W
     s = end;
   }
   value = sum;
-  return error * w_integral <= kPiecesRelative * value;
+  return error * leading(w_integral) <= kPiecesRelative * leading(value);
 }
 
 }  // namespace detail
@@ -134,14 +153,14 @@ bool piecesLine(const TauPieces& pieces, double s0, double s1, double h, const W
 // across more from tau's piecewise quartics where their error bound is within kPiecesRelative of the
 // value (then the bound against the exact tau, which the table approximates within its tolerance), else
 // the table. Each piece is integrated on its own with positive weights, so a narrow spike keeps its
-// relative precision.
+// relative precision. A weight may return several values (CubicWeights4): their integrals at once.
 template <class Weight>
-double lineIntegral(const OpticalDepthTable& tau, double s0, double s1, double h, const Weight& w,
-                    double cap = INFINITY) {
+auto lineIntegral(const OpticalDepthTable& tau, double s0, double s1, double h, const Weight& w,
+                  double cap = INFINITY) {
   const double s_end = s0 + s1 * h;
   const double lo = std::min(s0, s_end), hi = std::max(s0, s_end);
   if (cap < INFINITY && tau.maxOver(lo, hi) > cap) return detail::tableLine(tau, s0, s1, h, w, cap);
-  double value = 0;
+  decltype(w(0.0)) value(0);
   if (hi > lo && tau.upper(hi) - tau.upper(lo) > kWalkKnots &&
       detail::piecesLine(tau.pieces(), s0, s1, h, w, value))
     return value;

@@ -224,6 +224,7 @@ FrameCell ParticleGenerator::frameFromCheck(const Partition& part, size_t cell, 
       }
     }
     done = err <= countTolerance(std::max(n, 0.0));
+    f.subdivision = s.subdivision;
   }
   if (!done) {
     GatheredCell g;

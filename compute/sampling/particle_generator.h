@@ -73,8 +73,9 @@ struct GenerationStats {
   // (the summary's integral T times the density at the centre, or without T the one-point estimate).
   // The particles are the same as with N.
   uint64_t cells_bounded = 0;
-  // Cells whose N needed the full count (subdivision): a feature of the TF inside the cell's range,
-  // the clamp, or a view too close for the summary's expansion.
+  // Cells whose N needed the full count (subdivision): a feature of the TF inside the cell's range that
+  // the summary's integrals do not settle (wedges; hexahedra the line rule does not settle), the clamp,
+  // or a view too close for the summary's expansion.
   uint64_t cells_full_count = 0;
   uint64_t max_cell_particles = 0;  // the largest count drawn for one cell
   // The smallest L at which no visited cell would be clamped (0: none is clamped; saturates at

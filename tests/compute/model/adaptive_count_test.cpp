@@ -13,6 +13,7 @@
 #include "common/base/counter_rng.h"
 #include "common/model/camera.h"
 #include "compute/model/cell_geometry.h"
+#include "compute/model/cell_summary.h"
 #include "compute/model/tau_pieces.h"
 #include "compute/model/tet_integral.h"
 #include "tests/support/test_tf.h"
@@ -160,6 +161,11 @@ TEST_CASE("counts of random distorted hexahedra across transfer-function points 
   // with each point's own density, extrapolated, its error taken as the change between the two; the
   // check allows twice the count's tolerance plus that error (deterministic, no false alarms). With
   // kCells = 600 (a one-off run, 40 s) every count was within 0.53 of the tolerance.
+  // The same check for N from the cell's summary, whose integrals across the feature come from the line
+  // rule (cell_summary.h), where a frame takes N from it (its errors and the expansion within the
+  // tolerance): at least 3 in 4 of the orthographic and far cells (near ones need the full count). With
+  // kCells = 600: 398 of the 400 orthographic and far counts (the other two took the octants), all
+  // within the check.
   constexpr int kCells = 48;
   const std::vector<std::vector<TfOpacityPoint>> tfs = {
       {{0.0, 0.0}, {0.5, 0.3}, {1.0, 0.05}},
@@ -177,8 +183,9 @@ TEST_CASE("counts of random distorted hexahedra across transfer-function points 
   const View view(cam, 1000, 1000, scene);
   const ViewDensity perspective(view, 4, 0.1);
   CellRandom rng(21, 3, 0);
-  // Per kind (orthographic, far, near, capped): counts checked and those by the line rule.
-  int counts[4] = {}, by_lines[4] = {};
+  // Per kind (orthographic, far, near, capped): counts checked and those by the line rule; and N from
+  // the summary's integrals by the line rule (lineMoments), as a frame takes it.
+  int counts[4] = {}, by_lines[4] = {}, by_moments[4] = {};
   for (int t = 0; t < kCells; ++t) {
     // Orthographic; in perspective far (a hundredth of the distance) or near (up to 0.8 of it deep).
     const int kind = t % 3;
@@ -240,6 +247,33 @@ TEST_CASE("counts of random distorted hexahedra across transfer-function points 
       for (double& v : sum) v /= double(m) * m * m;
       return sum;
     };
+    // The cell's summary (its integrals by the line rule across the feature, cell_summary.h), and N from
+    // it as ParticleGenerator::frameFromCheck takes it: with the view's weight about the summary's
+    // centre (in perspective its first-order expansion over the summary's ball), where the summary's
+    // errors and the expansion's remainder are within the count's tolerance.
+    Partition part;
+    for (size_t i = 0; i < 8; ++i) {
+      part.points.push_back(at + x[i]);
+      part.scalars.push_back(float(s[i]));
+    }
+    part.addCell(CellType::Hexahedron, std::array<uint32_t, 8>{0, 1, 2, 3, 4, 5, 6, 7});
+    CellSummary summary;
+    summarizeCell(part, 0, tau, summary);
+    const glm::dvec3 centre =
+        part.points[0] + glm::dvec3(summary.center[0], summary.center[1], summary.center[2]);
+    const glm::dvec3 moment(summary.moment[0], summary.moment[1], summary.moment[2]);
+    double from_summary = 0, summary_error = INFINITY;
+    ViewDensity::Expansion e;
+    if (!in_perspective) {
+      from_summary = density.uniform.inv_area_dt * summary.integral;
+      summary_error = density.uniform.inv_area_dt * summary.integral_error;
+    } else if (perspective.expand(centre, summary.radius, e)) {
+      from_summary = e.value * summary.integral + glm::dot(e.gradient, moment);
+      summary_error =
+          e.value * summary.integral_error + glm::length(e.gradient) * summary.moment_error +
+          0.5 * e.hessian * summary.radius * summary.radius * (summary.integral + summary.integral_error);
+    }
+    const bool summarised = summary_error <= countTolerance(std::max(from_summary, 0.0));
     const auto r40 = reference(40), r80 = reference(80);
     for (int with_cap = 0; with_cap < (in_perspective ? 1 : 2); ++with_cap) {
       const double ref = (4 * r80[size_t(with_cap)] - r40[size_t(with_cap)]) / 3;
@@ -257,11 +291,18 @@ TEST_CASE("counts of random distorted hexahedra across transfer-function points 
                    << (count.line_rule ? " (line rule)" : " (octants)") << ", reference " << ref << " +- "
                    << ref_error);
       CHECK(std::abs(count.expected - ref) <= 2 * countTolerance(ref) + ref_error);
+      if (with_cap || !summarised) continue;
+      ++by_moments[k];
+      INFO("N from the summary's line-rule integrals " << from_summary << " +- " << summary_error);
+      CHECK(std::abs(from_summary - ref) <= 2 * countTolerance(ref) + ref_error);
     }
   }
   for (int k = 0; k < 4; ++k) {
-    INFO("kind " << k << ": " << by_lines[k] << " of " << counts[k] << " counts by the line rule");
+    INFO("kind " << k << ": " << by_lines[k] << " of " << counts[k] << " counts by the line rule, "
+                 << by_moments[k] << " from the summary");
     CHECK(counts[k] >= kCells / 4);
     CHECK(by_lines[k] * 4 >= counts[k] * 3);
+    // Orthographic and far cells: most from the summary (near ones: where the expansion allows).
+    if (k < 2) CHECK(by_moments[k] * 4 >= counts[k] * 3);
   }
 }
