@@ -45,14 +45,19 @@ PbvrResult renderPbvr(std::span<const Partition> parts, const TransferFunction& 
   PixelAccumulator acc(0, 0, view.width(), view.height(), options.level, noise);
   AccumulateSink sink(acc);
 
-  std::vector<Bounds> bounds;
-  for (const Partition& p : parts) bounds.push_back(p.bounds());
+  // The partitions' bounds, for culling whole partitions: the cache's, or computed.
+  std::vector<Bounds> own_bounds;
+  std::span<const Bounds> bounds;
   // The frame's plan, kept across its repetitions (the same image as planning every repetition).
   FramePlan frame_plan;
   PlanReuse reuse;
   if (cells) {
     cells->prepare(parts, tau);
     reuse.cells = cells;
+    bounds = cells->partitionBounds();
+  } else {
+    for (const Partition& p : parts) own_bounds.push_back(p.bounds());
+    bounds = own_bounds;
   }
   if (options.repetitions > 1) {
     frame_plan.reset(parts, 0, uint32_t(options.repetitions));

@@ -67,6 +67,16 @@ class CellRandom {
                                             uint64_t sample) {
     return philox4x64(sampleCounter(cell_id, repetition, sample), {seed, 0});
   }
+  // Back to the stream's start: its first block kept if it is the only one drawn (a count's random
+  // number tested before the count is drawn from the same stream is not computed twice).
+  void rewind() {
+    if (ctr_[3] == 1) {
+      lane_ = 0;
+    } else {
+      ctr_[3] = 0;
+      lane_ = 4;
+    }
+  }
   // Number of 4-lane blocks drawn so far from this stream.
   uint64_t blocksDrawn() const { return ctr_[3]; }
   // Continues the stream at block `block` (draw 4 * block): a random access that the counter design

@@ -36,14 +36,19 @@ DensityBounds ViewDensity::over(std::span<const glm::dvec3> points) const {
   DensityBounds b;
   // Depth is linear: its range over the hull is the corners' range. The distance from the view axis
   // is convex: its maximum over the hull is a corner's; its minimum is at least the centroid's minus
-  // the largest distance of a corner from the centroid (the distance is 1-Lipschitz).
+  // the largest distance of a corner from the centroid (the distance is 1-Lipschitz). Squared
+  // distances, and one root of each largest: the root is correctly rounded and monotonic, so the root
+  // of the maximum is the maximum of the roots, bit for bit (two roots instead of 2n + 1).
+  auto lateral2 = [&](const glm::dvec3& d, double z) { return std::max(0.0, glm::dot(d, d) - z * z); };
   glm::dvec3 centroid(0);
-  double z_lo = INFINITY, z_hi = -INFINITY;
+  double z_lo = INFINITY, z_hi = -INFINITY, lat2_hi = 0;
   for (const glm::dvec3& p : points) {
     centroid += p;
-    const double z = glm::dot(p - eye_, forward_);
+    const glm::dvec3 d = p - eye_;
+    const double z = glm::dot(d, forward_);
     z_lo = std::min(z_lo, z);
     z_hi = std::max(z_hi, z);
+    lat2_hi = std::max(lat2_hi, lateral2(d, z));
   }
   centroid /= double(points.size());
   if (orthographic_) {
@@ -54,21 +59,14 @@ DensityBounds ViewDensity::over(std::span<const glm::dvec3> points) const {
     b.depth_hi = z_hi;
     return b;
   }
-  // Squared distances, and one root of each largest: the root is correctly rounded and monotonic, so
-  // the root of the maximum is the maximum of the roots, bit for bit (two roots instead of 2n + 1).
-  auto lateral2 = [&](const glm::dvec3& p) {
-    const glm::dvec3 d = p - eye_;
-    const double z = glm::dot(d, forward_);
-    return std::max(0.0, glm::dot(d, d) - z * z);
-  };
-  double lat2_hi = 0, radius2 = 0;
+  double radius2 = 0;
   for (const glm::dvec3& p : points) {
-    lat2_hi = std::max(lat2_hi, lateral2(p));
     const glm::dvec3 e = p - centroid;
     radius2 = std::max(radius2, glm::dot(e, e));
   }
+  const glm::dvec3 dc = centroid - eye_;
   const double lat_hi = std::sqrt(lat2_hi), radius = std::sqrt(radius2);
-  const double lat_lo = std::max(0.0, std::sqrt(lateral2(centroid)) - radius);
+  const double lat_lo = std::max(0.0, std::sqrt(lateral2(dc, glm::dot(dc, forward_))) - radius);
   return perspectiveBounds(std::max(z_lo, near_), std::max(z_hi, near_), lat_lo, lat_hi);
 }
 

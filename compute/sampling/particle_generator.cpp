@@ -245,10 +245,10 @@ FrameCell ParticleGenerator::frameFromCheck(const Partition& part, size_t cell, 
 // 0 iff N < 1 and u > N. Cells split near the eye are never settled so (they are drawn from pieces
 // with their own counts). Cells the clamp may limit are (n_hi includes the clamp): a small or distant
 // view of a large mesh clamps most of its cells, which would otherwise all need the full count.
-bool ParticleGenerator::zeroByBound(uint64_t cell_id, uint32_t repetition, const ViewCheck& v) const {
+bool ParticleGenerator::zeroByBound(CellRandom& count_stream, const ViewCheck& v) const {
   if (v.culled || v.split) return false;
-  CellRandom rng(settings_.seed, cell_id, repetition);
-  const double u = rng.uniform();
+  const double u = count_stream.uniform();
+  count_stream.rewind();
   if (settings_.count_mode != CountMode::Poisson) return v.n_hi < 1.0 && u > v.n_hi;
   // 1 - n <= exp(-n), and the factors' gap (9e-12) exceeds the rounding of both sides (a few 1e-16):
   // u under the first bound is under the second, so most cells skip the exponential, same answer.
@@ -297,7 +297,10 @@ FrameCell ParticleGenerator::frameCell(const Partition& part, size_t cell, CellS
   // Zero in every repetition of the frame by the bound: N is never needed (expected 0 draws nothing).
   const uint64_t id = part.cellId(cell).value;
   bool zero = repetitions > 0;
-  for (uint32_t r = 0; zero && r < repetitions; ++r) zero = zeroByBound(id, first_repetition + r, v);
+  for (uint32_t r = 0; zero && r < repetitions; ++r) {
+    CellRandom count_stream(settings_.seed, id, first_repetition + r);
+    zero = zeroByBound(count_stream, v);
+  }
   if (zero) {
     countBounded(summary, v, stats);
     FrameCell f;
@@ -341,16 +344,19 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
     return out.count > 0;
   }
   // Settled by the bound: the integrals and the count are skipped.
-  if (zeroByBound(part.cellId(cell).value, repetition, v)) {
+  CellRandom count_stream(settings_.seed, part.cellId(cell).value, repetition);
+  if (zeroByBound(count_stream, v)) {
     countBounded(s, v, stats);
     return false;
   }
   if (!complete(part, cell, v, s, stats, gathered ? &g : nullptr)) return false;
-  return planRepetition(part, cell, frameFromCheck(part, cell, s, v, stats), repetition, out, stats);
+  return planRepetition(part, cell, frameFromCheck(part, cell, s, v, stats), repetition, out, stats,
+                        &count_stream);
 }
 
 bool ParticleGenerator::planRepetition(const Partition& part, size_t cell, const FrameCell& frame,
-                                       uint32_t repetition, CellPlan& p, GenerationStats& stats) const {
+                                       uint32_t repetition, CellPlan& p, GenerationStats& stats,
+                                       CellRandom* count_stream) const {
   p.cell_id = part.cellId(cell).value;
   p.repetition = repetition;
   p.count = 0;
@@ -358,8 +364,8 @@ bool ParticleGenerator::planRepetition(const Partition& part, size_t cell, const
   p.pieces.clear();  // a plan that draws nothing has no pieces either
   p.levels.clear();
   if (!(frame.expected > 0)) return false;
-  CellRandom rng(settings_.seed, p.cell_id, repetition);  // the cell's own stream: its count
-  p.count = drawCount(settings_.count_mode, frame.expected, rng);
+  CellRandom own(settings_.seed, p.cell_id, repetition);  // the cell's own stream: its count
+  p.count = drawCount(settings_.count_mode, frame.expected, count_stream ? *count_stream : own);
   stats.max_cell_particles = std::max(stats.max_cell_particles, p.count);
   stats.cells_extreme += p.count > kExtremeCellParticles;
   if (p.count == 0) return false;

@@ -173,8 +173,9 @@ class ParticleGenerator {
                       uint32_t repetitions, GenerationStats& stats) const;
   // The repetition's part: draws the count and prepares sampling. False if the cell draws no
   // particle. Counts extremes and exactly sampled cells.
+  // `count_stream`: the cell's stream of the repetition at its start, if the caller has it.
   bool planRepetition(const Partition& part, size_t cell, const FrameCell& frame, uint32_t repetition,
-                      CellPlan& out, GenerationStats& stats) const;
+                      CellPlan& out, GenerationStats& stats, CellRandom* count_stream = nullptr) const;
 
   // All of it for one repetition (`cached`: the cell's summary, if known; its integrals are added if
   // the cell needs N and they are missing). The count is the same as frameCell + planRepetition give;
@@ -236,8 +237,9 @@ class ParticleGenerator {
     double clamp_ratio = 0;  // tau_max / (the cap's lower bound over the ball): > 1 where it may clamp
   };
   ViewCheck check(const Partition& part, size_t cell, const glm::dvec3& origin, const CellSummary& s) const;
-  // True if the count drawn in `repetition` is zero for every N below the check's bound.
-  bool zeroByBound(uint64_t cell_id, uint32_t repetition, const ViewCheck& v) const;
+  // True if the count drawn from `count_stream` (the cell's stream of the repetition, at its start; left
+  // there) is zero for every N below the check's bound.
+  bool zeroByBound(CellRandom& count_stream, const ViewCheck& v) const;
   // Counts a cell settled by the bound, with an estimate of its N: the summary's T (or its one-point
   // estimate, cell_summary.h) times the density at the centre (capped where the clamp may act, which
   // it also counts).

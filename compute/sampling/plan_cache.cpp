@@ -7,6 +7,7 @@ namespace tessera {
 void CellCache::clear() {
   cells_ = 0;
   sizes_.clear();
+  bounds_.clear();
   knots_.clear();
   values_.clear();
   slots_.clear();
@@ -24,6 +25,7 @@ void CellCache::prepare(std::span<const Partition> parts, const OpticalDepthTabl
   size_t left = budget_ / sizeof(CellSummary);
   for (const Partition& part : parts) {
     sizes_.push_back(part.cellCount());
+    bounds_.push_back(part.bounds());
     const size_t n = std::min(left, part.cellCount());
     slots_.emplace_back(n);
     left -= n;

@@ -1,7 +1,8 @@
 // What a cell's plan keeps between uses (issue 8: plan once, reuse):
 // - CellCache: the view-independent summaries (cell_summary.h) of a rank's partitions, kept across
 //   frames while the data and the transfer function stay the same, for as many cells as fit the
-//   memory budget (`--cache-mb`); cells beyond it are summarised again whenever they are planned. A
+//   memory budget (`--cache-mb`), and the partitions' bounds (for culling whole partitions, whatever
+//   the budget); cells beyond it are summarised again whenever they are planned. A
 //   slot gets its shape on first use and its integrals when a frame first needs the cell's N (a cell
 //   the bound of N settles in every frame so far never pays for them).
 // - FramePlan: each cell's frame part (FrameCell: the expected count and the sampler's bounds), kept
@@ -43,6 +44,8 @@ class CellCache {
   CellSummary* slot(size_t part, size_t cell) {
     return part < slots_.size() && cell < slots_[part].size() ? &slots_[part][cell] : nullptr;
   }
+  // Each partition's bounds, as prepare() last found them.
+  std::span<const Bounds> partitionBounds() const { return bounds_; }
   size_t bytes() const { return cells_ * sizeof(CellSummary); }
   size_t cells() const { return cells_; }
   size_t budgetBytes() const { return budget_; }
@@ -51,6 +54,7 @@ class CellCache {
   size_t budget_;
   size_t cells_ = 0;
   std::vector<size_t> sizes_;                    // cell count per partition the slots were made for
+  std::vector<Bounds> bounds_;                   // per partition
   std::vector<double> knots_, values_;           // the table the summaries belong to
   std::vector<std::vector<CellSummary>> slots_;  // per partition, its first cells
 };

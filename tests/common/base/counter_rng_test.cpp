@@ -82,3 +82,16 @@ TEST_CASE("uniforms lie in the open unit interval and have mean one half") {
   CHECK((double(0) + 0.5) * (1.0 / 4503599627370496.0) > 0.0);
   CHECK((double((uint64_t(1) << 52) - 1) + 0.5) * (1.0 / 4503599627370496.0) < 1.0);
 }
+
+TEST_CASE("rewind restarts a stream, keeping its first block") {
+  // After any number of draws (within the first block, across several) the stream gives its first
+  // values again, as a new stream of the same cell and repetition does.
+  for (int drawn : {0, 1, 3, 4, 5, 11}) {
+    CellRandom fresh(7, 42, 3), used(7, 42, 3);
+    for (int i = 0; i < drawn; ++i) (void)used.uniform();
+    used.rewind();
+    INFO(drawn << " drawn before the rewind");
+    for (int i = 0; i < 10; ++i) CHECK(used.uniform() == fresh.uniform());
+    CHECK(used.blocksDrawn() == fresh.blocksDrawn());
+  }
+}
