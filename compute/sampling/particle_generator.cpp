@@ -247,13 +247,15 @@ FrameCell ParticleGenerator::frameFromCheck(const Partition& part, size_t cell, 
 // view of a large mesh clamps most of its cells, which would otherwise all need the full count.
 bool ParticleGenerator::zeroByBound(CellRandom& count_stream, const ViewCheck& v) const {
   if (v.culled || v.split) return false;
+  const bool poisson = settings_.count_mode == CountMode::Poisson;
+  const double n = v.n_hi;
+  if (!(n < (poisson ? 10.0 : 1.0))) return false;  // never zero by the bound: no number drawn
   const double u = count_stream.uniform();
   count_stream.rewind();
-  if (settings_.count_mode != CountMode::Poisson) return v.n_hi < 1.0 && u > v.n_hi;
+  if (!poisson) return u > n;
   // 1 - n <= exp(-n), and the factors' gap (9e-12) exceeds the rounding of both sides (a few 1e-16):
   // u under the first bound is under the second, so most cells skip the exponential, same answer.
-  const double n = v.n_hi;
-  return n < 10.0 && (u <= (1.0 - n) * (1.0 - 1e-11) || u <= std::exp(-n) * (1.0 - 1e-12));
+  return u <= (1.0 - n) * (1.0 - 1e-11) || u <= std::exp(-n) * (1.0 - 1e-12);
 }
 
 void ParticleGenerator::countBounded(const CellSummary& s, const ViewCheck& v, GenerationStats& stats) const {
@@ -295,11 +297,19 @@ FrameCell ParticleGenerator::frameCell(const Partition& part, size_t cell, CellS
   const glm::dvec3& origin = part.points[part.connectivity[part.offsets[cell]]];
   const ViewCheck v = check(part, cell, origin, summary);
   // Zero in every repetition of the frame by the bound: N is never needed (expected 0 draws nothing).
+  // Where the bound says most repetitions draw nothing (u <= 1 - n_hi implies it: below 0.5 more than
+  // half do), each of the first 32 is tested and the ones that draw nothing are marked, so that
+  // planning them needs no count (a test costs one Philox block, a count one and an exponential);
+  // elsewhere the tests stop at the first repetition that may draw.
   const uint64_t id = part.cellId(cell).value;
+  const uint32_t marked = !v.culled && !v.split && v.n_hi < 0.5 ? std::min<uint32_t>(repetitions, 32) : 0;
+  uint32_t zeros = 0;
   bool zero = repetitions > 0;
-  for (uint32_t r = 0; zero && r < repetitions; ++r) {
+  for (uint32_t r = 0; (zero || r < marked) && r < repetitions; ++r) {
     CellRandom count_stream(settings_.seed, id, first_repetition + r);
-    zero = zeroByBound(count_stream, v);
+    const bool z = zeroByBound(count_stream, v);
+    if (z && r < marked) zeros |= uint32_t(1) << r;
+    zero = zero && z;
   }
   if (zero) {
     countBounded(summary, v, stats);
@@ -309,7 +319,10 @@ FrameCell ParticleGenerator::frameCell(const Partition& part, size_t cell, CellS
     return f;
   }
   if (!complete(part, cell, v, summary, stats)) return {};
-  return frameFromCheck(part, cell, summary, v, stats);
+  FrameCell f = frameFromCheck(part, cell, summary, v, stats);
+  f.zero_repetitions = zeros;
+  f.zero_first = first_repetition;
+  return f;
 }
 
 bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repetition, CellPlan& out,
@@ -364,7 +377,9 @@ bool ParticleGenerator::planRepetition(const Partition& part, size_t cell, const
   p.pieces.clear();  // a plan that draws nothing has no pieces either
   p.levels.clear();
   if (!(frame.expected > 0)) return false;
-  CellRandom own(settings_.seed, p.cell_id, repetition);  // the cell's own stream: its count
+  const uint32_t r = repetition - frame.zero_first;
+  if (r < 32 && (frame.zero_repetitions >> r & 1)) return false;  // no particle by the bound of N
+  CellRandom own(settings_.seed, p.cell_id, repetition);          // the cell's own stream: its count
   p.count = drawCount(settings_.count_mode, frame.expected, count_stream ? *count_stream : own);
   stats.max_cell_particles = std::max(stats.max_cell_particles, p.count);
   stats.cells_extreme += p.count > kExtremeCellParticles;

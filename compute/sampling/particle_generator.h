@@ -116,6 +116,10 @@ struct FrameCell {
   // The split into straight tetrahedra the full count settled on (0: N came without one), which
   // exact sampling takes its pieces from.
   uint8_t subdivision = 0;
+  // Bit r: repetition zero_first + r draws no particle by the bound of N (frameCell tests the frame's
+  // first 32 where most draw none), so planning it needs no count.
+  uint32_t zero_repetitions = 0;
+  uint32_t zero_first = 0;
 };
 
 // Everything the sampling loop needs about one cell in one repetition, prepared once.

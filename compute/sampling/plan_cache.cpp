@@ -37,7 +37,7 @@ void FramePlan::reset(std::span<const Partition> parts, uint32_t first_repetitio
   first_repetition_ = first_repetition;
   repetitions_ = repetitions;
   cells_.resize(parts.size());
-  for (size_t p = 0; p < parts.size(); ++p) cells_[p].assign(parts[p].cellCount(), Packed{0, 0, 0, 0});
+  for (size_t p = 0; p < parts.size(); ++p) cells_[p].assign(parts[p].cellCount(), Packed{0, 0, 0, 0, 0});
   planned_ = false;
 }
 

@@ -72,10 +72,13 @@ class FramePlan {
 
   FrameCell get(size_t part, size_t cell) const {
     const Packed& p = cells_[part][cell];
-    return {std::abs(p.expected), std::signbit(p.expected), p.tau_max, p.jacobian, p.subdivision};
+    return {std::abs(p.expected), std::signbit(p.expected), p.tau_max,        p.jacobian,
+            p.subdivision,        p.zero_repetitions,       first_repetition_};
   }
+  // `f` is frameCell's for this plan's repetitions.
   void set(size_t part, size_t cell, const FrameCell& f) {
-    cells_[part][cell] = {f.split ? -f.expected : f.expected, f.tau_max, f.jacobian, f.subdivision};
+    cells_[part][cell] = {f.split ? -f.expected : f.expected, f.tau_max, f.jacobian, f.subdivision,
+                          f.zero_repetitions};
   }
   size_t bytes() const;
 
@@ -84,6 +87,7 @@ class FramePlan {
     double expected;  // N; negative: the cell is split near the eye
     float tau_max, jacobian;
     uint8_t subdivision;
+    uint32_t zero_repetitions;
   };
   std::vector<std::vector<Packed>> cells_;
   uint32_t first_repetition_ = 0, repetitions_ = 0;
