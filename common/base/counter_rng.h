@@ -67,10 +67,12 @@ class CellRandom {
                                             uint64_t sample) {
     return philox4x64(sampleCounter(cell_id, repetition, sample), {seed, 0});
   }
-  // Back to the stream's start: its first block kept if it is the only one drawn (a count's random
-  // number tested before the count is drawn from the same stream is not computed twice).
+  // Back to the stream's start: the block held kept if it is the first (a count's random number tested
+  // before the count is drawn from the same stream is not computed twice). The block held is the first
+  // exactly when one block has been computed since the start or a seek (lane_ < 4) and the counter
+  // stands after block 0; after seekBlock(1) with nothing drawn it is not.
   void rewind() {
-    if (ctr_[3] == 1) {
+    if (ctr_[3] == 1 && lane_ < 4) {
       lane_ = 0;
     } else {
       ctr_[3] = 0;

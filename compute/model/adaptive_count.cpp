@@ -343,7 +343,10 @@ class Counter {
   }
 
   // T and D by the lines (lineMoments in adaptive_count.h): the panels doubled as in lineRule until two
-  // levels agree within `relative` of T, and D's within `relative` R T.
+  // levels agree within `relative` of T, and D's within `relative` R T. The errors claimed: twice the
+  // difference (lineRule accepts a difference within half the count's tolerance; a frame accepts the
+  // summary's errors up to all of it), plus the quartics' share where lines take them (lineIntegral:
+  // within kPiecesRelative of the value; of D's, within R times T's).
   bool lineMoments(const Corners& rc, const glm::dvec3& centre, double radius, double relative,
                    LineMoments& out) const {
     int axis;
@@ -360,9 +363,9 @@ class Counter {
       const double d_err = glm::length(glm::dvec3(coarse.y, coarse.z, coarse.w) - d);
       if (t_err <= relative * std::abs(fine.x) && d_err <= relative * radius * std::abs(fine.x)) {
         out.t = fine.x;
-        out.t_err = t_err;
+        out.t_err = 2.0 * t_err + kPiecesRelative * std::abs(fine.x);
         out.d = d;
-        out.d_err = d_err;
+        out.d_err = 2.0 * d_err + kPiecesRelative * radius * std::abs(fine.x);
         out.subdivision = std::clamp(n / 2, 2, kMaxSubdivision);
         return true;
       }

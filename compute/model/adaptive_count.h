@@ -50,8 +50,9 @@ struct CountDensity {
 // tau |det J| (x - centre) over the parametric cube, exact along each line for the table's tau (one walk
 // for the four weights, line_integral.h), Simpson's rule across. The panels are doubled as the count's
 // line rule does until two levels agree within `relative` of T (D: of `radius` T, radius >= |x - centre|
-// over the cell); the errors are those differences (the same convergence test as the count's, not a
-// proof). False where the finest grid does not settle them. No cap: T is of tau itself.
+// over the cell); the errors are twice those differences plus the piecewise quartics' share (the same
+// convergence test as the count's, with the same margin: not a proof). False where the finest grid
+// does not settle them. No cap: T is of tau itself.
 struct LineMoments {
   double t = 0, t_err = 0;
   glm::dvec3 d{0};

@@ -34,7 +34,7 @@ void store(double t, double t_err, const glm::dvec3& d, double d_err, CellSummar
   out.moment_error = roundUp((d_err + 2 * kFloatUlp * glm::length(d)) * (1.0 + 1e-6));
 }
 
-// The line rule's T and D across a feature of tau: within this fraction of T (D: of R T).
+// The line rule's T and D across a feature of tau: two levels agree within this fraction of T (D: of R T).
 constexpr double kLineRelative = 1e-3;
 
 // A polynomial fit counts as accurate once its integral's error is within this fraction of the
@@ -278,9 +278,11 @@ void summarizeIntegrals(const GatheredCell& cell, const OpticalDepthTable& tau, 
       d_err = radius * t_err;
     } else {
       // A transfer-function point, step or spike inside the range: hexahedra and pyramids by the line
-      // rule to kLineRelative of T (adaptive_count.h), which a frame's count needs of N at every size
-      // (the relative tolerance, 2e-3, is the stricter one from 5 particles on). Where the rule does
-      // not settle them, and for wedges, no claim: the frame's count subdivides with the view's
+      // rule to kLineRelative of T (adaptive_count.h; the error claimed is twice the last difference
+      // plus the quartics' share), a tolerance that does not depend on the view: a frame takes N from
+      // it where the claimed error is within the count's tolerance (0.01 particles, or 2e-3 of N from 5
+      // particles on; a large N whose rule converged near the limit is counted in full). Where the rule
+      // does not settle them, and for wedges, no claim: the frame's count subdivides with the view's
       // density (particle_count.cpp).
       LineMoments m;
       if (cell.type == CellType::Wedge ||

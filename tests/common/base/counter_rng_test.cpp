@@ -94,4 +94,9 @@ TEST_CASE("rewind restarts a stream, keeping its first block") {
     for (int i = 0; i < 10; ++i) CHECK(used.uniform() == fresh.uniform());
     CHECK(used.blocksDrawn() == fresh.blocksDrawn());
   }
+  // After a seek with nothing drawn there is no first block to keep.
+  CellRandom fresh(7, 42, 3), sought(7, 42, 3);
+  sought.seekBlock(1);
+  sought.rewind();
+  for (int i = 0; i < 6; ++i) CHECK(sought.uniform() == fresh.uniform());
 }

@@ -164,8 +164,8 @@ TEST_CASE("counts of random distorted hexahedra across transfer-function points 
   // The same check for N from the cell's summary, whose integrals across the feature come from the line
   // rule (cell_summary.h), where a frame takes N from it (its errors and the expansion within the
   // tolerance): at least 3 in 4 of the orthographic and far cells (near ones need the full count). With
-  // kCells = 600: 398 of the 400 orthographic and far counts (the other two took the octants), all
-  // within the check.
+  // kCells = 600: 377 of the 400 orthographic and far counts (the others took the octants, or had a
+  // claimed error above the tolerance: the frame's full count), all within the check.
   constexpr int kCells = 48;
   const std::vector<std::vector<TfOpacityPoint>> tfs = {
       {{0.0, 0.0}, {0.5, 0.3}, {1.0, 0.05}},
