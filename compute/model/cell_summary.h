@@ -39,10 +39,11 @@ struct CellSummary {
   // Tetrahedra: the volume; other cells: >= det J over the parametric domain (the Bernstein bound, or a
   // hexahedron's Hadamard bound until it is validated).
   float jacobian = 0;
-  // T, with |T_true - T| <= integral_error (T_true: of the table's tau). Where the error is infinite (no
-  // claim: the count decides; or the integrals not computed yet) a one-point estimate, tau at the mean
-  // node value times the volume (hexahedra: det J at the centre): only for the statistics' expected
-  // count of cells settled by the bound of N, which never compute N.
+  // T, with |T_true - T| <= integral_error (T_true: of the table's tau; proven where a polynomial of tau
+  // is used, a convergence estimate with the count's margin where the line rule crosses a feature). Where the
+  // error is infinite (no claim: the count decides; or the integrals not computed yet) a one-point estimate,
+  // tau at the mean node value times the volume (hexahedra: det J at the centre): only for the statistics'
+  // expected count of cells settled by the bound of N, which never compute N.
   float integral = 0;
   float integral_error = INFINITY;
   float moment[3] = {0, 0, 0};  // D, with |D_true - D| <= moment_error (Euclidean norm)
