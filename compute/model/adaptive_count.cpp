@@ -303,11 +303,11 @@ class Counter {
       const CellMap::Line l = map.alongU(double(j) / n, double(k) / n);
       const double j0 = sign * l.j0, j1 = sign * l.j1, j2 = sign * l.j2;
       const glm::dvec3 a = l.x0 - centre, b = l.x1;
-      auto times = [&](double a0, double a1) {  // det J (a0 + a1 u)
-        return CubicWeight{{j0 * a0, j1 * a0 + j0 * a1, j2 * a0 + j1 * a1, j2 * a1}};
-      };
-      return lineIntegral(tau_, l.s0, l.s1, 1.0,
-                          CubicWeights4{{times(1, 0), times(a.x, b.x), times(a.y, b.y), times(a.z, b.z)}});
+      // det J and det J (x - centre), with x - centre = a + b u along the line: cubic, exact.
+      return lineIntegral(tau_, l.s0, l.s1, 1.0, [&](double u) {
+        const double j = j0 + u * (j1 + u * j2);
+        return glm::dvec4(j, j * (a.x + u * b.x), j * (a.y + u * b.y), j * (a.z + u * b.z));
+      });
     });
   }
   // Simpson's rule with n panels (n even) on each axis of the grid of lines: line(j, k) is the integral

@@ -29,13 +29,6 @@ struct CubicWeight {
   double operator()(double u) const { return p[0] + u * (p[1] + u * (p[2] + u * p[3])); }
 };
 
-// Four cubic weights at once (a cell summary's T and D: det J, and det J times each coordinate), the
-// first one >= 0: the integrals of tau with each, walked once.
-struct CubicWeights4 {
-  std::array<CubicWeight, 4> w;
-  glm::dvec4 operator()(double u) const { return {w[0](u), w[1](u), w[2](u), w[3](u)}; }
-};
-
 namespace detail {
 
 // The integral a tolerance refers to: the value itself, or of several weights the first's.
@@ -153,7 +146,8 @@ bool piecesLine(const TauPieces& pieces, double s0, double s1, double h, const W
 // across more from tau's piecewise quartics where their error bound is within kPiecesRelative of the
 // value (then the bound against the exact tau, which the table approximates within its tolerance), else
 // the table. Each piece is integrated on its own with positive weights, so a narrow spike keeps its
-// relative precision. A weight may return several values (CubicWeights4): their integrals at once.
+// relative precision. A weight may return several values (a glm::dvec4, the first >= 0): their integrals
+// at once.
 template <class Weight>
 auto lineIntegral(const OpticalDepthTable& tau, double s0, double s1, double h, const Weight& w,
                   double cap = INFINITY) {
