@@ -305,8 +305,8 @@ class Counter {
       const glm::dvec3 a = l.x0 - centre, b = l.x1;
       // det J and det J (x - centre), with x - centre = a + b u along the line: cubic, exact.
       return lineIntegral(tau_, l.s0, l.s1, 1.0, [&](double u) {
-        const double j = j0 + u * (j1 + u * j2);
-        return glm::dvec4(j, j * (a.x + u * b.x), j * (a.y + u * b.y), j * (a.z + u * b.z));
+        const double det = j0 + u * (j1 + u * j2);
+        return glm::dvec4(det, det * (a.x + u * b.x), det * (a.y + u * b.y), det * (a.z + u * b.z));
       });
     });
   }

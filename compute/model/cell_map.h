@@ -74,7 +74,7 @@ struct CellMap {
   // The polynomial with coefficients c (x or s) at q, with only the terms a cell of type T has (a
   // tetrahedron's map is affine, a wedge's has no uv or uvw term): the sampler's inner loop.
   template <CellType T, class V>
-  static V evaluate(const std::array<V, 8>& c, const glm::dvec3& q) {
+  __attribute__((always_inline)) static V evaluate(const std::array<V, 8>& c, const glm::dvec3& q) {
     if constexpr (T == CellType::Tetra)
       return c[0] + q.x * c[1] + q.y * c[2] + q.z * c[3];
     else if constexpr (T == CellType::Wedge)
@@ -107,7 +107,7 @@ struct CellMap {
     return l;
   }
   // det J at p (the columns dx/du, dx/dv, dx/dw are bilinear in the other two variables).
-  double jacobian(const glm::dvec3& p) const {
+  __attribute__((always_inline)) double jacobian(const glm::dvec3& p) const {
     const glm::dvec3 du = x[1] + p.y * x[4] + p.z * x[5] + (p.y * p.z) * x[7];
     const glm::dvec3 dv = x[2] + p.x * x[4] + p.z * x[6] + (p.x * p.z) * x[7];
     const glm::dvec3 dw = x[3] + p.x * x[5] + p.y * x[6] + (p.x * p.y) * x[7];

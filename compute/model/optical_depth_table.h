@@ -48,7 +48,7 @@ class OpticalDepthTable {
   // tau at s: the right-hand value at a jump; end values outside the knots.
   double operator()(double s) const;
   // The same value (to rounding) in O(1): the sampler's lookup. s must not be NaN.
-  double at(double s) const {
+  __attribute__((always_inline)) double at(double s) const {
     const size_t k = upperFast(s);
     if (k == 0) return tau_.front();
     if (k == s_.size()) return tau_.back();
@@ -86,7 +86,7 @@ class OpticalDepthTable {
  private:
   // Indices of the knots that are transfer-function points strictly inside (lo, hi).
   std::span<const uint32_t> pointsInside(double lo, double hi) const;
-  size_t upperFast(double s) const {
+  __attribute__((always_inline)) size_t upperFast(double s) const {
     double f = (s - grid_lo_) * grid_inv_;
     if (!(f >= 0.0)) f = 0.0;  // also NaN
     if (f > grid_max_) f = grid_max_;

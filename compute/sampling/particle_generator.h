@@ -268,7 +268,7 @@ class ParticleGenerator {
   bool drawInPiece(const CellPlan& plan, const TetPiece& piece, CellRandom& rng, Particle& out,
                    GenerationStats& stats) const;
   bool drawFromPieces(const CellPlan& plan, uint64_t sample, Particle& out, GenerationStats& stats) const;
-  double tauAt(double s) const { return tau_.at(s); }
+  __attribute__((always_inline)) double tauAt(double s) const { return tau_.at(s); }
 
   // One candidate of the whole-cell rejection sampler from 4 uniforms r (one block): a point uniform in
   // the parametric domain (r[0..2]) and the acceptance test rho(x) |det J| / accept_max (r[3]). The
@@ -288,11 +288,11 @@ class ParticleGenerator {
   template <CellType T>
   static glm::dvec3 candidatePoint(double r0, double r1, double r2);
   template <CellType T>
-  static glm::dvec3 positionOf(const CellPlan& p, const glm::dvec3& q) {
+  __attribute__((always_inline)) static glm::dvec3 positionOf(const CellPlan& p, const glm::dvec3& q) {
     return p.origin + CellMap::evaluate<T>(p.map.x, q);
   }
   template <bool Uniform>
-  PointDensity densityAt(const glm::dvec3& x) const {
+  __attribute__((always_inline)) PointDensity densityAt(const glm::dvec3& x) const {
     if constexpr (Uniform)
       return {};  // the plan's own (p.density) is used
     else
@@ -376,7 +376,8 @@ class ParticleGenerator {
 // ---- the sampler's inner loop ------------------------------------------------------------------
 
 template <CellType T>
-glm::dvec3 ParticleGenerator::candidatePoint(double r0, double r1, double r2) {
+inline __attribute__((always_inline)) glm::dvec3 ParticleGenerator::candidatePoint(double r0, double r1,
+                                                                                   double r2) {
   if constexpr (T == CellType::Tetra) {
     // Uniform in the tetrahedron: the spacings of three sorted uniforms (branch-free min/max sort).
     const double lo = std::min(r0, r1), hi = std::max(r0, r1);
