@@ -266,12 +266,8 @@ class Counter {
   // is integrated out, line_integral.h), so the rule converges where one over the whole cube does not.
   // `grid` keeps the line integrals at the (n + 1)^2 points; those of n / 2 are every other one.
   double lines(int axis, const LineWeight& lw, double cap, int n, std::vector<double>& grid) const {
-    const CellMap& map = axis_maps_[size_t(axis)];
-    // The sign of det J (constant over a valid cell) at the centre.
-    const double sign = map.jacobian(glm::dvec3(0.5)) < 0 ? -1.0 : 1.0;
-    return simpsonGrid(n, grid, [&](int j, int k) {
-      const CellMap::Line l = map.alongU(double(j) / n, double(k) / n);
-      const double s0 = l.s0, s1 = l.s1, j0 = sign * l.j0, j1 = sign * l.j1, j2 = sign * l.j2;
+    return acrossLines(axis, n, grid, [&](const CellMap::Line& l) {
+      const double s0 = l.s0, s1 = l.s1, j0 = l.j0, j1 = l.j1, j2 = l.j2;
       const glm::dvec3 x0 = l.x0, x1 = l.x1;
       if (lw.linear) {
         // The weight e0 + e1 u along the line.
@@ -297,17 +293,29 @@ class Counter {
   // The same lines with the weights of the summary's integrals (cell_summary.h): |det J| and |det J|
   // (x - centre), giving (T, D) over the cube, exact along each line for the table's tau.
   glm::dvec4 momentLines(int axis, const glm::dvec3& centre, int n, std::vector<glm::dvec4>& grid) const {
-    const CellMap& map = axis_maps_[size_t(axis)];
-    const double sign = map.jacobian(glm::dvec3(0.5)) < 0 ? -1.0 : 1.0;
-    return simpsonGrid(n, grid, [&](int j, int k) {
-      const CellMap::Line l = map.alongU(double(j) / n, double(k) / n);
-      const double j0 = sign * l.j0, j1 = sign * l.j1, j2 = sign * l.j2;
+    return acrossLines(axis, n, grid, [&](const CellMap::Line& l) {
+      const double j0 = l.j0, j1 = l.j1, j2 = l.j2;
       const glm::dvec3 a = l.x0 - centre, b = l.x1;
       // det J and det J (x - centre), with x - centre = a + b u along the line: cubic, exact.
       return lineIntegral(tau_, l.s0, l.s1, 1.0, [&](double u) {
         const double det = j0 + u * (j1 + u * j2);
         return glm::dvec4(det, det * (a.x + u * b.x), det * (a.y + u * b.y), det * (a.z + u * b.z));
       });
+    });
+  }
+  // simpsonGrid over the lines along parametric axis `axis`: line(l) is the integral along the line l
+  // (CellMap::alongU of the axis' map), its det J coefficients signed so that det J > 0 (the sign at
+  // the centre, constant over a valid cell).
+  template <class Value, class Line>
+  Value acrossLines(int axis, int n, std::vector<Value>& grid, Line&& line) const {
+    const CellMap& map = axis_maps_[size_t(axis)];
+    const double sign = map.jacobian(glm::dvec3(0.5)) < 0 ? -1.0 : 1.0;
+    return simpsonGrid(n, grid, [&](int j, int k) {
+      CellMap::Line l = map.alongU(double(j) / n, double(k) / n);
+      l.j0 *= sign;
+      l.j1 *= sign;
+      l.j2 *= sign;
+      return line(l);
     });
   }
   // Simpson's rule with n panels (n even) on each axis of the grid of lines: line(j, k) is the integral
