@@ -61,6 +61,7 @@ tessera_test(point_locator_test compute/reference/point_locator_test.cpp LIBS te
 tessera_test(reference_raycaster_test compute/reference/reference_raycaster_test.cpp LIBS tessera_compute)
 tessera_test(counter_rng_test common/base/counter_rng_test.cpp LIBS tessera_common)
 tessera_test(density_test compute/model/density_test.cpp LIBS tessera_compute)
+tessera_test(view_density_test compute/model/view_density_test.cpp LIBS tessera_compute)
 tessera_test(tet_integral_test compute/model/tet_integral_test.cpp LIBS tessera_compute)
 tessera_test(poisson_test compute/model/poisson_test.cpp LIBS tessera_compute)
 tessera_test(particle_count_test compute/model/particle_count_test.cpp LIBS tessera_compute)

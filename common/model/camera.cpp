@@ -175,10 +175,6 @@ void View::ray(double px, double py, glm::dvec3& origin, glm::dvec3& dir) const 
   }
 }
 
-double View::depthOf(const glm::dvec3& p) const {
-  return glm::dot(p - eye_, w_);
-}
-
 double View::pixelFootprint(const glm::dvec3& p) const {
   if (orthographic_) return 1.0 / (scale_ * scale_);
   glm::dvec3 d = p - eye_;

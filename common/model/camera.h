@@ -9,6 +9,7 @@
 #include <span>
 #include <string>
 
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 #include "common/model/mesh.h"
@@ -63,7 +64,7 @@ class View {
   // Primary ray through canvas point (px, py): origin on the near plane, unit direction.
   void ray(double px, double py, glm::dvec3& origin, glm::dvec3& dir) const;
   // Depth of a point along the view axis.
-  double depthOf(const glm::dvec3& p) const;
+  double depthOf(const glm::dvec3& p) const { return glm::dot(p - eye_, w_); }
   // True if a convex set with these corners certainly misses the view frustum: all corners in front
   // of the near plane, or all outside one of the four side planes (half-spaces through the eye, so
   // the test is also right for points beside or behind the eye).

@@ -235,20 +235,6 @@ double jacobianDeterminant(CellType type, std::span<const glm::dvec3> x, const g
   return glm::dot(du, glm::cross(dv, dw));
 }
 
-double parametricVolume(CellType type) {
-  switch (type) {
-    case CellType::Tetra:
-      return 1.0 / 6.0;
-    case CellType::Hexahedron:
-      return 1.0;
-    case CellType::Wedge:
-      return 0.5;
-    case CellType::Pyramid:
-      return 1.0;
-  }
-  return 0;
-}
-
 bool insideParametric(CellType type, const glm::dvec3& p, double tol) {
   const double u = p.x, v = p.y, w = p.z;
   switch (type) {

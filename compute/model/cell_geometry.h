@@ -36,7 +36,19 @@ double jacobianDeterminant(CellType type, std::span<const glm::dvec3> nodes, con
 
 // Volume of the parametric domain: 1/6 tet, 1 hex, 1/2 wedge, 1 pyramid (the pyramid's map
 // collapses the top face, so its Jacobian vanishes at w = 1).
-double parametricVolume(CellType type);
+constexpr double parametricVolume(CellType type) {
+  switch (type) {
+    case CellType::Tetra:
+      return 1.0 / 6.0;
+    case CellType::Hexahedron:
+      return 1.0;
+    case CellType::Wedge:
+      return 0.5;
+    case CellType::Pyramid:
+      return 1.0;
+  }
+  return 0;
+}
 // True if p lies in the parametric domain, with tolerance tol.
 bool insideParametric(CellType type, const glm::dvec3& p, double tol = 1e-9);
 // Parametric centre (centroid of the domain).

@@ -32,6 +32,18 @@ ViewDensity::ViewDensity(const View& view, int level, double dt)
   }
 }
 
+ViewDensity::CornerRange ViewDensity::cornerRange(std::span<const glm::dvec3> points) const {
+  CornerRange r;
+  for (const glm::dvec3& p : points) {
+    const glm::dvec3 d = p - eye_;
+    const double z = glm::dot(d, forward_);
+    r.z_lo = std::min(r.z_lo, z);
+    r.z_hi = std::max(r.z_hi, z);
+    r.lateral2_hi = std::max(r.lateral2_hi, std::max(0.0, glm::dot(d, d) - z * z));
+  }
+  return r;
+}
+
 DensityBounds ViewDensity::over(std::span<const glm::dvec3> points) const {
   DensityBounds b;
   // Depth is linear: its range over the hull is the corners' range. The distance from the view axis
@@ -39,35 +51,40 @@ DensityBounds ViewDensity::over(std::span<const glm::dvec3> points) const {
   // the largest distance of a corner from the centroid (the distance is 1-Lipschitz). Squared
   // distances, and one root of each largest: the root is correctly rounded and monotonic, so the root
   // of the maximum is the maximum of the roots, bit for bit (two roots instead of 2n + 1).
-  auto lateral2 = [&](const glm::dvec3& d, double z) { return std::max(0.0, glm::dot(d, d) - z * z); };
-  glm::dvec3 centroid(0);
-  double z_lo = INFINITY, z_hi = -INFINITY, lat2_hi = 0;
-  for (const glm::dvec3& p : points) {
-    centroid += p;
-    const glm::dvec3 d = p - eye_;
-    const double z = glm::dot(d, forward_);
-    z_lo = std::min(z_lo, z);
-    z_hi = std::max(z_hi, z);
-    lat2_hi = std::max(lat2_hi, lateral2(d, z));
-  }
-  centroid /= double(points.size());
+  const CornerRange r = cornerRange(points);
   if (orthographic_) {
     b.inv_lo = b.inv_hi = ortho_.inv_area_dt;
     b.rho_max_lo = b.rho_max_hi = ortho_.rho_max;
     b.cap_lo = b.cap_hi = ortho_.cap();
-    b.depth_lo = z_lo;
-    b.depth_hi = z_hi;
+    b.depth_lo = r.z_lo;
+    b.depth_hi = r.z_hi;
     return b;
   }
+  glm::dvec3 centroid(0);
+  for (const glm::dvec3& p : points) centroid += p;
+  centroid /= double(points.size());
   double radius2 = 0;
   for (const glm::dvec3& p : points) {
     const glm::dvec3 e = p - centroid;
     radius2 = std::max(radius2, glm::dot(e, e));
   }
   const glm::dvec3 dc = centroid - eye_;
-  const double lat_hi = std::sqrt(lat2_hi), radius = std::sqrt(radius2);
-  const double lat_lo = std::max(0.0, std::sqrt(lateral2(dc, glm::dot(dc, forward_))) - radius);
-  return perspectiveBounds(std::max(z_lo, near_), std::max(z_hi, near_), lat_lo, lat_hi);
+  const double zc = glm::dot(dc, forward_);
+  const double lat_hi = std::sqrt(r.lateral2_hi), radius = std::sqrt(radius2);
+  const double lat_lo = std::max(0.0, std::sqrt(std::max(0.0, glm::dot(dc, dc) - zc * zc)) - radius);
+  return perspectiveBounds(std::max(r.z_lo, near_), std::max(r.z_hi, near_), lat_lo, lat_hi);
+}
+
+DensityBounds ViewDensity::overUpper(std::span<const glm::dvec3> points) const {
+  DensityBounds b;
+  if (orthographic_) {
+    b.inv_hi = ortho_.inv_area_dt;
+    b.rho_max_hi = ortho_.rho_max;
+    return b;
+  }
+  const CornerRange r = cornerRange(points);
+  perspectiveUpper(std::max(r.z_lo, near_), std::max(r.z_hi, near_), std::sqrt(r.lateral2_hi), b);
+  return b;
 }
 
 bool ViewDensity::expand(const glm::dvec3& center, double radius, Expansion& out) const {

@@ -60,6 +60,9 @@ class ViewDensity {
   }
   // Rigorous bounds over the convex hull of `points` (absolute coordinates).
   DensityBounds over(std::span<const glm::dvec3> points) const;
+  // Only inv_hi and rho_max_hi of over(points), the same bits (the rejection sampler's bound needs no
+  // more; the lower bounds cost three roots and four divisions): the other members are left zero.
+  DensityBounds overUpper(std::span<const glm::dvec3> points) const;
   // Rigorous bounds over the ball |x - center| <= radius (a cell inside its bounding sphere).
   DensityBounds overBall(const glm::dvec3& center, double radius) const;
 
@@ -81,6 +84,13 @@ class ViewDensity {
 
  private:
   DensityBounds perspectiveBounds(double ze_lo, double ze_hi, double lat_lo, double lat_hi) const;
+  // Its upper bounds of 1/(A dt) and rho_max, into b.
+  void perspectiveUpper(double ze_lo, double ze_hi, double lat_hi, DensityBounds& b) const;
+  // The corners' range of depths and their largest squared distance from the view axis.
+  struct CornerRange {
+    double z_lo = INFINITY, z_hi = -INFINITY, lateral2_hi = 0;
+  };
+  CornerRange cornerRange(std::span<const glm::dvec3> points) const;
   // Bounds are widened by this relative amount so that round-off in `at` never exceeds them.
   static constexpr double kRoundOff = 1e-12;
 
@@ -118,20 +128,28 @@ inline DensityBounds ViewDensity::perspectiveBounds(double ze_lo, double ze_hi, 
   // their worst over the depth range [ze_lo, ze_hi] and the distances from the view axis [lat_lo,
   // lat_hi]; widened by a few rounding errors so that they stay bounds.
   DensityBounds b;
+  perspectiveUpper(ze_lo, ze_hi, lat_hi, b);
   const double dist_lo = std::sqrt(lat_lo * lat_lo + ze_lo * ze_lo);
   const double dist_hi = std::sqrt(lat_hi * lat_hi + ze_hi * ze_hi);
   const double lk = double(level_) * k_;
   const double lo = 1.0 - kRoundOff, hi = 1.0 + kRoundOff;
-  const double z3_lo = ze_lo * ze_lo * ze_lo, z3_hi = ze_hi * ze_hi * ze_hi;
+  const double z3_hi = ze_hi * ze_hi * ze_hi;
   b.inv_lo = lo * lk * lk * dist_lo / (z3_hi * dt_);
-  b.inv_hi = hi * lk * lk * dist_hi / (z3_lo * dt_);
   b.rho_max_lo = lo * rho_scale_ / z3_hi;
-  b.rho_max_hi = hi * rho_scale_ / z3_lo;
   b.cap_lo = lo * lk * dt_ / dist_hi;
   b.cap_hi = hi * lk * dt_ / dist_lo;
   b.depth_lo = ze_lo;
   b.depth_hi = ze_hi;
   return b;
+}
+
+inline void ViewDensity::perspectiveUpper(double ze_lo, double ze_hi, double lat_hi, DensityBounds& b) const {
+  const double dist_hi = std::sqrt(lat_hi * lat_hi + ze_hi * ze_hi);
+  const double lk = double(level_) * k_;
+  const double hi = 1.0 + kRoundOff;
+  const double z3_lo = ze_lo * ze_lo * ze_lo;
+  b.inv_hi = hi * lk * lk * dist_hi / (z3_lo * dt_);
+  b.rho_max_hi = hi * rho_scale_ / z3_lo;
 }
 
 }  // namespace tessera

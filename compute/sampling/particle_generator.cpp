@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -329,15 +330,15 @@ bool ParticleGenerator::plan(const Partition& part, size_t cell, uint32_t repeti
                              GenerationStats& stats, CellSummary* cached) const {
   out.count = 0;
   out.expected = 0;
-  CellSummary local;
+  std::optional<CellSummary> local;  // constructed only without a cached summary
   GatheredCell g;
   bool gathered = false;
   if (!cached) {
     g.gather(part, cell);
     gathered = true;
-    tessera::summarizeShape(g, tau_, local);
+    tessera::summarizeShape(g, tau_, local.emplace());
   }
-  CellSummary& s = cached ? *cached : local;
+  CellSummary& s = cached ? *cached : *local;
   if (!countStatus(s, stats)) return false;
   const glm::dvec3 origin = gathered ? g.origin : part.points[part.connectivity[part.offsets[cell]]];
   const ViewCheck v = check(part, cell, origin, s);
@@ -400,7 +401,7 @@ bool ParticleGenerator::planRepetition(const Partition& part, size_t cell, const
   // are the summary's (floats rounded up), so a cached and a recomputed summary sample alike.
   std::array<glm::dvec3, geom::kMaxNodes> corners;
   for (int i = 0; i < g.n; ++i) corners[size_t(i)] = g.origin + g.local[size_t(i)];
-  const DensityBounds b = density_.over(std::span<const glm::dvec3>(corners.data(), size_t(g.n)));
+  const DensityBounds b = density_.overUpper(std::span<const glm::dvec3>(corners.data(), size_t(g.n)));
   const bool tet = g.type == CellType::Tetra;
   p.map = makeCellMap(g);
   p.jacobian_hi = tet ? 1.0 : double(frame.jacobian);

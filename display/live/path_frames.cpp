@@ -33,8 +33,8 @@ FrameRequest PathPlayer::next() {
   const double t = times_[index_];
   if (fps_ > 0) {
     if (frames_ == 0) start_ = Clock::now();
-    const auto due =
-        start_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(frames_ / fps_));
+    const auto due = start_ + std::chrono::duration_cast<Clock::duration>(
+                                  std::chrono::duration<double>(double(frames_) / fps_));
     std::this_thread::sleep_until(due);
   }
   FrameRequest r;
