@@ -35,6 +35,7 @@ ViewDensity::ViewDensity(const View& view, int level, double dt)
 ViewDensity::CornerRange ViewDensity::cornerRange(std::span<const glm::dvec3> points) const {
   CornerRange r;
   for (const glm::dvec3& p : points) {
+    r.sum += p;
     const glm::dvec3 d = p - eye_;
     const double z = glm::dot(d, forward_);
     r.z_lo = std::min(r.z_lo, z);
@@ -60,9 +61,7 @@ DensityBounds ViewDensity::over(std::span<const glm::dvec3> points) const {
     b.depth_hi = r.z_hi;
     return b;
   }
-  glm::dvec3 centroid(0);
-  for (const glm::dvec3& p : points) centroid += p;
-  centroid /= double(points.size());
+  const glm::dvec3 centroid = r.sum / double(points.size());
   double radius2 = 0;
   for (const glm::dvec3& p : points) {
     const glm::dvec3 e = p - centroid;
@@ -83,7 +82,7 @@ DensityBounds ViewDensity::overUpper(std::span<const glm::dvec3> points) const {
     return b;
   }
   const CornerRange r = cornerRange(points);
-  perspectiveUpper(std::max(r.z_lo, near_), std::max(r.z_hi, near_), std::sqrt(r.lateral2_hi), b);
+  perspectiveUpper(std::max(r.z_lo, near_), distance(std::sqrt(r.lateral2_hi), std::max(r.z_hi, near_)), b);
   return b;
 }
 

@@ -61,7 +61,8 @@ class ViewDensity {
   // Rigorous bounds over the convex hull of `points` (absolute coordinates).
   DensityBounds over(std::span<const glm::dvec3> points) const;
   // Only inv_hi and rho_max_hi of over(points), the same bits (the rejection sampler's bound needs no
-  // more; the lower bounds cost three roots and four divisions): the other members are left zero.
+  // more; the others cost the centroid, its radius, three roots and seven divisions): the other
+  // members are left zero.
   DensityBounds overUpper(std::span<const glm::dvec3> points) const;
   // Rigorous bounds over the ball |x - center| <= radius (a cell inside its bounding sphere).
   DensityBounds overBall(const glm::dvec3& center, double radius) const;
@@ -84,10 +85,15 @@ class ViewDensity {
 
  private:
   DensityBounds perspectiveBounds(double ze_lo, double ze_hi, double lat_lo, double lat_hi) const;
-  // Its upper bounds of 1/(A dt) and rho_max, into b.
-  void perspectiveUpper(double ze_lo, double ze_hi, double lat_hi, DensityBounds& b) const;
-  // The corners' range of depths and their largest squared distance from the view axis.
+  // Its upper bounds of 1/(A dt) and rho_max, into b, from the least depth and the largest distance
+  // from the eye (distance(lat_hi, ze_hi)).
+  void perspectiveUpper(double ze_lo, double dist_hi, DensityBounds& b) const;
+  // The distance from the eye of a point at depth ze and distance lat from the view axis.
+  static double distance(double lat, double ze) { return std::sqrt(lat * lat + ze * ze); }
+  // The corners' sum (for their centroid), range of depths and largest squared distance from the view
+  // axis.
   struct CornerRange {
+    glm::dvec3 sum{0};
     double z_lo = INFINITY, z_hi = -INFINITY, lateral2_hi = 0;
   };
   CornerRange cornerRange(std::span<const glm::dvec3> points) const;
@@ -128,9 +134,8 @@ inline DensityBounds ViewDensity::perspectiveBounds(double ze_lo, double ze_hi, 
   // their worst over the depth range [ze_lo, ze_hi] and the distances from the view axis [lat_lo,
   // lat_hi]; widened by a few rounding errors so that they stay bounds.
   DensityBounds b;
-  perspectiveUpper(ze_lo, ze_hi, lat_hi, b);
-  const double dist_lo = std::sqrt(lat_lo * lat_lo + ze_lo * ze_lo);
-  const double dist_hi = std::sqrt(lat_hi * lat_hi + ze_hi * ze_hi);
+  const double dist_lo = distance(lat_lo, ze_lo), dist_hi = distance(lat_hi, ze_hi);
+  perspectiveUpper(ze_lo, dist_hi, b);
   const double lk = double(level_) * k_;
   const double lo = 1.0 - kRoundOff, hi = 1.0 + kRoundOff;
   const double z3_hi = ze_hi * ze_hi * ze_hi;
@@ -143,8 +148,7 @@ inline DensityBounds ViewDensity::perspectiveBounds(double ze_lo, double ze_hi, 
   return b;
 }
 
-inline void ViewDensity::perspectiveUpper(double ze_lo, double ze_hi, double lat_hi, DensityBounds& b) const {
-  const double dist_hi = std::sqrt(lat_hi * lat_hi + ze_hi * ze_hi);
+inline void ViewDensity::perspectiveUpper(double ze_lo, double dist_hi, DensityBounds& b) const {
   const double lk = double(level_) * k_;
   const double hi = 1.0 + kRoundOff;
   const double z3_lo = ze_lo * ze_lo * ze_lo;

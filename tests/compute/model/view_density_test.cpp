@@ -3,7 +3,9 @@
 #include "compute/model/view_density.h"
 
 #include <array>
+#include <cmath>
 #include <cstring>
+#include <span>
 
 #include <glm/glm.hpp>
 #include "support/catch.h"
@@ -38,10 +40,14 @@ TEST_CASE("the bounds over a hull hold inside it, and overUpper is over's upper 
       const glm::dvec3 at =
           trial % 4 == 1 ? view.eye() - glm::dvec3(0.15)  // around the eye, across the near plane
                          : glm::dvec3(2 * rng.uniform() - 1, 2 * rng.uniform() - 1, 2 * rng.uniform() - 1);
-      std::array<glm::dvec3, 8> corners;
+      // 4, 5, 6 or 8 corners (a tetrahedron, pyramid, wedge or hexahedron).
+      const size_t n = std::array<size_t, 4>{4, 5, 6, 8}[size_t(trial / 4) % 4];
+      std::array<glm::dvec3, 8> storage;
+      const std::span<glm::dvec3> corners(storage.data(), n);
       for (glm::dvec3& c : corners) c = at + size * glm::dvec3(rng.uniform(), rng.uniform(), rng.uniform());
       const DensityBounds b = density.over(corners);
       const DensityBounds u = density.overUpper(corners);
+      // They share their expressions: this guards against the two drifting apart.
       REQUIRE(sameBits(u.inv_hi, b.inv_hi));
       REQUIRE(sameBits(u.rho_max_hi, b.rho_max_hi));
       behind_near += b.depth_lo <= view.nearDistance();
@@ -50,15 +56,22 @@ TEST_CASE("the bounds over a hull hold inside it, and overUpper is over's upper 
         glm::dvec3 x(0);
         double total = 0;
         std::array<double, 8> w;
-        for (double& wi : w) total += wi = -std::log(rng.uniform());
-        for (size_t i = 0; i < 8; ++i) x += (w[i] / total) * corners[i];
+        for (size_t i = 0; i < n; ++i) total += w[i] = -std::log(rng.uniform());
+        for (size_t i = 0; i < n; ++i) x += (w[i] / total) * corners[i];
+        // The bounds are widened by 1e-12 (ViewDensity::kRoundOff), far above the rounding of x and of
+        // `at`: they must hold exactly.
         const PointDensity d = density.at(x);
         REQUIRE(d.inv_area_dt <= b.inv_hi);
         REQUIRE(d.inv_area_dt >= b.inv_lo);
         REQUIRE(d.rho_max <= b.rho_max_hi);
         REQUIRE(d.rho_max >= b.rho_max_lo);
-        REQUIRE(d.cap() <= b.cap_hi * (1 + 1e-12));
-        REQUIRE(d.cap() >= b.cap_lo * (1 - 1e-12));
+        REQUIRE(d.cap() <= b.cap_hi);
+        REQUIRE(d.cap() >= b.cap_lo);
+        // Depths (behind the near plane seen as on it) within the corners' range, up to x's own
+        // rounding (a few ulps of the coordinates: 1e-12 of the scene's size is far above it).
+        const double depth = orthographic ? view.depthOf(x) : std::max(view.depthOf(x), view.nearDistance());
+        REQUIRE(depth >= b.depth_lo - 1e-12);
+        REQUIRE(depth <= b.depth_hi + 1e-12);
       }
     }
     if (!orthographic) CHECK(behind_near > 0);  // the near plane's clamp was exercised
