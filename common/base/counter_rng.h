@@ -5,8 +5,10 @@
 //
 // The 256-bit counter holds the cell id, the repetition (with the stream kind above it), the sample
 // index and the draw index, each in its own 64-bit word, and the seed is the key: no two
-// (seed, cell, repetition, sample, draw) give the same block, and no stream ever wraps (a 32-bit draw
-// counter repeated after 2^32 blocks, so a cell needing more than ~4e9 particles got duplicates).
+// (seed, cell, repetition, kind, sample, draw) give the same block, and no stream ever wraps (a 32-bit
+// draw counter repeated after 2^32 blocks, so a cell needing more than ~4e9 particles got duplicates).
+// Three kinds: a sample's stream, the cell's own stream, and the blocks that serve the first candidates
+// of a pair of samples (pairBlock).
 #pragma once
 
 #include <array>
@@ -60,12 +62,33 @@ class CellRandom {
   static double toUniform(uint64_t bits) {
     return (double(int64_t(bits >> 12)) + 0.5) * (1.0 / 4503599627370496.0);
   }
-  // The first block of sample `sample`'s stream (its first four uniforms, by toUniform), without a
-  // stream object: a loop over samples can draw their first candidates together and continue only
-  // the streams that need more (CellRandom(seed, cell, repetition, sample) then seekBlock(1)).
-  static std::array<uint64_t, 4> firstBlock(uint64_t seed, uint64_t cell_id, uint32_t repetition,
-                                            uint64_t sample) {
-    return philox4x64(sampleCounter(cell_id, repetition, sample), {seed, 0});
+  // A uniform from 32 random bits: (m + 1/2) 2^-32, in the open interval (0, 1) (exact in a double).
+  // The sampler's candidates take these: a block then serves two candidates.
+  static double toUniform32(uint32_t bits) { return (double(bits) + 0.5) * 0x1p-32; }
+  // The block that holds the first candidates of samples 2 j and 2 j + 1 (`pair` = j): four uniforms
+  // for each by toUniform32, sample 2 j's from the lanes' low halves and sample 2 j + 1's from their
+  // high halves. A stream kind of its own, so it is no block of any sample's stream.
+  static std::array<uint64_t, 4> pairBlock(uint64_t seed, uint64_t cell_id, uint32_t repetition,
+                                           uint64_t pair) {
+    return philox4x64({cell_id, uint64_t(repetition) | (kPairStream << 32), pair, 0}, {seed, 0});
+  }
+  // Four uniforms of 32 bits (toUniform32): the low halves of a new block, then the high halves of the
+  // same block. A stream drawn this way serves the sampler's later candidates, two per block; it is not
+  // mixed with uniform().
+  std::array<double, 4> uniforms32() {
+    if (!high_) {
+      block_ = philox4x64(ctr_, key_);
+      ++ctr_[3];
+      lane_ = 4;
+    }
+    high_ = !high_;
+    return uniforms32Of(block_, !high_);
+  }
+  // The four uniforms (toUniform32) of a block's low or high halves.
+  static std::array<double, 4> uniforms32Of(const std::array<uint64_t, 4>& block, bool high) {
+    const int shift = high ? 32 : 0;
+    return {toUniform32(uint32_t(block[0] >> shift)), toUniform32(uint32_t(block[1] >> shift)),
+            toUniform32(uint32_t(block[2] >> shift)), toUniform32(uint32_t(block[3] >> shift))};
   }
   // Back to the stream's start: the block held kept if it is the first (a count's random number tested
   // before the count is drawn from the same stream is not computed twice). The block held is the first
@@ -82,15 +105,14 @@ class CellRandom {
   // Number of 4-lane blocks drawn so far from this stream.
   uint64_t blocksDrawn() const { return ctr_[3]; }
   // Continues the stream at block `block` (draw 4 * block): a random access that the counter design
-  // makes free (the sampler continues a stream whose first block firstBlock() drew; the tests check
-  // that a stream never repeats).
+  // makes free (the tests use it to check that a stream never repeats).
   void seekBlock(uint64_t block) {
     ctr_[3] = block;
     lane_ = 4;
   }
 
  private:
-  static constexpr uint64_t kSampleStream = 0, kCellStream = 1;
+  static constexpr uint64_t kSampleStream = 0, kCellStream = 1, kPairStream = 2;
   // The counter of a sample stream's first block.
   static std::array<uint64_t, 4> sampleCounter(uint64_t cell_id, uint32_t repetition, uint64_t sample) {
     return {cell_id, uint64_t(repetition) | (kSampleStream << 32), sample, 0};
@@ -99,6 +121,7 @@ class CellRandom {
   std::array<uint64_t, 2> key_;
   std::array<uint64_t, 4> block_{};
   int lane_ = 4;
+  bool high_ = false;  // uniforms32: the held block's high halves are next
 };
 
 }  // namespace tessera

@@ -16,10 +16,12 @@
 // particle skips the integrals, the count and (hexahedra) det J's validity test: it draws nothing,
 // valid or not.
 //
-// Particle k of the cell is drawn from its own stream CellRandom(seed, cell id, repetition, k):
-// uniformly in space and accepted with probability rho(x) / bound (rejection with rigorous bounds), or,
-// where a narrow transfer-function feature would make rejection wasteful, exactly from straight
-// tetrahedra (level and slice: tet_slice_sampler.h). Because every particle has its own stream, any
+// Particle k of the cell is drawn from random numbers of its own: uniformly in space and accepted with
+// probability rho(x) / bound (rejection with rigorous bounds; its first candidate from one half of the
+// block of samples 2j, 2j + 1 with j = k / 2, CellRandom::pairBlock, its later ones from its stream
+// CellRandom(seed, cell id, repetition, k), two candidates a block), or, where a narrow transfer-function
+// feature would make rejection wasteful, exactly from straight tetrahedra (level and slice:
+// tet_slice_sampler.h), from its stream. Because no particle shares a random number with another, any
 // split of [0, count) into ranges drawn by any threads gives the same particles as one thread.
 #pragma once
 
@@ -270,7 +272,7 @@ class ParticleGenerator {
   bool drawFromPieces(const CellPlan& plan, uint64_t sample, Particle& out, GenerationStats& stats) const;
   __attribute__((always_inline)) double tauAt(double s) const { return tau_.at(s); }
 
-  // One candidate of the whole-cell rejection sampler from 4 uniforms r (one block): a point uniform in
+  // One candidate of the whole-cell rejection sampler from 4 uniforms r (half a block): a point uniform in
   // the parametric domain (r[0..2]) and the acceptance test rho(x) |det J| / accept_max (r[3]). The
   // point and scalar go to `out`, rho |det J| to `weight`; true if accepted. Everything is evaluated
   // whatever the outcome, so a loop over candidates has no data-dependent branch.
@@ -301,32 +303,37 @@ class ParticleGenerator {
   template <CellType T, bool Uniform>
   bool judge(const CellPlan& p, const glm::dvec3& q, double r3, double scalar, double tau,
              const glm::dvec3& x, const PointDensity& d, Particle& out, double& weight) const;
-  // Attempts from attempt `first_attempt` on, with the stream positioned there.
+  // The first candidate's uniforms of `sample`, from its pair's block (CellRandom::pairBlock).
+  std::array<double, 4> firstCandidate(const CellPlan& p, uint64_t sample) const {
+    return CellRandom::uniforms32Of(
+        CellRandom::pairBlock(settings_.seed, p.cell_id, p.repetition, sample >> 1), sample & 1);
+  }
+  // The later candidates of `sample` (attempts 1, 2, ...), from its own stream, two per block.
   template <CellType T, bool Uniform>
-  bool drawOne(const CellPlan& p, CellRandom& rng, uint32_t first_attempt, Particle& out,
-               GenerationStats& stats) const {
-    for (uint32_t a = first_attempt; a < settings_.max_attempts_per_particle; ++a) {
-      const std::array<double, 4> r = {rng.uniform(), rng.uniform(), rng.uniform(), rng.uniform()};
+  bool drawRetries(const CellPlan& p, uint64_t sample, Particle& out, GenerationStats& stats) const {
+    CellRandom rng(settings_.seed, p.cell_id, p.repetition, sample);
+    for (uint32_t a = 1; a < settings_.max_attempts_per_particle; ++a) {
       double weight;
-      if (test<T, Uniform>(p, r, out, weight)) return accepted(p, weight, stats);
+      if (test<T, Uniform>(p, rng.uniforms32(), out, weight)) return accepted(p, weight, stats);
     }
     ++stats.particles_given_up;
     return false;
   }
   template <CellType T, bool Uniform>
   bool drawOne(const CellPlan& p, uint64_t sample, Particle& out, GenerationStats& stats) const {
-    CellRandom rng(settings_.seed, p.cell_id, p.repetition, sample);
-    return drawOne<T, Uniform>(p, rng, 0, out, stats);
+    double weight;
+    if (test<T, Uniform>(p, firstCandidate(p, sample), out, weight)) return accepted(p, weight, stats);
+    return drawRetries<T, Uniform>(p, sample, out, stats);
   }
   static bool accepted(const CellPlan& p, double weight, GenerationStats& stats) {
     if (weight > p.accept_max) ++stats.bound_exceeded;  // would mean a bound is not rigorous
     ++stats.particles;
     return true;
   }
-  // The samples' first candidates kLanes at a time, from their streams' first blocks, in stages that
-  // each run over all lanes (random numbers, points and scalars, tau, the test), so no stage waits on
-  // one candidate's latency chain; then, in sample order, the accepted ones are emitted and the others
-  // continue their streams one attempt at a time. The same particles as drawOne for each sample.
+  // The samples' first candidates kLanes at a time, from their pairs' blocks, in stages that each run
+  // over all lanes (random numbers, points and scalars, tau, the test), so no stage waits on one
+  // candidate's latency chain; then, in sample order, the accepted ones are emitted and the others
+  // continue from their streams one attempt at a time. The same particles as drawOne for each sample.
   template <CellType T, bool Uniform, class Sink>
   void drawRange(const CellPlan& p, uint64_t first, uint64_t last, GenerationStats& stats, Sink& sink) const {
     constexpr uint64_t kLanes = 16;
@@ -337,9 +344,15 @@ class ParticleGenerator {
     bool ok[kLanes];
     for (uint64_t k0 = first, n; k0 < last; k0 += n) {
       n = std::min(kLanes, last - k0);
+      // Lane i is sample k0 + i: a pair's block serves two lanes (one where the range starts or ends
+      // inside the pair).
+      std::array<uint64_t, 4> block;
       for (uint64_t i = 0; i < n; ++i) {
-        const auto b = CellRandom::firstBlock(settings_.seed, p.cell_id, p.repetition, k0 + i);
-        for (size_t j = 0; j < 4; ++j) r[j][i] = CellRandom::toUniform(b[j]);
+        const uint64_t k = k0 + i;
+        if (i == 0 || !(k & 1))
+          block = CellRandom::pairBlock(settings_.seed, p.cell_id, p.repetition, k >> 1);
+        const auto u = CellRandom::uniforms32Of(block, k & 1);
+        for (size_t j = 0; j < 4; ++j) r[j][i] = u[j];
       }
       for (uint64_t i = 0; i < n; ++i) {
         q[i] = candidatePoint<T>(r[0][i], r[1][i], r[2][i]);
@@ -356,9 +369,7 @@ class ParticleGenerator {
           sink(candidates[i]);
           continue;
         }
-        CellRandom rng(settings_.seed, p.cell_id, p.repetition, k0 + i);
-        rng.seekBlock(1);
-        if (drawOne<T, Uniform>(p, rng, 1, candidates[i], stats)) sink(candidates[i]);
+        if (drawRetries<T, Uniform>(p, k0 + i, candidates[i], stats)) sink(candidates[i]);
       }
     }
   }

@@ -100,3 +100,63 @@ TEST_CASE("rewind restarts a stream, keeping its first block") {
   sought.rewind();
   for (int i = 0; i < 6; ++i) CHECK(sought.uniform() == fresh.uniform());
 }
+
+TEST_CASE("uniforms32 serves a stream's blocks two candidates each: low halves, then high halves") {
+  // uniform() gives the top 52 bits of each lane: all of a lane's high half and bits 12-31 of its low
+  // half, so the two views of the same stream can be compared bit for bit where they overlap.
+  CellRandom wide(7, 42, 3, 11), narrow(7, 42, 3, 11);
+  auto bits32 = [](double u) { return uint64_t(u * 0x1p32 - 0.5); };
+  for (int block = 0; block < 5; ++block) {
+    uint64_t top52[4];
+    for (uint64_t& t : top52) t = uint64_t(wide.uniform() * 0x1p52 - 0.5);
+    const auto low = narrow.uniforms32(), high = narrow.uniforms32();
+    for (size_t lane = 0; lane < 4; ++lane) {
+      INFO("block " << block << " lane " << lane);
+      CHECK(bits32(high[lane]) == top52[lane] >> 20);
+      CHECK(bits32(low[lane]) >> 12 == (top52[lane] & 0xfffff));
+    }
+  }
+  CHECK(narrow.blocksDrawn() == 5);
+}
+
+TEST_CASE("32-bit uniforms lie in the open unit interval and have mean one half") {
+  CHECK(CellRandom::toUniform32(0) > 0.0);
+  CHECK(CellRandom::toUniform32(UINT32_MAX) < 1.0);
+  CellRandom rng(1, 2, 0, 9);
+  double sum = 0;
+  const int n = 400000;
+  for (int i = 0; i < n / 4; ++i)
+    for (double u : rng.uniforms32()) {
+      REQUIRE(u > 0.0);
+      REQUIRE(u < 1.0);
+      sum += u;
+    }
+  // Standard error of the mean is sqrt(1/12 / n); 5 sigma: false-alarm rate below 1e-6.
+  CHECK(std::abs(sum / n - 0.5) < 5.0 * std::sqrt(1.0 / 12.0 / n));
+}
+
+TEST_CASE("a pair's block is no block of a sample's or the cell's stream") {
+  // The first candidates of samples 2 j and 2 j + 1 come from pairBlock(j), their later ones from
+  // their own streams: a pair's block equal to a stream's block would repeat a candidate.
+  std::set<uint64_t> lanes;
+  size_t expected = 0;
+  for (uint64_t j = 0; j < 8; ++j) {
+    for (uint64_t b : CellRandom::pairBlock(7, 42, 3, j)) lanes.insert(b >> 12);
+    expected += 4;
+  }
+  for (uint64_t k = 0; k < 16; ++k) {
+    CellRandom sample(7, 42, 3, k);
+    for (int i = 0; i < 8; ++i) lanes.insert(uint64_t(sample.uniform() * 0x1p52 - 0.5));
+    expected += 8;
+  }
+  CellRandom cell(7, 42, 3);
+  for (int i = 0; i < 8; ++i) lanes.insert(uint64_t(cell.uniform() * 0x1p52 - 0.5));
+  expected += 8;
+  // 52-bit values: a chance collision among these 200 has probability below 1e-11.
+  CHECK(lanes.size() == expected);
+  // The pair's block depends on seed, cell, repetition and pair alone.
+  CHECK(CellRandom::pairBlock(7, 42, 3, 5) == CellRandom::pairBlock(7, 42, 3, 5));
+  CHECK(CellRandom::pairBlock(7, 42, 3, 5) != CellRandom::pairBlock(8, 42, 3, 5));
+  CHECK(CellRandom::pairBlock(7, 42, 3, 5) != CellRandom::pairBlock(7, 43, 3, 5));
+  CHECK(CellRandom::pairBlock(7, 42, 3, 5) != CellRandom::pairBlock(7, 42, 4, 5));
+}

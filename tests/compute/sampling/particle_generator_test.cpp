@@ -6,6 +6,7 @@
 #include <cstring>
 #include <numeric>
 #include <random>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -507,6 +508,11 @@ TEST_CASE("any split of a cell's particles into ranges drawn by any threads give
     CHECK(serial_stats.particles_given_up == 0);
     CHECK(serial_stats.bound_exceeded == 0);
     CHECK(serial.size() == plan.count);
+    // No two particles are the same (samples 2 j and 2 j + 1 take their first candidates from one
+    // block's two halves: a half served twice would repeat a particle).
+    std::set<std::array<double, 4>> distinct;
+    for (const Particle& p : serial) distinct.insert({p.position.x, p.position.y, p.position.z, p.scalar});
+    CHECK(distinct.size() == serial.size());
     // Uneven ranges drawn by three threads, each range's particles kept by index.
     const uint64_t n = plan.count;
     const uint64_t cuts[] = {0, 1, n / 3, n / 3 + 7, n - 1, n};
@@ -530,17 +536,23 @@ TEST_CASE("any split of a cell's particles into ranges drawn by any threads give
     for (size_t i = 0; i < merged.size(); ++i)
       same = same && merged[i].first == serial_index[i] && sameParticle(merged[i].second, serial[i]);
     CHECK(same);
-    // generateRange over the same ranges in any order agrees too.
-    std::vector<Particle> ranged;
-    GenerationStats s;
-    gen.generateRange(plan, cuts[2], cuts[4], s, [&](const Particle& p) { ranged.push_back(p); });
-    size_t first = 0;
-    while (first < serial_index.size() && serial_index[first] < cuts[2]) ++first;
-    REQUIRE(ranged.size() <= serial.size() - first);
-    bool range_same = true;
-    for (size_t i = 0; i < ranged.size(); ++i)
-      range_same = range_same && sameParticle(ranged[i], serial[first + i]);
-    CHECK(range_same);
+    // generateRange agrees too, over ranges that start and end inside a pair of samples or between
+    // pairs (the staged loop serves lanes two at a time from their pair's block).
+    for (const auto& [begin, end] : {std::pair{cuts[2], cuts[4]}, std::pair{uint64_t(1), n - 2},
+                                     std::pair{uint64_t(2), n - 1}, std::pair{uint64_t(3), uint64_t(4)}}) {
+      INFO("range [" << begin << ", " << end << ")");
+      std::vector<Particle> ranged;
+      GenerationStats s;
+      gen.generateRange(plan, begin, end, s, [&](const Particle& p) { ranged.push_back(p); });
+      size_t first = 0;
+      while (first < serial_index.size() && serial_index[first] < begin) ++first;
+      REQUIRE(ranged.size() == end - begin);
+      REQUIRE(ranged.size() <= serial.size() - first);
+      bool range_same = true;
+      for (size_t i = 0; i < ranged.size(); ++i)
+        range_same = range_same && sameParticle(ranged[i], serial[first + i]);
+      CHECK(range_same);
+    }
   }
 }
 
