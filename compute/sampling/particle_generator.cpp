@@ -421,10 +421,7 @@ void ParticleGenerator::setUp(CellPlan& p, const GatheredCell& g) const {
   p.pieces.clear();
   p.levels.clear();
   p.type = g.type;
-  p.n = g.n;
   p.origin = g.origin;
-  p.nodes = g.local;
-  p.values = g.values;
   // Every sampler reads these (the pieces' too, drawInPiece): the density of an orthographic view,
   // or else the density at each candidate.
   p.uniform = density_.uniform();
@@ -467,8 +464,8 @@ bool ParticleGenerator::planSplit(CellPlan& p, const CellShape& shape, Generatio
   if (p.type != CellType::Tetra) {
     const CellMoments m = cellMoments(shape);
     glm::dvec3 centroid(0);
-    for (int i = 0; i < p.n; ++i) centroid += p.nodes[size_t(i)];
-    const PointDensity centre = density_.at(p.origin + centroid / double(p.n));
+    for (const glm::dvec3& x : shape.nodes) centroid += x;
+    const PointDensity centre = density_.at(p.origin + centroid / double(shape.nodes.size()));
     k0 = std::max(1, countParticles(shape, m, tau_, centre, true).subdivision);
   }
   std::vector<std::pair<SubTet, int>> stack;
@@ -537,8 +534,8 @@ bool ParticleGenerator::planExact(CellPlan& p, const CellShape& shape, double ex
   if (p.type == CellType::Tetra) {
     SubTet t;
     for (size_t v = 0; v < 4; ++v) {
-      t.x[v] = p.nodes[v];
-      t.s[v] = p.values[v];
+      t.x[v] = shape.nodes[v];
+      t.s[v] = shape.values[v];
     }
     addPiece(p, t, expected);
     return !p.pieces.empty();

@@ -130,13 +130,10 @@ struct CellPlan {
   uint32_t repetition = 0;
   uint64_t count = 0;   // particles to draw
   double expected = 0;  // N, eq. 8
-  // The whole cell by rejection (pieces empty): nodes relative to `origin` (the first node), so tiny
+  // The whole cell by rejection (pieces empty): its map relative to `origin` (the first node), so tiny
   // cells far from the origin keep their Jacobian accurate.
   CellType type = CellType::Tetra;
-  int n = 0;
   glm::dvec3 origin{0};
-  std::array<glm::dvec3, geom::kMaxNodes> nodes{};
-  std::array<double, geom::kMaxNodes> values{};
   CellMap map;             // position and scalar as polynomials: no shape functions per candidate
   double accept_max = 0;   // bound on rho |det J| over the cell
   double jacobian_hi = 1;  // bound on det J (1 for tetrahedra, whose uniform samples need none)
@@ -261,7 +258,7 @@ class ParticleGenerator {
   // Counts a skipped cell's status; true if the summary is Ok.
   static bool countStatus(const CellSummary& s, GenerationStats& stats);
   CellCount fullCount(const GatheredCell& g, GenerationStats& stats) const;
-  // The plan's cell (nodes, values, the view's density) with no pieces yet.
+  // The plan's cell (type, origin, the view's density) with no pieces yet.
   void setUp(CellPlan& p, const GatheredCell& g) const;
   bool planSplit(CellPlan& p, const CellShape& shape, GenerationStats* stats) const;
   bool planExact(CellPlan& p, const CellShape& shape, double expected, int subdivision) const;
