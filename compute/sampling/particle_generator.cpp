@@ -423,9 +423,9 @@ void ParticleGenerator::setUp(CellPlan& p, const GatheredCell& g) const {
   p.type = g.type;
   p.origin = g.origin;
   // Every sampler reads these (the pieces' too, drawInPiece): the density of an orthographic view,
-  // or else the density at each candidate.
+  // or else the density at each candidate (p.density unused).
   p.uniform = density_.uniform();
-  p.density = density_.at(p.origin);
+  p.density = p.uniform ? density_.at(p.origin) : PointDensity{};
 }
 
 void ParticleGenerator::addPiece(CellPlan& p, const SubTet& tet, double n) const {

@@ -138,7 +138,7 @@ struct CellPlan {
   double accept_max = 0;   // bound on rho |det J| over the cell
   double jacobian_hi = 1;  // bound on det J (1 for tetrahedra, whose uniform samples need none)
   bool uniform = true;     // one density everywhere (orthographic): `density`
-  PointDensity density{};
+  PointDensity density{};  // orthographic: the density (perspective: zero, unused)
   // Perspective: 1/(A dt) and rho_max at most these in the cell, so a candidate whose tau and
   // det J alone fall below the acceptance test is rejected before its density is evaluated.
   double inv_hi = 0, rho_max_hi = 0;
