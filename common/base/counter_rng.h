@@ -1,5 +1,5 @@
 // Counter-based random numbers (Philox4x64-10, Salmon et al., SC'11): every random number is a pure
-// function of (seed, global cell id, repetition, sample index, draw index), so an image does not
+// function of (seed, global cell id, repetition, stream kind, sample index, draw index), so an image does not
 // depend on the order in which cells are processed, on the number of ranks or threads, on message
 // arrival, or on how one cell's particles are split between threads.
 //
@@ -35,9 +35,10 @@ inline std::array<uint64_t, 4> philox4x64(std::array<uint64_t, 4> ctr, std::arra
 }
 
 // The random stream of one sample of one cell in one repetition. Sample k (k = 0, 1, ...) is the
-// stream particle k of the cell draws from, so particles [k0, k1) of a cell can be drawn by any thread
-// and come out the same; the cell's own draws (its particle count) use a stream of their own. Within
-// a stream draws are numbered 0, 1, 2, ... with a 64-bit block counter.
+// stream particle k of the cell draws from (all but its first candidate, which comes from its pair's
+// block), so particles [k0, k1) of a cell can be drawn by any thread and come out the same; the cell's
+// own draws (its particle count) use a stream of their own. Within a stream draws are numbered 0, 1,
+// 2, ... with a 64-bit block counter.
 class CellRandom {
  public:
   // The cell's own stream: counts and other per-cell decisions.
@@ -54,6 +55,7 @@ class CellRandom {
       block_ = philox4x64(ctr_, key_);
       ++ctr_[3];
       lane_ = 0;
+      high_ = false;  // the block's high halves are not uniforms32's
     }
     return toUniform(block_[lane_++]);
   }
@@ -92,23 +94,27 @@ class CellRandom {
   }
   // Back to the stream's start: the block held kept if it is the first (a count's random number tested
   // before the count is drawn from the same stream is not computed twice). The block held is the first
-  // exactly when one block has been computed since the start or a seek (lane_ < 4) and the counter
-  // stands after block 0; after seekBlock(1) with nothing drawn it is not.
+  // exactly when one block has been computed by uniform() since the start or a seek (lane_ < 4) and
+  // the counter stands after block 0; after seekBlock(1) with nothing drawn, or after uniforms32(), it
+  // is not (the stream restarts from block 0, low halves first).
   void rewind() {
     if (ctr_[3] == 1 && lane_ < 4) {
       lane_ = 0;
     } else {
       ctr_[3] = 0;
       lane_ = 4;
+      high_ = false;
     }
   }
   // Number of 4-lane blocks drawn so far from this stream.
   uint64_t blocksDrawn() const { return ctr_[3]; }
-  // Continues the stream at block `block` (draw 4 * block): a random access that the counter design
-  // makes free (the tests use it to check that a stream never repeats).
+  // Continues the stream at block `block` (draw 4 * block, or 2 * block by uniforms32): a random access
+  // that the counter design makes free (the tests use it and blocksDrawn to check that a stream never
+  // repeats).
   void seekBlock(uint64_t block) {
     ctr_[3] = block;
     lane_ = 4;
+    high_ = false;
   }
 
  private:

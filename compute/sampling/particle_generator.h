@@ -186,7 +186,7 @@ class ParticleGenerator {
   bool plan(const Partition& part, size_t cell, uint32_t repetition, CellPlan& out, GenerationStats& stats,
             CellSummary* cached = nullptr) const;
 
-  // Draws particle `sample` (< plan.count) of the plan from its own random stream. False if the
+  // Draws particle `sample` (< plan.count) of the plan from its own random numbers. False if the
   // bounded rejection gave up (counted). Particles are counted in stats.particles.
   bool drawParticle(const CellPlan& plan, uint64_t sample, Particle& out, GenerationStats& stats) const;
 
@@ -339,14 +339,14 @@ class ParticleGenerator {
     PointDensity d[kLanes];
     Particle candidates[kLanes];
     bool ok[kLanes];
+    // Lane i is sample k0 + i: a pair's block serves its two samples (one where the range starts or
+    // ends inside the pair; a pair across two batches keeps its block).
+    std::array<uint64_t, 4> block;
     for (uint64_t k0 = first, n; k0 < last; k0 += n) {
       n = std::min(kLanes, last - k0);
-      // Lane i is sample k0 + i: a pair's block serves two lanes (one where the range starts or ends
-      // inside the pair).
-      std::array<uint64_t, 4> block;
       for (uint64_t i = 0; i < n; ++i) {
         const uint64_t k = k0 + i;
-        if (i == 0 || !(k & 1))
+        if (k == first || !(k & 1))
           block = CellRandom::pairBlock(settings_.seed, p.cell_id, p.repetition, k >> 1);
         const auto u = CellRandom::uniforms32Of(block, k & 1);
         for (size_t j = 0; j < 4; ++j) r[j][i] = u[j];

@@ -8,8 +8,8 @@
 // tetrahedra of each cube of a slab of N x N x 4 cubes seen face on (N = 512: a cube covers 8 x 8
 // sub-pixels, L = 4 on a 1024^2 image), generated on the fly in grid order (spatial order, the best
 // case for the depth buffer; a real generator gathers its nodes too). Random numbers: a splitmix64
-// stream (the bare limit), or one Philox4x64-10 block per particle from CellRandom (what the
-// particle generator's streams cost). Times are thread CPU time (a shared machine's wall clock counts
+// stream (the bare limit), or one Philox4x64-10 block per particle from CellRandom (the particle
+// generator's streams took that much until its candidates took two to a block). Times are thread CPU time (a shared machine's wall clock counts
 // other processes' time too), medians of the runs. Not a test: it asserts nothing.
 #include <time.h>
 

@@ -152,11 +152,40 @@ TEST_CASE("a pair's block is no block of a sample's or the cell's stream") {
   CellRandom cell(7, 42, 3);
   for (int i = 0; i < 8; ++i) lanes.insert(uint64_t(cell.uniform() * 0x1p52 - 0.5));
   expected += 8;
-  // 52-bit values: a chance collision among these 200 has probability below 1e-11.
+  // 52-bit values: a chance collision among these 168 has probability below 1e-11.
   CHECK(lanes.size() == expected);
   // The pair's block depends on seed, cell, repetition and pair alone.
   CHECK(CellRandom::pairBlock(7, 42, 3, 5) == CellRandom::pairBlock(7, 42, 3, 5));
   CHECK(CellRandom::pairBlock(7, 42, 3, 5) != CellRandom::pairBlock(8, 42, 3, 5));
   CHECK(CellRandom::pairBlock(7, 42, 3, 5) != CellRandom::pairBlock(7, 43, 3, 5));
   CHECK(CellRandom::pairBlock(7, 42, 3, 5) != CellRandom::pairBlock(7, 42, 4, 5));
+  // The pair index is a whole 64-bit word: pairs j and j + 2^32 differ (a 32-bit index would alias
+  // samples k and k + 2^33).
+  CHECK(CellRandom::pairBlock(7, 42, 3, 5) != CellRandom::pairBlock(7, 42, 3, (uint64_t(1) << 32) + 5));
+}
+
+TEST_CASE("uniforms32 restarts with a stream and never reuses a block's halves") {
+  // rewind and seekBlock restart a stream drawn by uniforms32 at a block's low halves; uniform() after
+  // uniforms32 takes a new block, and uniforms32 after uniform() too.
+  CellRandom fresh(7, 42, 3, 11);
+  const auto low0 = fresh.uniforms32(), high0 = fresh.uniforms32(), low1 = fresh.uniforms32();
+  for (int drawn : {1, 2, 3}) {
+    INFO(drawn << " drawn before the rewind");
+    CellRandom used(7, 42, 3, 11), sought(7, 42, 3, 11);
+    for (int i = 0; i < drawn; ++i) (void)used.uniforms32(), (void)sought.uniforms32();
+    used.rewind();
+    sought.seekBlock(0);
+    CHECK(used.uniforms32() == low0);
+    CHECK(used.uniforms32() == high0);
+    CHECK(used.uniforms32() == low1);
+    CHECK(sought.uniforms32() == low0);
+    CHECK(sought.uniforms32() == high0);
+  }
+  CellRandom mixed(7, 42, 3, 11), wide(7, 42, 3, 11), narrow(7, 42, 3, 11);
+  (void)mixed.uniforms32();          // block 0's low halves
+  const double u = mixed.uniform();  // block 1's lane 0, not block 0's
+  for (int i = 0; i < 4; ++i) (void)wide.uniform();
+  CHECK(u == wide.uniform());
+  for (int i = 0; i < 4; ++i) (void)narrow.uniforms32();  // blocks 0 and 1
+  CHECK(mixed.uniforms32() == narrow.uniforms32());       // block 2's low halves, not block 1's high
 }

@@ -452,7 +452,8 @@ bool sameParticle(const Particle& a, const Particle& b) {
 }  // namespace
 
 TEST_CASE("any split of a cell's particles into ranges drawn by any threads gives the same particles") {
-  // What a pipeline splitting a huge cell between threads relies on: particle k comes from stream k.
+  // What a pipeline splitting a huge cell between threads relies on: particle k comes from random
+  // numbers of its own (half of its pair's block, then its stream k).
   // A rejection-sampled hexahedron, an exactly sampled one (narrow spike) and a near-eye split cell.
   struct Case {
     const char* name;
@@ -476,6 +477,14 @@ TEST_CASE("any split of a cell's particles into ranges drawn by any threads give
     near.fovy_deg = 60;
     near.near_dist = 0.01;
     cases.push_back({"near-eye split", hex, near, test::makeTf({{0.0, 0.05}, {1.0, 0.6}})});
+    // Rejection in perspective (the density at each candidate) in a tetrahedron.
+    const Partition tets =
+        test::boxMesh(test::BrickSplit::Tetra, {0, 0, 0}, {1, 1, 1}, {1, 1, 1},
+                      [](const glm::dvec3& x) { return 0.3 * x.x + 0.5 * x.y + 0.2 * x.z; });
+    Camera far = near;
+    far.eye = {0.4, 0.6, 6.0};
+    far.fovy_deg = 15;
+    cases.push_back({"perspective tetrahedron", tets, far, test::makeTf({{0.0, 0.05}, {1.0, 0.6}})});
   }
   for (const Case& k : cases) {
     INFO(k.name);
@@ -492,6 +501,12 @@ TEST_CASE("any split of a cell's particles into ranges drawn by any threads give
     REQUIRE(plan.count > 100);
     if (std::string(k.name) == "exact") CHECK(stats.cells_exact == 1);
     if (std::string(k.name) == "near-eye split") CHECK(stats.cells_split == 1);
+    if (std::string(k.name) == "perspective tetrahedron") {
+      CHECK(plan.type == CellType::Tetra);
+      CHECK_FALSE(plan.uniform);
+      INFO("split " << stats.cells_split << " exact " << stats.cells_exact << " count " << plan.count);
+      CHECK(plan.pieces.empty());
+    }
     // One thread, in order.
     std::vector<Particle> serial;
     std::vector<uint64_t> serial_index;
@@ -582,15 +597,17 @@ TEST_CASE(
   CHECK(stats.cells_extreme == 1);
   CHECK(stats.max_cell_particles == plan.count);
   CHECK(stats.cells_clamped == 0);
-  // Particles 5, 2^32 + 5 and count - 1: each from its own stream (a 32-bit stream index would make
-  // the first two the same particle).
-  Particle a, b, c, a2;
+  // Particles 5, 2^32 + 5, 2^33 + 5 and count - 1: each from its own random numbers (a 32-bit stream
+  // index would make the first two the same particle, a 32-bit pair index the first and the third).
+  Particle a, b, c, d, a2;
   GenerationStats s;
   REQUIRE(gen.drawParticle(plan, 5, a, s));
   REQUIRE(gen.drawParticle(plan, (uint64_t(1) << 32) + 5, b, s));
+  REQUIRE(gen.drawParticle(plan, (uint64_t(1) << 33) + 5, d, s));
   REQUIRE(gen.drawParticle(plan, plan.count - 1, c, s));
   REQUIRE(gen.drawParticle(plan, 5, a2, s));
   CHECK_FALSE(sameParticle(a, b));
+  CHECK_FALSE(sameParticle(a, d));
   CHECK_FALSE(sameParticle(a, c));
   CHECK(sameParticle(a, a2));
 }
