@@ -9,8 +9,9 @@
 // sub-pixels, L = 4 on a 1024^2 image), generated on the fly in grid order (spatial order, the best
 // case for the depth buffer; a real generator gathers its nodes too). Random numbers: a splitmix64
 // stream (the bare limit), or one Philox4x64-10 block per particle from CellRandom (the particle
-// generator's streams took that much until its candidates took two to a block). Times are thread CPU time (a shared machine's wall clock counts
-// other processes' time too), medians of the runs. Not a test: it asserts nothing.
+// generator's streams took that much until its candidates took two to a block). Times are thread CPU
+// time (a shared machine's wall clock counts other processes' time too), medians of the runs. Not a
+// test: it asserts nothing.
 #include <time.h>
 
 #include <algorithm>
