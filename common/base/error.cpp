@@ -4,8 +4,9 @@ namespace tessera {
 
 std::string FileLoc::str() const {
   std::string s = file.empty() ? std::string("<input>") : file;
-  if (line >= 0) s += ":" + std::to_string(line);
-  if (byte_offset >= 0) s += ": byte " + std::to_string(byte_offset);
+  // Appended piece by piece: GCC 12 warns (-Wrestrict, a false positive) on "literal" + std::string&&.
+  if (line >= 0) s.append(":").append(std::to_string(line));
+  if (byte_offset >= 0) s.append(": byte ").append(std::to_string(byte_offset));
   if (!key.empty()) s += ": key '" + key + "'";
   return s;
 }

@@ -58,8 +58,13 @@ nlohmann::json parseJsonTextStrict(std::string_view text, const std::string& sou
   std::string duplicate;  // path of the first duplicate key
   auto path = [&] {
     std::string p;
-    for (const Level& l : stack)
-      p += l.array ? "[" + std::to_string(std::max(l.index, 0L)) + "]" : (p.empty() ? "" : ".") + l.key;
+    // Appended piece by piece (GCC 12's -Wrestrict false positive on "literal" + std::string&&).
+    for (const Level& l : stack) {
+      if (l.array)
+        p.append("[").append(std::to_string(std::max(l.index, 0L))).append("]");
+      else
+        p.append(p.empty() ? "" : ".").append(l.key);
+    }
     return p;
   };
   auto element = [&] {

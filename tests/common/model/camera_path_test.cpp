@@ -190,7 +190,7 @@ TEST_CASE("a uniformly accelerating move is followed exactly between interior ke
   std::string text = R"({"keyframes": [)";
   for (size_t k = 0; k < times.size(); ++k) {
     const glm::dvec3 e = exact(times[k]);
-    text += (k ? "," : "") + std::string("{\"t\": ") + std::to_string(times[k]) + ", \"eye\": [" +
+    text += std::string(k ? "," : "") + "{\"t\": " + std::to_string(times[k]) + ", \"eye\": [" +
             std::to_string(e.x) + ", " + std::to_string(e.y) + ", " + std::to_string(e.z) +
             "], \"center\": [0, 10, 0]}";
   }
@@ -259,7 +259,7 @@ TEST_CASE("slerp takes the shorter arc") {
     std::string text = R"({"orientation": "slerp", "keyframes": [)";
     for (int k = 0; k < 4; ++k) {
       const double a = k * 100 * kPi / 180;
-      text += (k ? "," : "") + std::string("{\"t\": ") + std::to_string(k) +
+      text += std::string(k ? "," : "") + "{\"t\": " + std::to_string(k) +
               ", \"eye\": [0, 0, 0], \"center\": [" + std::to_string(-std::sin(a)) + ", 0, " +
               std::to_string(-std::cos(a)) + "]}";
     }
@@ -281,7 +281,7 @@ TEST_CASE("look_at keeps a fixed centre in the middle of the canvas along an orb
   std::string keys;
   for (int k = 0; k <= 4; ++k) {
     const double a = k * kPi / 2;
-    keys += (k ? "," : "") + std::string("{\"t\": ") + std::to_string(k) + ", \"eye\": [" +
+    keys += std::string(k ? "," : "") + "{\"t\": " + std::to_string(k) + ", \"eye\": [" +
             std::to_string(6 * std::sin(a)) + ", 1, " + std::to_string(6 * std::cos(a)) +
             "], \"center\": [0, 1, 0]}";
   }

@@ -23,7 +23,7 @@ Extent projectedCorners(const Bounds& b, const View& view) {
   Extent e;
   for (int i = 0; i < 8; ++i) {
     const glm::dvec3 p(i & 1 ? b.hi.x : b.lo.x, i & 2 ? b.hi.y : b.lo.y, i & 4 ? b.hi.z : b.lo.z);
-    double px, py, depth;
+    double px = 0, py = 0, depth = 0;
     REQUIRE(view.project(p, px, py, depth));
     e.x0 = std::min(e.x0, px), e.x1 = std::max(e.x1, px), e.y0 = std::min(e.y0, py),
     e.y1 = std::max(e.y1, py);
