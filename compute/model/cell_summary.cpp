@@ -109,6 +109,25 @@ Integrals gaussIntegrals(CellType type, const CellMap& map, int n, Fn&& p_of_s) 
   return r;
 }
 
+// T and D of a hexahedron or pyramid by the line rule to kLineRelative of T (adaptive_count.h; the
+// error claimed is twice the last difference plus the quartics' share), a tolerance that does not
+// depend on the view: a frame takes N from it where the claimed error is within the count's tolerance
+// (0.01 particles, or 2e-3 of N from 5 particles on; a large N whose rule converged near the limit is
+// counted in full). False, and nothing set, for wedges and where the rule does not settle the cell.
+bool lineSummary(const GatheredCell& cell, const OpticalDepthTable& tau, const glm::dvec3& c, double radius,
+                 CellSummary& out, double& t, double& t_err, glm::dvec3& d, double& d_err) {
+  LineMoments m;
+  if (cell.type == CellType::Wedge ||
+      !lineMoments({cell.type, cell.nodes(), cell.scalars(), cell.origin}, tau, c, radius, kLineRelative, m))
+    return false;
+  t = m.t;
+  t_err = m.t_err;
+  d = m.d;
+  d_err = m.d_err;
+  out.subdivision = uint8_t(m.subdivision);
+  return true;
+}
+
 }  // namespace
 
 void summarizeShape(const GatheredCell& cell, const OpticalDepthTable& tau, CellSummary& out) {
@@ -262,40 +281,35 @@ void summarizeIntegrals(const GatheredCell& cell, const OpticalDepthTable& tau, 
       t_err = 1e-13 * t;
       d = value * (r.centroid_moment - c * r.volume);
       d_err = 1e-13 * radius * t;
-    } else if (piece) {
-      // Degree 2 with 3 points per axis, else degree 4 with 4 (both exact for P(s) det J x).
-      TauPolynomial p = fitTau(*piece, lo, hi, 2);
-      Integrals r = gaussIntegrals(cell.type, map, 3, [&](double s) { return p(s); });
-      double fit_err = p.integralError(r.volume, r.tau);
-      if (fit_err > kFitTolerance * std::abs(r.tau)) {
-        p = fitTau(*piece, lo, hi, 4);
-        r = gaussIntegrals(cell.type, map, 4, [&](double s) { return p(s); });
-        fit_err = p.integralError(r.volume, r.tau);
-      }
-      t = r.tau;
-      t_err = fit_err + 1e-13 * std::abs(t);
-      d = r.moment - c * r.tau;
-      d_err = radius * t_err;
     } else {
-      // A transfer-function point, step or spike inside the range: hexahedra and pyramids by the line
-      // rule to kLineRelative of T (adaptive_count.h; the error claimed is twice the last difference
-      // plus the quartics' share), a tolerance that does not depend on the view: a frame takes N from
-      // it where the claimed error is within the count's tolerance (0.01 particles, or 2e-3 of N from 5
-      // particles on; a large N whose rule converged near the limit is counted in full). Where the rule
-      // does not settle them, and for wedges, no claim: the frame's count subdivides with the view's
-      // density (particle_count.cpp).
-      LineMoments m;
-      if (cell.type == CellType::Wedge ||
-          !lineMoments({cell.type, nodes, cell.scalars(), cell.origin}, tau, c, radius, kLineRelative, m)) {
+      bool done = false;
+      if (piece) {
+        // Degree 2 with 3 points per axis, else degree 4 with 4 (both exact for P(s) det J x).
+        TauPolynomial p = fitTau(*piece, lo, hi, 2);
+        Integrals r = gaussIntegrals(cell.type, map, 3, [&](double s) { return p(s); });
+        double fit_err = p.integralError(r.volume, r.tau);
+        if (fit_err > kFitTolerance * std::abs(r.tau)) {
+          p = fitTau(*piece, lo, hi, 4);
+          r = gaussIntegrals(cell.type, map, 4, [&](double s) { return p(s); });
+          fit_err = p.integralError(r.volume, r.tau);
+        }
+        t = r.tau;
+        t_err = fit_err + 1e-13 * std::abs(t);
+        d = r.moment - c * r.tau;
+        d_err = radius * t_err;
+        // A quartic coarser than the line rule's tolerance (a wide range close to alpha = 1, where tau's
+        // derivatives grow as 1 / (1 - alpha)^k): the line rule below, where it settles the cell.
+        done = !(fit_err > kLineRelative * std::abs(t)) || cell.type == CellType::Wedge;
+      }
+      // A transfer-function point, step or spike inside the range (or the coarse quartic above): the
+      // line rule. Where it does not settle the cell, and for wedges, the quartic's claim, or without one
+      // none: the frame's count subdivides with the view's density (particle_count.cpp).
+      if (!done) done = lineSummary(cell, tau, c, radius, out, t, t_err, d, d_err);
+      if (!done && !piece) {
         out.integral_error = INFINITY;  // `integral` keeps the shape's estimate
         out.moment_error = INFINITY;
         return;
       }
-      t = m.t;
-      t_err = m.t_err;
-      d = m.d;
-      d_err = m.d_err;
-      out.subdivision = uint8_t(m.subdivision);
     }
   }
   store(t, t_err, d, d_err, out);

@@ -11,11 +11,14 @@
 // tetrahedra in closed form (moments of the uniform distribution on a simplex), other cells by a
 // tensor Gauss rule of n points per parametric axis (the wedge's triangle by the collapsed, Duffy,
 // map), exact for P(s) |det J| (x - c) because s, x and det J are polynomials of low degree per axis.
-// Otherwise (a transfer-function point, step or spike inside the range): T exact for tetrahedra
-// (tetMean) and D only bounded; hexahedra and pyramids by the line rule (adaptive_count.h's
-// lineMoments: exact integrals along lines, Simpson's rule across, to a relative tolerance that any
-// frame's count can use); where that does not settle them, and for wedges, no claim (infinite
-// errors), so the frame's count subdivides them with the view's density and its own tolerance.
+// A piece rising to full opacity counts as one where alpha stays below 1 - 1e-9 over the range
+// (OpticalDepthTable::segmentOver). Otherwise (a transfer-function point, step or spike inside the
+// range, or alpha reaching 1): T exact for tetrahedra (tetMean) and D only bounded; hexahedra and
+// pyramids by the line rule (adaptive_count.h's lineMoments: exact integrals along lines, Simpson's
+// rule across, to a relative tolerance that any frame's count can use), which also takes those whose
+// quartic is coarser than that tolerance (a wide range close to alpha = 1); where the rule does not
+// settle them, and for wedges, the polynomial's claim if there is one, else none (infinite errors),
+// so the frame's count subdivides them with the view's density and its own tolerance.
 #pragma once
 
 #include <cmath>

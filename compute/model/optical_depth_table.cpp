@@ -12,6 +12,10 @@ namespace tessera {
 
 namespace {
 
+// The analytic part of a piece rising to full opacity ends where 1 - alpha = kOpaqueGap: there alpha's
+// rounding (1e-16) is 1e-7 of 1 - alpha, so exact and tabled tau keep 8 digits (tau <= 20.8).
+constexpr double kOpaqueGap = 1e-9;
+
 double depthOf(double alpha) {
   return std::min(opticalDepth(alpha), OpticalDepthTable::kOpaqueDepth);
 }
@@ -33,11 +37,18 @@ double chordRelativeError(double a, double b) {
   return 1.01 * std::max(0.0, excess) / tlo + 1e-15;
 }
 
+// The bounds of a piece's sub-pieces: the largest within the tolerance, and the span of those above it
+// (where alpha reaches 1: the last sub-pieces before that end, cut at the depth limit), if any.
+struct Refined {
+  double within_max = 0.0;
+  double above_lo = INFINITY, above_hi = -INFINITY;
+};
+
 // Appends the knots of one linear-opacity piece (a, alpha_a) -> (b, alpha_b), excluding a, including
 // b, bisecting until the chord's proven relative error is within `tol` (or the depth limit, where
-// alpha reaches 1). Returns the largest bound of the sub-pieces.
+// alpha reaches 1). Returns the largest bound of the sub-pieces; `out` collects them.
 double refine(double a, double alpha_a, double b, double alpha_b, double tol, int depth,
-              std::vector<double>& s, std::vector<double>& tau) {
+              std::vector<double>& s, std::vector<double>& tau, Refined& out) {
   const bool finite = alpha_a < 1.0 && alpha_b < 1.0;
   // Opaque at both ends (alpha linear, so all through): tau is the constant kOpaqueDepth, exactly the
   // chord. Bisecting it would double the knots at every level.
@@ -50,12 +61,18 @@ double refine(double a, double alpha_a, double b, double alpha_b, double tol, in
   const double m = 0.5 * (a + b);
   if (err > tol && depth < 48 && m > a && m < b) {
     const double alpha_m = 0.5 * (alpha_a + alpha_b);
-    const double e1 = refine(a, alpha_a, m, alpha_m, tol, depth + 1, s, tau);
-    const double e2 = refine(m, alpha_m, b, alpha_b, tol, depth + 1, s, tau);
+    const double e1 = refine(a, alpha_a, m, alpha_m, tol, depth + 1, s, tau, out);
+    const double e2 = refine(m, alpha_m, b, alpha_b, tol, depth + 1, s, tau, out);
     return std::max(e1, e2);
   }
   s.push_back(b);
   tau.push_back(depthOf(alpha_b));
+  if (err <= tol) {
+    out.within_max = std::max(out.within_max, err);
+  } else {
+    out.above_lo = std::min(out.above_lo, a);
+    out.above_hi = std::max(out.above_hi, b);
+  }
   return err;
 }
 
@@ -66,7 +83,7 @@ OpticalDepthTable::OpticalDepthTable(const TransferFunction& tf, double relative
   TESSERA_CHECK(!pts.empty());
   constexpr double inf = std::numeric_limits<double>::infinity();
   auto constant = [&](double s0, double s1, double alpha) {
-    return Segment{s0, s1, alpha, alpha, 0.0, true};
+    return Segment{s0, s1, alpha, alpha, 0.0, true, s0, s1};
   };
   s_.push_back(pts[0].s);
   tau_.push_back(depthOf(pts[0].alpha));
@@ -77,11 +94,24 @@ OpticalDepthTable::OpticalDepthTable(const TransferFunction& tf, double relative
       s_.push_back(pts[i].s);
       tau_.push_back(depthOf(pts[i].alpha));
     } else {
-      const double a0 = pts[i - 1].alpha, a1 = pts[i].alpha;
-      const double err = refine(pts[i - 1].s, a0, pts[i].s, a1, relative_tolerance, 0, s_, tau_);
+      const double s0 = pts[i - 1].s, s1 = pts[i].s, a0 = pts[i - 1].alpha, a1 = pts[i].alpha;
+      Refined r;
+      const double err = refine(s0, a0, s1, a1, relative_tolerance, 0, s_, tau_, r);
       const bool analytic = a0 < 1.0 && a1 < 1.0;
-      segments_.push_back({pts[i - 1].s, pts[i].s, a0, a1, analytic ? err : INFINITY, analytic});
-      if (a0 == 1.0 && a1 == 1.0) segments_.back() = constant(pts[i - 1].s, pts[i].s, 1.0);
+      if (analytic) {
+        segments_.push_back({s0, s1, a0, a1, err, true, s0, s1});
+      } else if (a0 == 1.0 && a1 == 1.0) {
+        segments_.push_back(constant(s0, s1, 1.0));
+      } else {
+        // Alpha reaches 1 at one end: the tolerance holds from the other end up to the first sub-piece
+        // above it (those at the opaque end, cut at the depth limit; the last one has no bound at all),
+        // and tau in double precision only where 1 - alpha keeps its digits: up to 1 - kOpaqueGap.
+        Segment g{s0, s1, a0, a1, r.within_max, false, INFINITY, -INFINITY};
+        const double gap = (s1 - s0) * (kOpaqueGap / std::abs(a1 - a0));  // s from where alpha >= 1 - gap
+        if (a1 == 1.0 && r.above_lo > s0) g.open0 = s0, g.open1 = std::min(r.above_lo, s1 - gap);
+        if (a0 == 1.0 && r.above_hi < s1) g.open0 = std::max(r.above_hi, s0 + gap), g.open1 = s1;
+        segments_.push_back(g);
+      }
     }
     point_knots_.push_back(uint32_t(s_.size() - 1));
   }
@@ -150,7 +180,7 @@ const OpticalDepthTable::Segment* OpticalDepthTable::segmentOver(double lo, doub
   // The first piece ending at or after hi; [lo, hi] must start inside it too.
   const auto it = std::lower_bound(segments_.begin(), segments_.end(), hi,
                                    [](const Segment& g, double s) { return g.s1 < s; });
-  if (it == segments_.end() || !(lo >= it->s0) || !it->analytic) return nullptr;
+  if (it == segments_.end() || !(lo >= it->open0) || !(hi <= it->open1)) return nullptr;
   return &*it;
 }
 

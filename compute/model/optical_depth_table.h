@@ -66,15 +66,23 @@ class OpticalDepthTable {
 
   // A piece of the transfer function on which alpha is linear: tau(s) = -log1p(-alpha(s)) with
   // alpha(s) = alpha0 + (alpha1 - alpha0) (s - s0) / (s1 - s0), and the table within
-  // `relative_error` * tau of it. Outside the points the end values continue as constant pieces.
+  // `relative_error` * tau of it on [open0, open1]. Outside the points the end values continue as
+  // constant pieces.
   struct Segment {
     double s0, s1;
     double alpha0, alpha1;
-    double relative_error;  // proven bound of |table - tau| / tau on the piece; infinite: no claim
-    bool analytic;          // tau finite and smooth on the piece (not where alpha reaches 1)
+    double relative_error;  // proven bound of |table - tau| / tau on [open0, open1]
+    bool analytic;          // tau finite and smooth on the whole piece (not where alpha reaches 1)
+    // Where tau is finite and smooth and the bound holds: the whole piece if it is analytic; on a
+    // piece where alpha reaches 1 at an end, all of it but a sliver at that end (alpha above 1 - 1e-9,
+    // and the table's last sub-pieces, whose chords miss the tolerance where bisection stops), the
+    // bound then being the tolerance; empty (open0 > open1) if none.
+    double open0, open1;
   };
-  // The piece containing all of [lo, hi] (lo < hi), if one does: null if a point of the transfer
-  // function lies strictly inside, or the piece is not analytic.
+  // The piece containing all of [lo, hi] (lo < hi) on which tau is analytic over [lo, hi], if one
+  // does: null if a point of the transfer function lies strictly inside, or [lo, hi] reaches where
+  // alpha is 1 (a ramp to full opacity is analytic below its last sub-piece: a cell's range there
+  // takes tau's polynomial, not the table's walk).
   const Segment* segmentOver(double lo, double hi) const;
   // Every piece, in increasing s, covering (-inf, inf) (the outer ones constant).
   std::span<const Segment> segments() const { return segments_; }

@@ -21,9 +21,11 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <span>
 
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
 #include "common/base/counter_rng.h"
@@ -101,6 +103,40 @@ CellCount countParticles(const CellShape& cell, const CellMoments& moments, cons
 // The same with one density everywhere (no view): `density` at every point.
 CellCount countParticles(const CellShape& cell, const CellMoments& moments, const OpticalDepthTable& tau,
                          const PointDensity& density, bool refined = false);
+
+// N from a cell's view-independent integrals (cell_summary.h: T = integral of tau dV with error t_err,
+// D = integral of tau (x - c) dV with error d_err, c = `centre`, the cell inside the ball of `radius`
+// about it), without subdividing. One weight w = 1/(A dt) everywhere (`view` null or orthographic:
+// `weight`): N = w T. Perspective: w about c, w(x) = w(c) + grad w(c) . (x - c) + R2 with
+// |R2| <= |H| |x - c|^2 / 2, so
+//   N = w(c) T + grad w(c) . D + E,  |E| <= w(c) t_err + |grad w(c)| d_err + |H| r^2 (T + t_err) / 2
+// (ViewDensity::expand; no estimate where the ball reaches the near plane). `accepted` where the
+// error is within the count's tolerance: a frame then takes N from it (ParticleGenerator's
+// frameFromCheck), else the full count decides. The clamp is not modelled: callers use it only where
+// the clamp cannot act.
+struct SummaryCount {
+  double n = 0;
+  double error = INFINITY;
+  bool accepted = false;
+};
+inline SummaryCount countFromIntegrals(const ViewDensity* view, double weight, const glm::dvec3& centre,
+                                       double radius, double t, double t_err, const glm::dvec3& d,
+                                       double d_err) {
+  SummaryCount c;
+  if (!view || view->uniform()) {
+    c.n = weight * t;
+    c.error = weight * t_err;
+  } else {
+    ViewDensity::Expansion e;
+    if (view->expand(centre, radius, e)) {
+      c.n = e.value * t + glm::dot(e.gradient, d);
+      c.error =
+          e.value * t_err + glm::length(e.gradient) * d_err + 0.5 * e.hessian * radius * radius * (t + t_err);
+    }
+  }
+  c.accepted = c.error <= countTolerance(std::max(c.n, 0.0));
+  return c;
+}
 
 // Orthographic-style parameters of the density (density.h): cross-section A, dt, and the cap
 // tau_cap = A dt rho_max.

@@ -201,30 +201,17 @@ FrameCell ParticleGenerator::frameFromCheck(const Partition& part, size_t cell, 
     f.expected = planSplit(tmp, {g.type, g.nodes(), g.scalars(), g.origin}, &stats) ? tmp.expected : 0.0;
     return f;
   }
-  // N from the summary (issue 8: no subdivision for smooth transfer functions). Orthographic: the
-  // density is tau / (A dt) everywhere, so N = T / (A dt). Perspective: the weight w = 1/(A dt) about
-  // the sphere's centre c, w(x) = w(c) + grad w(c) . (x - c) + R2 with |R2| <= |H| |x - c|^2 / 2, so
-  //   N = w(c) T + grad w(c) . D + E,  |E| <= w(c) eT + |grad w(c)| eD + |H| r^2 (T + eT) / 2.
-  // Where the hard-core clamp may act, or E exceeds the count's tolerance, the full count decides.
+  // N from the summary (issue 8: no subdivision for smooth transfer functions; countFromIntegrals).
+  // Where the hard-core clamp may act, or the estimate's error exceeds the count's tolerance, the full
+  // count decides.
   double n = 0;
   bool done = false;
   if (!v.may_clamp) {
-    const double t = s.integral, t_err = s.integral_error;
-    const glm::dvec3 d(s.moment[0], s.moment[1], s.moment[2]);
-    double err = INFINITY;
-    if (density_.uniform()) {
-      const double w = v.inv_hi;
-      n = w * t;
-      err = w * t_err;
-    } else {
-      ViewDensity::Expansion e;
-      if (density_.expand(v.center, v.radius, e)) {
-        n = e.value * t + glm::dot(e.gradient, d);
-        err = e.value * t_err + glm::length(e.gradient) * double(s.moment_error) +
-              0.5 * e.hessian * v.radius * v.radius * (t + t_err);
-      }
-    }
-    done = err <= countTolerance(std::max(n, 0.0));
+    const SummaryCount c =
+        countFromIntegrals(&density_, v.inv_hi, v.center, v.radius, s.integral, s.integral_error,
+                           glm::dvec3(s.moment[0], s.moment[1], s.moment[2]), s.moment_error);
+    n = c.n;
+    done = c.accepted;
     f.subdivision = s.subdivision;
   }
   if (!done) {

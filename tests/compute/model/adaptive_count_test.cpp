@@ -248,9 +248,9 @@ TEST_CASE("counts of random distorted hexahedra across transfer-function points 
       return sum;
     };
     // The cell's summary (its integrals by the line rule across the feature, cell_summary.h), and N from
-    // it as ParticleGenerator::frameFromCheck takes it: with the view's weight about the summary's
-    // centre (in perspective its first-order expansion over the summary's ball), where the summary's
-    // errors and the expansion's remainder are within the count's tolerance.
+    // it by countFromIntegrals, the rule ParticleGenerator::frameFromCheck takes N by: the view's weight
+    // about the summary's centre (in perspective its first-order expansion over the summary's ball),
+    // accepted where the summary's errors and the expansion's remainder are within the count's tolerance.
     Partition part;
     for (size_t i = 0; i < 8; ++i) {
       part.points.push_back(at + x[i]);
@@ -262,18 +262,9 @@ TEST_CASE("counts of random distorted hexahedra across transfer-function points 
     const glm::dvec3 centre =
         part.points[0] + glm::dvec3(summary.center[0], summary.center[1], summary.center[2]);
     const glm::dvec3 moment(summary.moment[0], summary.moment[1], summary.moment[2]);
-    double from_summary = 0, summary_error = INFINITY;
-    ViewDensity::Expansion e;
-    if (!in_perspective) {
-      from_summary = density.uniform.inv_area_dt * summary.integral;
-      summary_error = density.uniform.inv_area_dt * summary.integral_error;
-    } else if (perspective.expand(centre, summary.radius, e)) {
-      from_summary = e.value * summary.integral + glm::dot(e.gradient, moment);
-      summary_error =
-          e.value * summary.integral_error + glm::length(e.gradient) * summary.moment_error +
-          0.5 * e.hessian * summary.radius * summary.radius * (summary.integral + summary.integral_error);
-    }
-    const bool summarised = summary_error <= countTolerance(std::max(from_summary, 0.0));
+    const SummaryCount from_summary = countFromIntegrals(
+        in_perspective ? &perspective : nullptr, density.uniform.inv_area_dt, centre, summary.radius,
+        summary.integral, summary.integral_error, moment, summary.moment_error);
     const auto r40 = reference(40), r80 = reference(80);
     for (int with_cap = 0; with_cap < (in_perspective ? 1 : 2); ++with_cap) {
       const double ref = (4 * r80[size_t(with_cap)] - r40[size_t(with_cap)]) / 3;
@@ -291,10 +282,10 @@ TEST_CASE("counts of random distorted hexahedra across transfer-function points 
                    << (count.line_rule ? " (line rule)" : " (octants)") << ", reference " << ref << " +- "
                    << ref_error);
       CHECK(std::abs(count.expected - ref) <= 2 * countTolerance(ref) + ref_error);
-      if (with_cap || !summarised) continue;
+      if (with_cap || !from_summary.accepted) continue;
       ++by_moments[k];
-      INFO("N from the summary's line-rule integrals " << from_summary << " +- " << summary_error);
-      CHECK(std::abs(from_summary - ref) <= 2 * countTolerance(ref) + ref_error);
+      INFO("N from the summary's line-rule integrals " << from_summary.n << " +- " << from_summary.error);
+      CHECK(std::abs(from_summary.n - ref) <= 2 * countTolerance(ref) + ref_error);
     }
   }
   for (int k = 0; k < 4; ++k) {
@@ -305,4 +296,87 @@ TEST_CASE("counts of random distorted hexahedra across transfer-function points 
     // Orthographic and far cells: most from the summary (near ones: where the expansion allows).
     if (k < 2) CHECK(by_moments[k] * 4 >= counts[k] * 3);
   }
+}
+
+TEST_CASE("N from a summary in perspective takes the view's weight to first order across the cell") {
+  // Cells a hundredth of their distance deep whose optical depth rises steeply with depth, so that the
+  // weight's gradient against the summary's first moment D changes N by about 0.4 %, twice the count's
+  // tolerance (0.2 %): a frame takes N from the expansion (countFromIntegrals), which must then agree
+  // with the midpoint reference at every point's own density (m = 40 and 80, extrapolated, its error
+  // taken as their difference; twice the tolerance plus that error allowed: deterministic), and the
+  // weight at the centre alone must not.
+  // One transfer function inside one segment (tau's polynomial, cell_summary.h), one with a kink inside
+  // the cells' range (the line rule).
+  const std::vector<std::vector<TfOpacityPoint>> tfs = {{{0.0, 0.0}, {1.0, 0.95}},
+                                                        {{0.0, 0.0}, {0.5, 0.1}, {1.0, 0.9}}};
+  Camera cam;
+  cam.eye = {0.5, 0.5, 2.0};
+  cam.center = {0.5, 0.5, 0.0};
+  cam.up = {0, 1, 0};
+  Bounds scene;
+  scene.extend(glm::dvec3(0, 0, -1));
+  scene.extend(glm::dvec3(1, 1, 1));
+  const View view(cam, 1000, 1000, scene);
+  const ViewDensity perspective(view, 4, 0.1);
+  CellRandom rng(23, 5, 0);
+  int checked = 0, cells = 0;
+  for (int t = 0; t < 12; ++t) {
+    const auto& pts = tfs[size_t(t) % tfs.size()];
+    const OpticalDepthTable tau(test::makeTf(pts));
+    const ExactTau exact{pts};
+    const double h = 0.025;
+    const glm::dvec3 at(0.3 + 0.4 * rng.uniform(), 0.3 + 0.4 * rng.uniform(), 0.2 * rng.uniform());
+    const double kCube[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                                {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+    // The field rises towards the eye (+z), with a little of x and y; the nodes jittered.
+    Partition part;
+    std::vector<glm::dvec3> x(8);
+    std::vector<double> s(8);
+    for (size_t i = 0; i < 8; ++i) {
+      const glm::dvec3 c(kCube[i][0], kCube[i][1], kCube[i][2]);
+      x[i] = h * (c + 0.2 * glm::dvec3(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5));
+      s[i] = 0.1 + 0.8 * c.z + 0.05 * (c.x - c.y);
+      part.points.push_back(at + x[i]);
+      part.scalars.push_back(float(s[i]));
+    }
+    part.addCell(CellType::Hexahedron, std::array<uint32_t, 8>{0, 1, 2, 3, 4, 5, 6, 7});
+    CellSummary summary;
+    summarizeCell(part, 0, tau, summary);
+    REQUIRE(summary.ok());
+    ++cells;
+    const glm::dvec3 centre =
+        part.points[0] + glm::dvec3(summary.center[0], summary.center[1], summary.center[2]);
+    const SummaryCount n = countFromIntegrals(
+        &perspective, 0.0, centre, summary.radius, summary.integral, summary.integral_error,
+        glm::dvec3(summary.moment[0], summary.moment[1], summary.moment[2]), summary.moment_error);
+    // The node values as the summary saw them (float).
+    for (size_t i = 0; i < 8; ++i) s[i] = double(part.scalars[i]);
+    auto reference = [&](int m) {
+      double sum = 0, zeroth = 0;
+      for (int a = 0; a < m; ++a)
+        for (int b = 0; b < m; ++b)
+          for (int k = 0; k < m; ++k) {
+            const glm::dvec3 p((a + 0.5) / m, (b + 0.5) / m, (k + 0.5) / m);
+            const double j = std::abs(glm::determinant(geom::jacobian(CellType::Hexahedron, x, p)));
+            const glm::dvec3 pos = at + geom::toPhysical(CellType::Hexahedron, x, p);
+            const double tau_p = exact(geom::interpolate(CellType::Hexahedron, s, p));
+            sum += tau_p * perspective.at(pos).inv_area_dt * j;
+            zeroth += tau_p * perspective.at(centre).inv_area_dt * j;  // the weight at the centre only
+          }
+      const double cube = double(m) * m * m;
+      return std::array<double, 2>{sum / cube, zeroth / cube};
+    };
+    const auto r40 = reference(40), r80 = reference(80);
+    const double ref = (4 * r80[0] - r40[0]) / 3, ref_error = std::abs(r80[0] - r40[0]);
+    const double zeroth = (4 * r80[1] - r40[1]) / 3;
+    INFO("cell " << t << ": N from the summary " << n.n << " +- " << n.error
+                 << (n.accepted ? "" : " (not taken)") << ", reference " << ref << " +- " << ref_error
+                 << ", the weight at the centre alone " << zeroth);
+    // The case is one where the first-order term matters: the weight at the centre alone fails the check.
+    CHECK(std::abs(zeroth - ref) > 2 * countTolerance(ref) + ref_error);
+    if (!n.accepted) continue;
+    ++checked;
+    CHECK(std::abs(n.n - ref) <= 2 * countTolerance(ref) + ref_error);
+  }
+  CHECK(checked * 4 >= cells * 3);
 }

@@ -24,9 +24,11 @@ const TransferFunction& rampTf() {
   return tf;
 }
 
-// Transfer functions with curvature, several points, a step and a spike.
+// Transfer functions with curvature, several points, a step, a spike and a ramp to full opacity.
 std::vector<TransferFunction> someTfs() {
-  return {rampTf(), test::makeTf({{0.0, 0.05}, {1.0, 0.999}}),
+  return {rampTf(),
+          test::makeTf({{0.0, 0.05}, {1.0, 0.999}}),
+          test::makeTf({{0.0, 0.0}, {1.0, 1.0}}),
           test::makeTf({{0.0, 0.1}, {0.3, 0.5}, {0.6, 0.2}, {1.0, 0.9}}),
           test::makeTf({{0.0, 0.05}, {0.5, 0.05}, {0.5, 0.6}, {1.0, 0.6}}),
           test::makeTf({{0.0, 0.0}, {0.47, 0.0}, {0.5, 0.8}, {0.53, 0.0}, {1.0, 0.0}})};
@@ -78,6 +80,58 @@ TEST_CASE("lookups are exact at knots, jumps and outside the table") {
   CHECK(tau.segmentOver(0.8, 1.0) == nullptr);
   CHECK(tau.segmentOver(0.3, 0.3) == nullptr);
   CHECK(tau.segmentOver(1.0, 2.0) != nullptr);  // beyond the last point: constant
+}
+
+TEST_CASE("a piece rising to full opacity is analytic below its last sub-pieces, within the tolerance") {
+  // tau = -ln(1 - alpha) is infinite where alpha = 1, so the table's bisection stops there at depth 48
+  // and its last sub-pieces miss the tolerance, and near it 1 - alpha loses its digits in double
+  // precision; the rest of the piece (alpha up to 1 - 1e-9) keeps the tolerance and is analytic, so a
+  // cell's range there takes tau's polynomial (cell_summary.cpp) instead of walking the table.
+  const std::vector<TransferFunction> tfs = {test::makeTf({{0.0, 0.0}, {1.0, 1.0}}),
+                                             test::makeTf({{0.0, 1.0}, {1.0, 0.2}}),
+                                             test::makeTf({{0.2, 0.3}, {0.7, 1.0}, {1.0, 0.4}})};
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int pieces = 0;
+  for (const TransferFunction& tf : tfs) {
+    const OpticalDepthTable tau(tf);
+    for (const OpticalDepthTable::Segment& g : tau.segments()) {
+      if (g.analytic) {
+        CHECK(g.open0 == g.s0);
+        CHECK(g.open1 == g.s1);
+        continue;
+      }
+      ++pieces;
+      const bool rising = g.alpha1 == 1.0;
+      INFO("piece [" << g.s0 << ", " << g.s1 << "], alpha " << g.alpha0 << " -> " << g.alpha1
+                     << ", analytic on [" << g.open0 << ", " << g.open1 << "], bound " << g.relative_error);
+      // All but a sliver at the opaque end (alpha above 1 - 1e-9), within the table's tolerance.
+      const double width = g.s1 - g.s0, sliver = rising ? g.s1 - g.open1 : g.open0 - g.s0;
+      CHECK(g.relative_error <= OpticalDepthTable::kDefaultTolerance);
+      CHECK((rising ? g.open0 == g.s0 : g.open1 == g.s1));
+      CHECK(sliver > 0);
+      CHECK(sliver <= 1.001e-9 * width / std::abs(g.alpha1 - g.alpha0));
+      // The bound holds on the analytic part: at random points, and approaching its opaque end.
+      const double end = rising ? g.open1 : g.open0;
+      double worst = 0;
+      for (int i = 0; i < 20000; ++i) {
+        const double s = i < 2000 ? end + (rising ? -1 : 1) * width * std::ldexp(u(rng), -(i % 46))
+                                  : g.open0 + (g.open1 - g.open0) * u(rng);
+        if (!(s >= g.open0 && s <= g.open1)) continue;
+        const double exact = OpticalDepthTable::exactTau(g, s);
+        REQUIRE(std::isfinite(exact));
+        if (exact > 0) worst = std::max(worst, std::abs(tau(s) - exact) / exact);
+      }
+      INFO("worst relative error " << worst);
+      CHECK(worst <= g.relative_error);
+      // Ranges inside the analytic part are a piece's; ranges reaching alpha = 1 are not.
+      const double a = g.s0 + 0.25 * width, b = g.s0 + 0.75 * width;
+      CHECK(tau.segmentOver(a, b) == &g);
+      CHECK(tau.segmentOver(g.open0, g.open1) == &g);
+      CHECK(tau.segmentOver(rising ? a : g.s0, rising ? g.s1 : b) == nullptr);
+    }
+  }
+  CHECK(pieces == 4);
 }
 
 TEST_CASE("polynomial fits of tau stay within their proven error bound") {
