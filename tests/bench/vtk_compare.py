@@ -29,6 +29,14 @@ ap.add_argument("--elevation", type=float, default=20)
 ap.add_argument("--peer", default=os.path.join(os.path.dirname(os.path.abspath(__file__)),
                                                "../../../shared/tools/vtk_peer.py"))
 a = ap.parse_args()
+# The peer runs under Debian's python3 with python3-vtk9 (and xvfb-run): check both before the sweep,
+# which takes minutes.
+if subprocess.run(["/usr/bin/python3", "-c", "import vtk"], capture_output=True).returncode != 0:
+    sys.exit("vtk_compare.py: /usr/bin/python3 cannot import vtk: apt-get install python3-vtk9")
+if not os.path.exists(a.peer):
+    sys.exit("vtk_compare.py: no VTK peer at " + a.peer + " (--peer PATH)")
+if subprocess.run(["sh", "-c", "command -v xvfb-run"], capture_output=True).returncode != 0:
+    sys.exit("vtk_compare.py: xvfb-run is missing: install xvfb")
 work = tempfile.mkdtemp(prefix="vtk-compare-")
 scene = ["--data", a.data, "--field", a.field, "--size", a.size, "--azimuth", str(a.azimuth), "--elevation",
          str(a.elevation)]
