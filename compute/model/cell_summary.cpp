@@ -266,6 +266,11 @@ void summarizeIntegrals(const GatheredCell& cell, const OpticalDepthTable& tau, 
       }
       d += (centre - c) * t;
       d_err += shift * t_err;
+      // A coarse quadratic's D bound can exceed the trivial one, |D| <= R T for any cell in the ball.
+      if (!(d_err <= radius * (t + t_err))) {
+        d = glm::dvec3(0);
+        d_err = radius * (t + t_err);
+      }
     } else {
       // A transfer-function point inside the range: T exactly, D only bounded (|D| <= R T).
       t = v * tetMean(cell.values.data(), g, INFINITY);
@@ -297,15 +302,26 @@ void summarizeIntegrals(const GatheredCell& cell, const OpticalDepthTable& tau, 
         t_err = fit_err + 1e-13 * std::abs(t);
         d = r.moment - c * r.tau;
         d_err = radius * t_err;
-        // A quartic coarser than the line rule's tolerance (a wide range close to alpha = 1, where tau's
-        // derivatives grow as 1 / (1 - alpha)^k): the line rule below, where it settles the cell.
+        // A quartic coarser than the line rule's tolerance (a wide range where tau curves strongly: its
+        // derivatives grow as 1 / (1 - alpha)^k): the line rule below, if it settles the cell with a
+        // smaller claim.
         done = !(fit_err > kLineRelative * std::abs(t)) || cell.type == CellType::Wedge;
+        if (!done) {
+          double lt, lt_err, ld_err;
+          glm::dvec3 ld;
+          CellSummary line = out;
+          if (lineSummary(cell, tau, c, radius, line, lt, lt_err, ld, ld_err) && lt_err < t_err) {
+            t = lt, t_err = lt_err, d = ld, d_err = ld_err;
+            out.subdivision = line.subdivision;
+          }
+          done = true;
+        }
       }
-      // A transfer-function point, step or spike inside the range (or the coarse quartic above): the
-      // line rule. Where it does not settle the cell, and for wedges, the quartic's claim, or without one
-      // none: the frame's count subdivides with the view's density (particle_count.cpp).
+      // A transfer-function point, step or spike inside the range: the line rule. Where it does not
+      // settle the cell, and for wedges, no claim: the frame's count subdivides with the view's density
+      // (particle_count.cpp).
       if (!done) done = lineSummary(cell, tau, c, radius, out, t, t_err, d, d_err);
-      if (!done && !piece) {
+      if (!done) {
         out.integral_error = INFINITY;  // `integral` keeps the shape's estimate
         out.moment_error = INFINITY;
         return;

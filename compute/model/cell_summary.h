@@ -15,8 +15,9 @@
 // (OpticalDepthTable::segmentOver). Otherwise (a transfer-function point, step or spike inside the
 // range, or alpha reaching 1): T exact for tetrahedra (tetMean) and D only bounded; hexahedra and
 // pyramids by the line rule (adaptive_count.h's lineMoments: exact integrals along lines, Simpson's
-// rule across, to a relative tolerance that any frame's count can use), which also takes those whose
-// quartic is coarser than that tolerance (a wide range close to alpha = 1); where the rule does not
+// rule across, to a relative tolerance that any frame's count can use; its claim is a convergence
+// estimate, not a proof), which also takes those whose quartic is coarser than that tolerance (a wide
+// range where tau curves strongly, alpha near 1) if its claim is smaller; where the rule does not
 // settle them, and for wedges, the polynomial's claim if there is one, else none (infinite errors),
 // so the frame's count subdivides them with the view's density and its own tolerance.
 #pragma once

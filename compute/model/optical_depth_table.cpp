@@ -47,8 +47,8 @@ struct Refined {
 // Appends the knots of one linear-opacity piece (a, alpha_a) -> (b, alpha_b), excluding a, including
 // b, bisecting until the chord's proven relative error is within `tol` (or the depth limit, where
 // alpha reaches 1). Returns the largest bound of the sub-pieces; `out` collects them.
-double refine(double a, double alpha_a, double b, double alpha_b, double tol, int depth,
-              std::vector<double>& s, std::vector<double>& tau, Refined& out) {
+double refine(const OpticalDepthTable::Segment& piece, double a, double alpha_a, double b, double alpha_b,
+              double tol, int depth, std::vector<double>& s, std::vector<double>& tau, Refined& out) {
   const bool finite = alpha_a < 1.0 && alpha_b < 1.0;
   // Opaque at both ends (alpha linear, so all through): tau is the constant kOpaqueDepth, exactly the
   // chord. Bisecting it would double the knots at every level.
@@ -60,9 +60,13 @@ double refine(double a, double alpha_a, double b, double alpha_b, double tol, in
   const double err = finite ? chordRelativeError(alpha_a, alpha_b) : INFINITY;
   const double m = 0.5 * (a + b);
   if (err > tol && depth < 48 && m > a && m < b) {
-    const double alpha_m = 0.5 * (alpha_a + alpha_b);
-    const double e1 = refine(a, alpha_a, m, alpha_m, tol, depth + 1, s, tau, out);
-    const double e2 = refine(m, alpha_m, b, alpha_b, tol, depth + 1, s, tau, out);
+    // Alpha at the knot as stored (m rounded), by exactTau's own expression: the knot's value is then
+    // exactTau's, whatever the piece's offset (the mean of the ends' alphas is alpha at the unrounded
+    // midpoint, up to ulp(m) |d alpha / ds| off: 30 times the tolerance on a ramp of width 1e-6 at s = 1).
+    const double alpha_m =
+        piece.alpha0 + (piece.alpha1 - piece.alpha0) * ((m - piece.s0) / (piece.s1 - piece.s0));
+    const double e1 = refine(piece, a, alpha_a, m, alpha_m, tol, depth + 1, s, tau, out);
+    const double e2 = refine(piece, m, alpha_m, b, alpha_b, tol, depth + 1, s, tau, out);
     return std::max(e1, e2);
   }
   s.push_back(b);
@@ -96,7 +100,8 @@ OpticalDepthTable::OpticalDepthTable(const TransferFunction& tf, double relative
     } else {
       const double s0 = pts[i - 1].s, s1 = pts[i].s, a0 = pts[i - 1].alpha, a1 = pts[i].alpha;
       Refined r;
-      const double err = refine(s0, a0, s1, a1, relative_tolerance, 0, s_, tau_, r);
+      const Segment line{s0, s1, a0, a1, 0.0, false, s0, s1};  // the piece's alpha, for refine
+      const double err = refine(line, s0, a0, s1, a1, relative_tolerance, 0, s_, tau_, r);
       const bool analytic = a0 < 1.0 && a1 < 1.0;
       if (analytic) {
         segments_.push_back({s0, s1, a0, a1, err, true, s0, s1});

@@ -71,8 +71,10 @@ class OpticalDepthTable {
   struct Segment {
     double s0, s1;
     double alpha0, alpha1;
-    double relative_error;  // proven bound of |table - tau| / tau on [open0, open1]
-    bool analytic;          // tau finite and smooth on the whole piece (not where alpha reaches 1)
+    double relative_error;  // bound of |table - tau| / tau on [open0, open1]
+    // tau finite and smooth on the whole piece: not where alpha reaches 1 at one end (a piece of
+    // constant alpha = 1 is, at the constant kOpaqueDepth)
+    bool analytic;
     // Where tau is finite and smooth and the bound holds: the whole piece if it is analytic; on a
     // piece where alpha reaches 1 at an end, all of it but a sliver at that end (alpha above 1 - 1e-9,
     // and the table's last sub-pieces, whose chords miss the tolerance where bisection stops), the

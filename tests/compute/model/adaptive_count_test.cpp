@@ -309,8 +309,8 @@ TEST_CASE("N from a summary in perspective takes the view's weight to first orde
   // weight's gradient against the summary's first moment D changes N by about 0.4 %, twice the count's
   // tolerance (0.2 %): a frame takes N from the expansion (countFromIntegrals), which must then agree
   // with the midpoint reference at every point's own density (m = 40 and 80, extrapolated, its error
-  // taken as their difference; twice the tolerance plus that error allowed: deterministic), where the
-  // weight at the centre alone mostly does not.
+  // taken as their difference) within its claimed error plus the reference's (deterministic), where
+  // the weight at the centre alone mostly fails twice the tolerance.
   // One transfer function inside one segment (tau's polynomial, cell_summary.h), one with a kink inside
   // the cells' range (the line rule); the summary's `subdivision` says which it took.
   const std::vector<std::vector<TfOpacityPoint>> tfs = {{{0.0, 0.0}, {1.0, 0.4}},
@@ -375,7 +375,7 @@ TEST_CASE("N from a summary in perspective takes the view's weight to first orde
                  << ", the weight at the centre alone " << zeroth);
     if (!n.accepted) continue;
     ++checked;
-    CHECK(std::abs(n.n - ref) <= 2 * countTolerance(ref) + ref_error);
+    CHECK(std::abs(n.n - ref) <= n.error + ref_error);  // the expansion's own bound
     // Where the first-order term matters: the weight at the centre alone would fail the check.
     first_order += std::abs(zeroth - ref) > 2 * countTolerance(ref) + ref_error;
   }

@@ -87,9 +87,14 @@ TEST_CASE("a piece rising to full opacity is analytic below its last sub-pieces,
   // and its last sub-pieces miss the tolerance, and near it 1 - alpha loses its digits in double
   // precision; the rest of the piece (alpha up to 1 - 1e-9) keeps the tolerance and is analytic, so a
   // cell's range there takes tau's polynomial (cell_summary.cpp) instead of walking the table.
+  // Also narrow pieces far from s = 0 (a field in kelvin, a ramp of 1e-6 at s = 1), where the knots'
+  // rounding in s moves alpha by many ulps: the knots take alpha at their stored s.
   const std::vector<TransferFunction> tfs = {test::makeTf({{0.0, 0.0}, {1.0, 1.0}}),
                                              test::makeTf({{0.0, 1.0}, {1.0, 0.2}}),
-                                             test::makeTf({{0.2, 0.3}, {0.7, 1.0}, {1.0, 0.4}})};
+                                             test::makeTf({{0.2, 0.3}, {0.7, 1.0}, {1.0, 0.4}}),
+                                             test::makeTf({{300.0, 0.0}, {300.01, 1.0}}),
+                                             test::makeTf({{1.0, 0.0}, {1.0 + 1e-6, 1.0}}),
+                                             test::makeTf({{1.0, 1.0}, {1.0 + 1e-6, 0.0}})};
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   int pieces = 0;
@@ -110,7 +115,8 @@ TEST_CASE("a piece rising to full opacity is analytic below its last sub-pieces,
       CHECK(g.relative_error <= OpticalDepthTable::kDefaultTolerance);
       CHECK((rising ? g.open0 == g.s0 : g.open1 == g.s1));
       CHECK(sliver > 0);
-      CHECK(sliver <= 1.001e-9 * width / std::abs(g.alpha1 - g.alpha0));
+      CHECK(sliver <=
+            1.001e-9 * width / std::abs(g.alpha1 - g.alpha0) + 4 * (std::nextafter(g.s1, INFINITY) - g.s1));
       // The bound holds on the analytic part: at random points, and approaching its opaque end.
       const double end = rising ? g.open1 : g.open0;
       double worst = 0;
@@ -131,7 +137,7 @@ TEST_CASE("a piece rising to full opacity is analytic below its last sub-pieces,
       CHECK(tau.segmentOver(rising ? a : g.s0, rising ? g.s1 : b) == nullptr);
     }
   }
-  CHECK(pieces == 4);
+  CHECK(pieces == 7);
 }
 
 TEST_CASE("polynomial fits of tau stay within their proven error bound") {
