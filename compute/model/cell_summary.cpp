@@ -113,19 +113,11 @@ Integrals gaussIntegrals(CellType type, const CellMap& map, int n, Fn&& p_of_s) 
 // error claimed is twice the last difference plus the quartics' share), a tolerance that does not
 // depend on the view: a frame takes N from it where the claimed error is within the count's tolerance
 // (0.01 particles, or 2e-3 of N from 5 particles on; a large N whose rule converged near the limit is
-// counted in full). False, and nothing set, for wedges and where the rule does not settle the cell.
+// counted in full). False for wedges and where the rule does not settle the cell.
 bool lineSummary(const GatheredCell& cell, const OpticalDepthTable& tau, const glm::dvec3& c, double radius,
-                 CellSummary& out, double& t, double& t_err, glm::dvec3& d, double& d_err) {
-  LineMoments m;
-  if (cell.type == CellType::Wedge ||
-      !lineMoments({cell.type, cell.nodes(), cell.scalars(), cell.origin}, tau, c, radius, kLineRelative, m))
-    return false;
-  t = m.t;
-  t_err = m.t_err;
-  d = m.d;
-  d_err = m.d_err;
-  out.subdivision = uint8_t(m.subdivision);
-  return true;
+                 LineMoments& m) {
+  return cell.type != CellType::Wedge && lineMoments({cell.type, cell.nodes(), cell.scalars(), cell.origin},
+                                                     tau, c, radius, kLineRelative, m);
 }
 
 }  // namespace
@@ -287,12 +279,12 @@ void summarizeIntegrals(const GatheredCell& cell, const OpticalDepthTable& tau, 
       d = value * (r.centroid_moment - c * r.volume);
       d_err = 1e-13 * radius * t;
     } else {
-      bool done = false;
+      double fit_err = INFINITY;
       if (piece) {
         // Degree 2 with 3 points per axis, else degree 4 with 4 (both exact for P(s) det J x).
         TauPolynomial p = fitTau(*piece, lo, hi, 2);
         Integrals r = gaussIntegrals(cell.type, map, 3, [&](double s) { return p(s); });
-        double fit_err = p.integralError(r.volume, r.tau);
+        fit_err = p.integralError(r.volume, r.tau);
         if (fit_err > kFitTolerance * std::abs(r.tau)) {
           p = fitTau(*piece, lo, hi, 4);
           r = gaussIntegrals(cell.type, map, 4, [&](double s) { return p(s); });
@@ -302,26 +294,21 @@ void summarizeIntegrals(const GatheredCell& cell, const OpticalDepthTable& tau, 
         t_err = fit_err + 1e-13 * std::abs(t);
         d = r.moment - c * r.tau;
         d_err = radius * t_err;
-        // A quartic coarser than the line rule's tolerance (a wide range where tau curves strongly: its
-        // derivatives grow as 1 / (1 - alpha)^k): the line rule below, if it settles the cell with a
-        // smaller claim.
-        done = !(fit_err > kLineRelative * std::abs(t)) || cell.type == CellType::Wedge;
-        if (!done) {
-          double lt, lt_err, ld_err;
-          glm::dvec3 ld;
-          CellSummary line = out;
-          if (lineSummary(cell, tau, c, radius, line, lt, lt_err, ld, ld_err) && lt_err < t_err) {
-            t = lt, t_err = lt_err, d = ld, d_err = ld_err;
-            out.subdivision = line.subdivision;
-          }
-          done = true;
-        }
       }
-      // A transfer-function point, step or spike inside the range: the line rule. Where it does not
-      // settle the cell, and for wedges, no claim: the frame's count subdivides with the view's density
+      // The line rule: across a transfer-function point, step or spike, and where the quartic is coarser
+      // than the rule's tolerance (a wide range where tau curves strongly: its derivatives grow as
+      // 1 / (1 - alpha)^k) if the rule claims less. Where it does not settle a cell without a quartic,
+      // and for wedges, no claim: the frame's count subdivides with the view's density
       // (particle_count.cpp).
-      if (!done) done = lineSummary(cell, tau, c, radius, out, t, t_err, d, d_err);
-      if (!done) {
+      LineMoments m;
+      if ((!piece || fit_err > kLineRelative * std::abs(t)) && lineSummary(cell, tau, c, radius, m) &&
+          (!piece || m.t_err < t_err)) {
+        t = m.t;
+        t_err = m.t_err;
+        d = m.d;
+        d_err = m.d_err;
+        out.subdivision = uint8_t(m.subdivision);
+      } else if (!piece) {
         out.integral_error = INFINITY;  // `integral` keeps the shape's estimate
         out.moment_error = INFINITY;
         return;

@@ -60,11 +60,10 @@ double refine(const OpticalDepthTable::Segment& piece, double a, double alpha_a,
   const double err = finite ? chordRelativeError(alpha_a, alpha_b) : INFINITY;
   const double m = 0.5 * (a + b);
   if (err > tol && depth < 48 && m > a && m < b) {
-    // Alpha at the knot as stored (m rounded), by exactTau's own expression: the knot's value is then
-    // exactTau's, whatever the piece's offset (the mean of the ends' alphas is alpha at the unrounded
-    // midpoint, up to ulp(m) |d alpha / ds| off: 30 times the tolerance on a ramp of width 1e-6 at s = 1).
-    const double alpha_m =
-        piece.alpha0 + (piece.alpha1 - piece.alpha0) * ((m - piece.s0) / (piece.s1 - piece.s0));
+    // Alpha at the knot as stored (m rounded), as exactTau takes it: the knot's value is then exactTau's,
+    // whatever the piece's offset (the mean of the ends' alphas is alpha at the unrounded midpoint, up
+    // to ulp(m) |d alpha / ds| off: 30 times the tolerance on a ramp of width 1e-6 at s = 1).
+    const double alpha_m = piece.alphaAt(m);
     const double e1 = refine(piece, a, alpha_a, m, alpha_m, tol, depth + 1, s, tau, out);
     const double e2 = refine(piece, m, alpha_m, b, alpha_b, tol, depth + 1, s, tau, out);
     return std::max(e1, e2);
@@ -192,8 +191,7 @@ const OpticalDepthTable::Segment* OpticalDepthTable::segmentOver(double lo, doub
 double OpticalDepthTable::exactTau(const Segment& g, double s) {
   if (g.alpha0 == g.alpha1 || !(g.s1 > g.s0) || !std::isfinite(g.s0) || !std::isfinite(g.s1))
     return depthOf(g.alpha0);
-  const double alpha = g.alpha0 + (g.alpha1 - g.alpha0) * ((s - g.s0) / (g.s1 - g.s0));
-  return depthOf(alpha);
+  return depthOf(g.alphaAt(s));
 }
 
 }  // namespace tessera

@@ -80,6 +80,9 @@ class OpticalDepthTable {
     // and the table's last sub-pieces, whose chords miss the tolerance where bisection stops), the
     // bound then being the tolerance; empty (open0 > open1) if none.
     double open0, open1;
+    // alpha at s by the expression above: the table's knots and exactTau both evaluate it so, so a
+    // knot's value is exactTau's (a finite piece only).
+    double alphaAt(double s) const { return alpha0 + (alpha1 - alpha0) * ((s - s0) / (s1 - s0)); }
   };
   // The piece containing all of [lo, hi] (lo < hi) on which tau is analytic over [lo, hi], if one
   // does: null if a point of the transfer function lies strictly inside, or [lo, hi] reaches where

@@ -54,10 +54,7 @@ TauPolynomial fitTau(const OpticalDepthTable::Segment& piece, double lo, double 
     for (int j = 0; j <= k; ++j) p.c[size_t(j)] += a[k] * kT[k][j];
   // The interpolation error: tau^(n+1) = n! m^(n+1) / (1 - alpha)^(n+1) in s.
   const double m = (piece.alpha1 - piece.alpha0) / (piece.s1 - piece.s0);
-  auto alphaAt = [&](double s) {
-    return piece.alpha0 + (piece.alpha1 - piece.alpha0) * ((s - piece.s0) / (piece.s1 - piece.s0));
-  };
-  const double alpha_max = std::clamp(std::max(alphaAt(lo), alphaAt(hi)), 0.0, 1.0);
+  const double alpha_max = std::clamp(std::max(piece.alphaAt(lo), piece.alphaAt(hi)), 0.0, 1.0);
   const double q = std::abs(m) * (hi - lo) / (4.0 * (1.0 - alpha_max));
   // Rounding in the fit and in evaluating P (a few ulps of the largest value) on top.
   double size = 0;
