@@ -20,9 +20,14 @@ namespace tessera {
 
 namespace {
 
-// Sub-cubes of 1/16 of the parametric edge at most (the uniform split stops at 1/8: only the feature's
-// sub-cubes reach this depth, so it costs about what that split's finest level did).
-constexpr int kMaxDepth = 4;
+// The octants' depth is limited by the sub-cubes they evaluate: at most as many as depths 1 to 4 with
+// none settled (8 + 64 + 512 + 4096), the worst case of the fixed limit of 4 they had; and sub-cubes of
+// 2^-10 of the parametric edge. Across a feature surface inside the cell the unsettled sub-cubes grow
+// 4 times a depth, so the budget stops them at depth 4 as before; where the line rule settles the
+// sub-cubes on a face (a ramp to alpha = 1 reached on whole faces) only those on edges and corners are
+// left, 2 times a depth, and the count goes on until two depths agree.
+constexpr int kMaxDepth = 10;
+constexpr size_t kMaxSubCubes = 8 + 64 + 512 + 4096;
 // A sub-cube integrated with a polynomial is within this fraction of its integral, or within its
 // volume's share of kAbsoluteShare particles: together at most a fifth of the count's tolerance.
 constexpr double kFitShare = 2e-4;
@@ -229,7 +234,8 @@ class Counter {
   // linearisation bound are within half the count's tolerance. A convergence test, not a proof: on 600
   // random distorted hexahedra (adaptive_count_test with kCells = 600) every count was within 0.53 of
   // the tolerance; a stricter first comparison sent more cells to the octants, which were not.
-  bool lineRule(const Corners& rc, double& value, int& panels) const {
+  bool lineRule(const Corners& rc, double absolute, double share, bool smooth_only, double& value,
+                int& panels) const {
     LineWeight lw;
     if (!lineWeight(rc, lw)) return false;
     // A cap the cell may reach: only where it is one constant (orthographic), walking the table with
@@ -239,6 +245,7 @@ class Counter {
     const double cap = capped ? density_.at(glm::dvec3(0)).cap() : INFINITY;  // the cap, not a bound
     int axis;
     const bool smooth = lineAxis(rc, capped, axis);
+    if (smooth_only && !smooth) return false;
     thread_local std::vector<double> grid;
     grid.clear();
     const int first = firstPanels(smooth);
@@ -246,9 +253,8 @@ class Counter {
     for (int n = first; n <= kMaxPanels; n *= 2) {
       const double fine = lines(axis, lw, cap, n, grid);
       if (n == first) coarse = coarser(grid, n);
-      constexpr double share = 0.5;
       if (std::abs(coarse - fine) + lw.relative * std::abs(fine) <=
-          share * countTolerance(std::max(fine, 0.0))) {
+          share * std::max(absolute, kRelativeCountTolerance * fine)) {
         value = fine;
         panels = n;
         return true;
@@ -294,15 +300,22 @@ class Counter {
   // (x - centre), giving (T, D) over the cube, exact along each line for the table's tau.
   glm::dvec4 momentLines(int axis, const glm::dvec3& centre, int n, std::vector<glm::dvec4>& grid) const {
     return acrossLines(axis, n, grid, [&](const CellMap::Line& l) {
-      const double j0 = l.j0, j1 = l.j1, j2 = l.j2;
-      const glm::dvec3 a = l.x0 - centre, b = l.x1;
-      // det J and det J (x - centre), with x - centre = a + b u along the line: cubic, exact.
-      return lineIntegral(tau_, l.s0, l.s1, 1.0, [&](double u) {
-        const double det = j0 + u * (j1 + u * j2);
-        return glm::dvec4(det, det * (a.x + u * b.x), det * (a.y + u * b.y), det * (a.z + u * b.z));
-      });
+      return lineIntegral(tau_, l.s0, l.s1, 1.0, MomentWeight{l.j0, l.j1, l.j2, l.x0 - centre, l.x1});
     });
   }
+  // det J and det J (x - centre) along a line, x - centre = a + b u: cubic in u.
+  struct MomentWeight {
+    double j0, j1, j2;
+    glm::dvec3 a, b;
+    glm::dvec4 operator()(double u) const {
+      const double det = j0 + u * (j1 + u * j2);
+      return glm::dvec4(det, det * (a.x + u * b.x), det * (a.y + u * b.y), det * (a.z + u * b.z));
+    }
+    std::array<glm::dvec4, 4> coefficients() const {
+      const glm::dvec4 one_a(1.0, a), zero_b(0.0, b);
+      return {j0 * one_a, j1 * one_a + j0 * zero_b, j2 * one_a + j1 * zero_b, j2 * zero_b};
+    }
+  };
   // simpsonGrid over the lines along parametric axis `axis`: line(l) is the integral along the line l
   // (CellMap::alongU of the axis' map), its det J coefficients signed so that det J > 0 (the sign at
   // the centre, constant over a valid cell).
@@ -450,6 +463,19 @@ class Counter {
   }
   bool belowCap(const Corners& c) const { return tau_.maxOver(c.lo, c.hi) <= cap_lo_; }
 
+  // A sub-cube's integral by the line rule, the sub-cube a hexahedron of its own (the trilinear map
+  // restricted to it is the trilinear map of its corners), where the line integrals are smooth across
+  // (lineAxis: else the rule's finer grids cost more than the octants), accepted within a quarter of
+  // the sub-cube's share of the count's tolerance (relative, or its volume's of the absolute one).
+  bool subLineRule(const Box& b, const Corners& c, double& value) const {
+    CountDensity density = density_;
+    density.bounds = nullptr;  // the sub-cube's own, in perspective
+    const Counter sub(CellShape{CellType::Hexahedron, c.x, c.s, glm::dvec3(0)}, tau_, density, cap_lo_);
+    int panels;
+    return sub.lineRule(sub.corners({glm::dvec3(0), 1.0}), kCountTolerance * b.h * b.h * b.h, 0.25, true,
+                        value, panels);
+  }
+
  private:
   // `c`: the sub-cube's corners (their positions bound the ball the perspective expansion needs).
   const Samples& samples(const Box& b, const Corners& c, const GaussRule& rule) {
@@ -558,7 +584,7 @@ CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, con
     return result;
   }
   int panels = 0;
-  if (counter.lineRule(rc, value, panels)) {
+  if (counter.lineRule(rc, kCountTolerance, 0.5, false, value, panels)) {
     result.expected = std::max(value, 0.0);
     // The split exact sampling starts from (it refines it until its tetrahedra give N): half the rule's
     // Simpson panels per axis, 2 to kMaxSubdivision.
@@ -569,9 +595,9 @@ CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, con
   // Sub-cubes still across the feature, and the integral of the others so far.
   thread_local std::vector<Box> across, next;
   across.assign(1, root);
-  double settled = 0;
-  double previous = counter.tetSplit(root, rc);
-  for (int depth = 1; depth <= kMaxDepth; ++depth) {
+  double settled = 0, previous = counter.tetSplit(root, rc);
+  size_t evaluated = 0;
+  for (int depth = 1;; ++depth) {
     next.clear();
     double split = 0;
     for (const Box& b : across) {
@@ -579,7 +605,8 @@ CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, con
       for (const auto& o : kCorner) {
         const Box child{b.p0 + h * glm::dvec3(o[0], o[1], o[2]), h};
         const Corners c = counter.corners(child);
-        if (counter.smooth(child, c, value)) {
+        // A polynomial of tau, else lines (on a face where tau is singular, lines across it are exact).
+        if (counter.smooth(child, c, value) || counter.subLineRule(child, c, value)) {
           settled += value;
         } else {
           split += counter.tetSplit(child, c);
@@ -587,8 +614,10 @@ CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, con
         }
       }
     }
+    evaluated += 8 * across.size();
     const double n = settled + split;
-    if ((depth >= 2 && std::abs(n - previous) <= countTolerance(std::max(n, 0.0))) || next.empty()) {
+    const bool agreed = depth >= 2 && std::abs(n - previous) <= countTolerance(std::max(n, 0.0));
+    if (agreed || next.empty() || depth == kMaxDepth || evaluated + 8 * next.size() > kMaxSubCubes) {
       result.expected = std::max(n, 0.0);
       result.subdivision = std::min(1 << depth, kMaxSubdivision);
       return result;
@@ -596,9 +625,6 @@ CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, con
     previous = n;
     across.swap(next);
   }
-  result.expected = std::max(previous, 0.0);
-  result.subdivision = kMaxSubdivision;
-  return result;
 }
 
 }  // namespace tessera

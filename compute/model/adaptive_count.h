@@ -17,14 +17,19 @@
 // inside one analytic piece of tau, below the cap, is integrated with a polynomial P of tau
 // (tau_polynomial.h) by a tensor Gauss rule that is exact for P(s) det J (degree 2 per axis with 3
 // points, degree 4 with 4), each such sub-cube within 2e-4 of its share (or 1e-3 particles over the
-// whole cell), proven; with the view's density at each Gauss point in perspective. Only sub-cubes
-// across the feature are split further; at each depth they are integrated as the uniform split does
-// (6 straight tetrahedra with linear fields, tetMean exact for the piecewise-linear table, the density
+// whole cell), proven; with the view's density at each Gauss point in perspective. Else, where the
+// line integrals across one of its axes are smooth, by the line rule on the sub-cube as a hexahedron of
+// its own, within a quarter of its share of the count's tolerance: this settles the sub-cubes on a
+// face where alpha reaches 1 (tau's log singularity there is exact along lines across the face, and no
+// polynomial holds), which at a fixed depth limit had left the count up to 9 times the tolerance high.
+// Only sub-cubes across the feature are split further; at each depth they are integrated as the uniform split
+// does (6 straight tetrahedra with linear fields, tetMean exact for the piecewise-linear table, the density
 // at each centroid), and the depths are refined until two agree within the count's tolerance (from
 // depth 2: depths 0 and 1 agreed by chance on random distorted cells, up to 10 times the tolerance
-// off). The feature's sub-cubes shrink in number as 4^d instead of 8^d, and their share of the error
-// with their volume, so the count settles at a coarser depth than the uniform split at a fraction of
-// its tetrahedra.
+// off), or until the sub-cubes evaluated reach what depths 1 to 4 with none settled cost. The feature's
+// sub-cubes shrink in number as 4^d instead of 8^d (a feature surface inside the cell; on an edge or a
+// corner of tau's singularity as 2^d or 1), and their share of the error with their volume, so the count
+// settles at a coarser depth than the uniform split at a fraction of its tetrahedra.
 #pragma once
 
 #include <glm/vec3.hpp>

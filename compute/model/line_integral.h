@@ -27,9 +27,60 @@ namespace tessera {
 struct CubicWeight {
   std::array<double, 4> p;
   double operator()(double u) const { return p[0] + u * (p[1] + u * (p[2] + u * p[3])); }
+  const std::array<double, 4>& coefficients() const { return p; }
+};
+
+// A weight that is a cubic polynomial in u and says so: its coefficients, of the type it returns (its
+// own evaluation may round differently), for the closed form at an opaque end (below).
+template <class W>
+concept PolynomialWeight = requires(const W& w) {
+  { w.coefficients()[3] };
 };
 
 namespace detail {
+
+// The integral over u in [0, h] of tau w on a piece g where alpha runs linearly to 1 at one end (not
+// analytic): there 1 - alpha = k d with d the distance in s to the opaque end, so tau = -ln k - ln d,
+// and along the line d = d0 + dd u. With t = d / d_far (d_far the line's far end), w a cubic in t and
+// the integrals of t^i and -t^i ln t from t_near to 1 in closed form, exact for the exact tau (the
+// table is within its tolerance of it, up to the sliver where 1 - alpha < 1e-9, whose volume is
+// negligible; at d = 0 exactly the table says kOpaqueDepth, the exact tau is infinite, integrably).
+// Taken where the line reaches within a quarter of its far end's distance, t_near <= 1/4: then the two
+// terms are >= 0 (for w >= 0; no cancellation), and the table would walk its knots crowded towards the
+// opaque end (some 300 of them for a ramp to 1 between s = 0.999 and 1). False otherwise (the walk is
+// short there).
+template <class W>
+bool opaqueEndLine(const OpticalDepthTable::Segment& g, double s0, double s1, double h, const W& w,
+                   decltype(w(0.0))& value) {
+  using V = decltype(w(0.0));
+  const bool rising = g.alpha1 > g.alpha0;  // opaque at g.s1
+  const double k = (1.0 - (rising ? g.alpha0 : g.alpha1)) / (g.s1 - g.s0);
+  const double d0 = rising ? g.s1 - s0 : s0 - g.s0, dd = rising ? -s1 : s1;
+  const double dh = std::max(d0 + dd * h, 0.0);
+  const double far = std::max(d0, dh), near = std::max(std::min(d0, dh), 0.0);
+  if (!(far > 0) || !(near <= 0.25 * far)) return false;
+  // u = a + b t, and w(u) = sum of q_i t^i (Horner's scheme on the polynomials).
+  const double a = -d0 / dd, b = far / dd;
+  const auto& p = w.coefficients();
+  std::array<V, 4> q = {p[3], V(0), V(0), V(0)};
+  for (int j = 2; j >= 0; --j) {
+    for (int i = 3; i >= 1; --i) q[size_t(i)] = a * q[size_t(i)] + b * q[size_t(i - 1)];
+    q[0] = a * q[0] + p[size_t(j)];
+  }
+  const double t0 = near / far, log_t0 = t0 > 0 ? std::log(t0) : 0.0;
+  const double depth_far = std::max(-std::log(k * far), 0.0);  // tau at the far end (k d <= 1)
+  V sum(0);
+  double power = t0;  // t0^(i + 1)
+  for (int i = 0; i < 4; ++i) {
+    const double n = i + 1;
+    const double integral = (1.0 - power) / n;                                // of t^i
+    const double log_integral = 1.0 / (n * n) + power * (log_t0 / n - 1.0 / (n * n));  // of -t^i ln t
+    sum += (depth_far * integral + log_integral) * q[size_t(i)];
+    power *= t0;
+  }
+  value = std::abs(b) * sum;
+  return true;
+}
 
 // The integral a tolerance refers to: the value itself, or of several weights the first's.
 inline double leading(double v) {
@@ -143,9 +194,10 @@ bool piecesLine(const TauPieces& pieces, double s0, double s1, double h, const W
 // The integral over u in [0, h] of min(tau(s0 + u s1), cap) w(u) for a weight w >= 0 there. Where the
 // cap is reached, the table's (exact with a CubicWeight). Else across at most
 // kWalkKnots knots the table's (right-continuous at a jump), exact to rounding with a CubicWeight;
-// across more from tau's piecewise quartics where their error bound is within kPiecesRelative of the
-// value (then the bound against the exact tau, which the table approximates within its tolerance), else
-// the table. Each piece is integrated on its own with positive weights, so a narrow spike keeps its
+// across more, on a piece reaching alpha = 1 with a PolynomialWeight, in closed form where the line
+// comes near the opaque end (opaqueEndLine: exact for the exact tau); else from tau's piecewise quartics
+// where their error bound is within kPiecesRelative of the value (then the bound against the exact tau,
+// which the table approximates within its tolerance), else the table. Each piece is integrated on its own with positive weights, so a narrow spike keeps its
 // relative precision. A weight may return several values (a glm::dvec4, the first >= 0): their integrals
 // at once.
 template <class Weight>
@@ -155,9 +207,13 @@ auto lineIntegral(const OpticalDepthTable& tau, double s0, double s1, double h, 
   const double lo = std::min(s0, s_end), hi = std::max(s0, s_end);
   if (cap < INFINITY && tau.maxOver(lo, hi) > cap) return detail::tableLine(tau, s0, s1, h, w, cap);
   decltype(w(0.0)) value(0);
-  if (hi > lo && tau.upper(hi) - tau.upper(lo) > kWalkKnots &&
-      detail::piecesLine(tau.pieces(), s0, s1, h, w, value))
-    return value;
+  if (hi > lo && tau.upper(hi) - tau.upper(lo) > kWalkKnots) {
+    if constexpr (PolynomialWeight<Weight>) {
+      const OpticalDepthTable::Segment* piece = tau.pieceOver(lo, hi);
+      if (piece && !piece->analytic && detail::opaqueEndLine(*piece, s0, s1, h, w, value)) return value;
+    }
+    if (detail::piecesLine(tau.pieces(), s0, s1, h, w, value)) return value;
+  }
   return detail::tableLine(tau, s0, s1, h, w, INFINITY);
 }
 

@@ -180,11 +180,16 @@ double OpticalDepthTable::minOver(double lo, double hi) const {
 const OpticalDepthTable::Segment* OpticalDepthTable::segmentOver(double lo, double hi) const {
   // A constant range is left to the table itself: on a step point the table takes the right-hand
   // value, which a piece ending there does not describe (for lo < hi that point has no volume).
+  const Segment* piece = pieceOver(lo, hi);
+  return piece && lo >= piece->open0 && hi <= piece->open1 ? piece : nullptr;
+}
+
+const OpticalDepthTable::Segment* OpticalDepthTable::pieceOver(double lo, double hi) const {
   if (!(lo < hi)) return nullptr;
   // The first piece ending at or after hi; [lo, hi] must start inside it too.
   const auto it = std::lower_bound(segments_.begin(), segments_.end(), hi,
                                    [](const Segment& g, double s) { return g.s1 < s; });
-  if (it == segments_.end() || !(lo >= it->open0) || !(hi <= it->open1)) return nullptr;
+  if (it == segments_.end() || !(lo >= it->s0)) return nullptr;
   return &*it;
 }
 

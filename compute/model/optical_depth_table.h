@@ -89,6 +89,9 @@ class OpticalDepthTable {
   // alpha is 1 (a ramp to full opacity is analytic below its last sub-piece: a cell's range there
   // takes tau's polynomial, not the table's walk).
   const Segment* segmentOver(double lo, double hi) const;
+  // The piece containing all of [lo, hi] (lo < hi), its ends included, if one does (null if a point of
+  // the transfer function lies strictly inside): unlike segmentOver, also where alpha reaches 1.
+  const Segment* pieceOver(double lo, double hi) const;
   // Every piece, in increasing s, covering (-inf, inf) (the outer ones constant).
   std::span<const Segment> segments() const { return segments_; }
   // The exact tau of a piece at s (what the table approximates), for tests and fits.

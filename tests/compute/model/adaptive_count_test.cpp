@@ -384,3 +384,63 @@ TEST_CASE("N from a summary in perspective takes the view's weight to first orde
   CHECK(checked * 2 >= cells);
   CHECK(first_order * 2 >= checked);
 }
+
+TEST_CASE(
+    "counts of hexahedra reaching full opacity on faces, edges and corners meet the count's tolerance") {
+  // Ramps to alpha = 1 (rising, after a kink, falling) over random distorted hexahedra whose nodes are
+  // at the opaque end with probability 0.3 or 0.6, else up to 0.15 short of it: tau's log singularity
+  // on whole faces, edges or corners. The octants' sub-cubes touching it never settle by a polynomial;
+  // the line rule settles those on a face, leaving those on edges and corners, which the octants refine
+  // until two depths agree (before: a depth limit of 4 with 4^d sub-cubes on a face, up to 9 times the
+  // tolerance high, on 4 of 150 cells; the limit alone, without the faces' lines, left 2 of 150). The
+  // reference: the midpoint rule at m = 40 and 80 of the table's tau (what the count integrates), whose
+  // error is O(1/m) at a face of the singularity (O(1/m^2) elsewhere), extrapolated so, its error taken
+  // as the change; the check as in the tests above. With kCells = 150 every count was within 0.80 of the
+  // tolerance.
+  // Cell -1: the one a review found (1.3 % high, 6.7 times the tolerance), opaque on two faces.
+  constexpr int kCells = 24;
+  const std::vector<std::vector<TfOpacityPoint>> tfs = {
+      {{0, 0}, {1, 1}}, {{0, 0}, {0.6, 0.2}, {1, 1}}, {{0, 1}, {1, 0}}};
+  CellRandom rng(22, 5, 0);
+  int octants = 0;
+  for (int t = -1; t < kCells; ++t) {
+    const auto& pts = tfs[size_t(std::max(t, 0)) % tfs.size()];
+    const OpticalDepthTable tau(test::makeTf(pts));
+    std::vector<glm::dvec3> x(8);
+    std::vector<double> s(8);
+    if (t < 0) {
+      x = {{0.044244415475330659, -0.029774724444850128, -0.043264823667431118},
+           {1.0452978417928602, -0.022589964377710117, 0.0053382769960434676},
+           {0.95470121885121673, 0.97760907524835816, -0.036012161467767222},
+           {0.027838879152585472, 0.98898056860609429, 0.036957896352881284},
+           {0.037213995168167112, -0.043893367763522463, 1.0246109207221383},
+           {1.0356523786908691, 0.0039273931224692365, 1.0335436077643094},
+           {0.97431314417429904, 1.0140185567011566, 0.97683510313454003},
+           {-0.0042922476728838753, 0.96248597309746708, 1.0105974253855321}};
+      s = {1, 1, 1, 0.98139721155166626, 1, 1, 1, 0.90345960855484009};
+    }
+    const double kCube[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                                {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+    for (size_t i = 0; i < 8 && t >= 0; ++i) {
+      const glm::dvec3 c(kCube[i][0], kCube[i][1], kCube[i][2]);
+      const glm::dvec3 jitter(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5);
+      x[i] = c + 0.25 * jitter;
+      const double v = rng.uniform() < (t % 2 ? 0.6 : 0.3) ? 1.0 : 1.0 - 0.15 * rng.uniform();
+      s[i] = t % 3 == 2 ? 1.0 - v : v;  // the falling ramp is opaque at s = 0
+    }
+    if (!geom::isValid(CellType::Hexahedron, x)) continue;
+    CountDensity density;
+    density.uniform = {2000.0, INFINITY};
+    const CellCount count =
+        adaptiveCount(CellShape{CellType::Hexahedron, x, s, glm::dvec3(0)}, tau, density, INFINITY);
+    const auto table = [&](double v) { return tau(v); };
+    const double r40 = midpoint(x, s, table, INFINITY, 2000.0, 40),
+                 r80 = midpoint(x, s, table, INFINITY, 2000.0, 80);
+    const double ref = 2 * r80 - r40, ref_error = std::abs(r80 - r40);
+    octants += !count.line_rule;
+    INFO("cell " << t << ": count " << count.expected << (count.line_rule ? " (line rule)" : " (octants)")
+                 << ", reference " << ref << " +- " << ref_error);
+    CHECK(std::abs(count.expected - ref) <= 2 * countTolerance(ref) + ref_error);
+  }
+  CHECK(octants >= kCells / 4);
+}

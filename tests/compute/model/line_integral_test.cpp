@@ -132,3 +132,98 @@ TEST_CASE("a line through a spike 1e-9 wide integrates it with full relative pre
     CHECK(std::abs(value - exact) <= 2e-4 * exact);
   }
 }
+
+TEST_CASE("a line reaching where alpha = 1 integrates the exact tau there in closed form") {
+  // Pieces reaching full opacity (rising, falling, narrow and far from 0, after a kink), lines that end
+  // on the opaque end, near it or cross most of the piece, with positive cubic weights, and a weight of
+  // four values (the summary's moments: det J and det J (x - c)). The reference integrates
+  // -ln(1 - alpha) = -ln(k d), d the distance to the opaque end, by 4-point Gauss rules on 16 parts of
+  // each of 60 geometric intervals towards the end (d from d_far 2^-m to d_far 2^-(m+1)); the rest,
+  // below d_far 2^-60, holds less than 1e-16 of the integral. Lines within a quarter of their far end's
+  // distance take the closed form: against this reference to 1e-11 (deterministic; rounding of the
+  // log's terms); the others the table, within its tolerance of it.
+  struct Ramp {
+    std::vector<TfOpacityPoint> pts;
+    double sa, aa, sb;  // the piece from (sa, aa) to (sb, 1) or, with sb < sa, from (sb, 1) to (sa, aa)
+  };
+  const std::vector<Ramp> ramps = {{{{0.0, 0.0}, {1.0, 1.0}}, 0.0, 0.0, 1.0},
+                                   {{{0.0, 1.0}, {1.0, 0.3}}, 1.0, 0.3, 0.0},
+                                   {{{300.0, 0.0}, {300.01, 1.0}}, 300.0, 0.0, 300.01},
+                                   {{{0.0, 0.0}, {0.6, 0.2}, {1.0, 1.0}}, 0.6, 0.2, 1.0}};
+  CellRandom rng(12, 4, 0);
+  int closed = 0, walked = 0;
+  for (const Ramp& r : ramps) {
+    const OpticalDepthTable tau(test::makeTf(r.pts));
+    const double width = std::abs(r.sb - r.sa), k = (1.0 - r.aa) / width;
+    const OpticalDepthTable::Segment* piece = tau.pieceOver(std::min(r.sa, r.sb), std::max(r.sa, r.sb));
+    REQUIRE(piece);
+    REQUIRE(!piece->analytic);
+    for (int t = 0; t < 300; ++t) {
+      // d at the line's two ends: the near one on the opaque end (the line starts there), near it, or
+      // anywhere.
+      const double d_far = width * (0.02 + 0.98 * rng.uniform());
+      const int kind = t % 3;
+      const double d_near = kind == 0   ? 0.0
+                            : kind == 1 ? d_far * 1e-6 * (0.5 + 0.5 * rng.uniform())
+                                        : d_far * rng.uniform();
+      const bool towards = kind != 0 && t % 2 == 0;  // u runs towards the opaque end
+      const double h = 0.2 + 0.8 * rng.uniform();
+      const double sign = r.sb > r.sa ? 1.0 : -1.0;  // s grows towards the end
+      const double d0 = towards ? d_far : d_near, d1 = towards ? d_near : d_far;
+      const double s0 = r.sb - sign * d0, s1 = -sign * (d1 - d0) / h;
+      const double g0 = 0.5 + 1.5 * rng.uniform(), g1 = 0.6 * rng.uniform() - 0.3,
+                   g2 = 0.4 * rng.uniform() - 0.2;
+      const double e0 = 0.5 + 1.5 * rng.uniform(), e1 = 0.4 * rng.uniform() - 0.2;
+      const CubicWeight w{{g0 * e0, g1 * e0 + g0 * e1, g2 * e0 + g1 * e1, g2 * e1}};
+      // The reference, on the line as given: d = (s_b - s0) - s1 u (rising; falling the negatives).
+      const double e_0 = sign * (r.sb - s0), e_d = -sign * s1, e_h = e_0 + e_d * h;
+      const double far = std::max(e_0, e_h), near = std::max(std::min(e_0, e_h), 0.0);
+      double exact = 0;
+      for (int m = 0; m < 60; ++m) {
+        const double hi = far * std::ldexp(1.0, -m), lo = std::max(far * std::ldexp(1.0, -m - 1), near);
+        if (!(hi > lo)) break;
+        const double ua = (hi - e_0) / e_d, ub = (lo - e_0) / e_d, step = (ub - ua) / 16;
+        for (int part = 0; part < 16; ++part)
+          for (int q = 0; q < 4; ++q) {
+            const double u = ua + step * (part + kGauss4.x[q]);
+            exact += std::abs(step) * kGauss4.w[q] * -std::log(k * (e_0 + e_d * u)) * w(u);
+          }
+      }
+      const double value = lineIntegral(tau, s0, s1, h, w);
+      INFO("ramp " << r.sa << " to " << r.sb << ": s " << s0 << " + " << s1 << " u, h " << h << ": " << value
+                   << " against " << exact);
+      if (d_near <= 0.25 * d_far) {
+        ++closed;
+        CHECK(std::abs(value - exact) <= 1e-11 * exact);
+      } else {
+        ++walked;
+        CHECK(std::abs(value - exact) <= piece->relative_error * exact + 1e-15);
+      }
+      // Four weights at once, each a cubic (positive first): the same values for the first, and the
+      // others against the same rule.
+      struct Moments {
+        CubicWeight det;
+        double a, b;
+        glm::dvec4 operator()(double u) const {
+          const double j = det(u);
+          return glm::dvec4(j, j * (a + b * u), j * a, j * b * u);
+        }
+        std::array<glm::dvec4, 4> coefficients() const {
+          const auto& p = det.p;
+          return {glm::dvec4(p[0], p[0] * a, p[0] * a, 0.0),
+                  glm::dvec4(p[1], p[1] * a + p[0] * b, p[1] * a, p[0] * b),
+                  glm::dvec4(p[2], p[2] * a + p[1] * b, p[2] * a, p[1] * b),
+                  glm::dvec4(p[3], p[3] * a + p[2] * b, p[3] * a, p[2] * b)};
+        }
+      };
+      static_assert(PolynomialWeight<Moments>);
+      const Moments mw{w, 0.3, -0.7};
+      const glm::dvec4 four = lineIntegral(tau, s0, s1, h, mw);
+      CHECK(std::abs(four.x - value) <= 1e-14 * value);
+      CHECK(std::abs(four.z - 0.3 * value) <= 1e-14 * value);
+      CHECK(std::abs(four.y - four.z - four.w) <= 1e-12 * value);  // linear in the weight
+    }
+  }
+  CHECK(closed > 600);
+  CHECK(walked > 150);
+}
