@@ -158,8 +158,22 @@ void forEachPiece(const double a[4], const PiecewiseLinear& g, double cap, Fn&& 
     prev_v = gs.back();
   else
     prev_v = gs[k - 1] + (lo - xs[k - 1]) / (xs[k] - xs[k - 1]) * (gs[k] - gs[k - 1]);
+  // Consecutive pieces at or above the cap are one constant piece (a ramp to alpha = 1 crowds some 300
+  // knots above a cap there): [run_s0, run_s1], emitted when it ends.
+  double run_s0 = 0, run_s1 = -INFINITY;
+  auto endRun = [&] {
+    if (run_s1 > run_s0) capped(run_s0, cap, run_s1, cap);
+    run_s1 = -INFINITY;
+  };
   auto segmentTo = [&](double s, double v) {
-    if (s > prev_s) {
+    if (s > prev_s && prev_v >= cap && v >= cap) {
+      if (!(run_s1 == prev_s)) {
+        endRun();
+        run_s0 = prev_s;
+      }
+      run_s1 = s;
+    } else if (s > prev_s) {
+      endRun();
       if ((prev_v - cap) * (v - cap) < 0) {
         const double sc = prev_s + (cap - prev_v) / (v - prev_v) * (s - prev_s);
         capped(prev_s, prev_v, sc, cap);
@@ -182,6 +196,7 @@ void forEachPiece(const double a[4], const PiecewiseLinear& g, double cap, Fn&& 
   else
     v_hi = gs[k - 1] + (hi - xs[k - 1]) / (xs[k] - xs[k - 1]) * (gs[k] - gs[k - 1]);
   segmentTo(hi, v_hi);
+  endRun();
 }
 
 }  // namespace

@@ -8,6 +8,8 @@
 #include "support/catch.h"
 
 #include "common/base/counter_rng.h"
+#include "compute/model/optical_depth_table.h"
+#include "tests/support/test_tf.h"
 
 using namespace tessera;
 
@@ -114,6 +116,37 @@ TEST_CASE("tetMean agrees with a fine reference on random tetrahedra and functio
     }
     const double cap = 0.5 + 2.5 * rng.uniform();
     const PiecewiseLinear g{xs, gs};
+    checkAgainst(tetMean(s, g, cap), monteCarloMean(
+                                         s, [&](double v) { return evaluateCapped(g, v, cap); }, 400000));
+  }
+}
+
+TEST_CASE("tetMean under a cap takes the table's pieces above it as one, near an opaque end") {
+  // The table of a ramp to alpha = 1 crowds some 300 knots between s = 0.999 and 1; above a cap they
+  // are one constant piece (levelPieces gives one piece per knot below the cap and a few more, not one
+  // per knot: at cap 3, 26 pieces for 429 knots), and the mean agrees
+  // with the Monte Carlo reference of min(table, cap) (5 standard errors per check: a false alarm has
+  // probability below 6e-7 per check).
+  const OpticalDepthTable tau(test::makeTf({{0.0, 0.0}, {1.0, 1.0}}));
+  const PiecewiseLinear g{tau.knots(), tau.values()};
+  CellRandom rng(13, 0, 0);
+  for (int trial = 0; trial < 12; ++trial) {
+    double s[4];
+    for (double& x : s) x = rng.uniform() < 0.4 ? 1.0 : 1.0 - 0.05 * rng.uniform();
+    s[trial % 4] = 0.9;  // a range from 0.9 to 1 at most
+    const double cap = trial % 3 == 0 ? 3.0 : trial % 3 == 1 ? 10.0 : 30.0;
+    double a[4] = {s[0], s[1], s[2], s[3]};
+    std::sort(a, a + 4);
+    std::vector<LevelPiece> pieces;
+    levelPieces(a, g, cap, pieces);
+    // The knots in the range below the cap, each ending a piece; a few more pieces at a1, a2, the
+    // cap's crossing and the range's ends.
+    size_t below = 0;
+    for (size_t k = tau.upper(a[0]); k < tau.upper(a[3]); ++k) below += tau.values()[k] < cap;
+    INFO("trial " << trial << ", cap " << cap << ": " << pieces.size() << " pieces, "
+                  << tau.upper(a[3]) - tau.upper(a[0]) << " knots in the range, " << below
+                  << " below the cap");
+    CHECK(pieces.size() <= below + 5);
     checkAgainst(tetMean(s, g, cap), monteCarloMean(
                                          s, [&](double v) { return evaluateCapped(g, v, cap); }, 400000));
   }
