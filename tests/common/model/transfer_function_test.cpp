@@ -450,7 +450,7 @@ TEST_CASE("ParaView validation errors name the entry and the element", "[tf][par
 }
 
 TEST_CASE("The example transfer functions in examples/tf all load", "[tf][examples]") {
-  for (const char* name : {"default", "pressure", "velocity", "spike", "paraview-coolwarm"}) {
+  for (const char* name : {"default", "pressure", "velocity", "spike", "ramp-opaque", "paraview-coolwarm"}) {
     INFO(name);
     const TransferFunction tf =
         TransferFunction::load(tessera::test::sourcePath(std::string("examples/tf/") + name + ".json"));
