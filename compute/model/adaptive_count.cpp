@@ -234,8 +234,15 @@ class Counter {
   // linearisation bound are within half the count's tolerance. A convergence test, not a proof: on 600
   // random distorted hexahedra (adaptive_count_test with kCells = 600) every count was within 0.53 of
   // the tolerance; a stricter first comparison sent more cells to the octants, which were not.
-  bool lineRule(const Corners& rc, double absolute, double share, bool smooth_only, double& value,
-                int& panels) const {
+  // What the line rule accepts: a difference within `share` of the count's tolerance (relative, or
+  // `absolute` particles), where the line integrals are smooth across if `smooth_only`, with at most
+  // `max_panels` panels.
+  struct LineTolerance {
+    double absolute, share;
+    bool smooth_only;
+    int max_panels;
+  };
+  bool lineRule(const Corners& rc, const LineTolerance& tol, double& value, int& panels) const {
     LineWeight lw;
     if (!lineWeight(rc, lw)) return false;
     // A cap the cell may reach: only where it is one constant (orthographic), walking the table with
@@ -245,16 +252,16 @@ class Counter {
     const double cap = capped ? density_.at(glm::dvec3(0)).cap() : INFINITY;  // the cap, not a bound
     int axis;
     const bool smooth = lineAxis(rc, capped, axis);
-    if (smooth_only && !smooth) return false;
+    if (tol.smooth_only && !smooth) return false;
     thread_local std::vector<double> grid;
     grid.clear();
     const int first = firstPanels(smooth);
     double coarse = 0;
-    for (int n = first; n <= kMaxPanels; n *= 2) {
+    for (int n = first; n <= tol.max_panels; n *= 2) {
       const double fine = lines(axis, lw, cap, n, grid);
       if (n == first) coarse = coarser(grid, n);
       if (std::abs(coarse - fine) + lw.relative * std::abs(fine) <=
-          share * std::max(absolute, kRelativeCountTolerance * fine)) {
+          tol.share * std::max(tol.absolute, kRelativeCountTolerance * fine)) {
         value = fine;
         panels = n;
         return true;
@@ -297,7 +304,8 @@ class Counter {
     });
   }
   // The same lines with the weights of the summary's integrals (cell_summary.h): |det J| and |det J|
-  // (x - centre), giving (T, D) over the cube, exact along each line for the table's tau.
+  // (x - centre), giving (T, D) over the cube, exact along each line for the table's tau (near an opaque
+  // end for the exact tau: MomentWeight is a cubic that says so).
   glm::dvec4 momentLines(int axis, const glm::dvec3& centre, int n, std::vector<glm::dvec4>& grid) const {
     return acrossLines(axis, n, grid, [&](const CellMap::Line& l) {
       return lineIntegral(tau_, l.s0, l.s1, 1.0, MomentWeight{l.j0, l.j1, l.j2, l.x0 - centre, l.x1});
@@ -472,7 +480,7 @@ class Counter {
     density.bounds = nullptr;  // the sub-cube's own, in perspective
     const Counter sub(CellShape{CellType::Hexahedron, c.x, c.s, glm::dvec3(0)}, tau_, density, cap_lo_);
     int panels;
-    return sub.lineRule(sub.corners({glm::dvec3(0), 1.0}), kCountTolerance * b.h * b.h * b.h, 0.25, true,
+    return sub.lineRule(sub.corners({glm::dvec3(0), 1.0}), {kCountTolerance * b.h * b.h * b.h, 0.25, true, 8},
                         value, panels);
   }
 
@@ -584,7 +592,7 @@ CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, con
     return result;
   }
   int panels = 0;
-  if (counter.lineRule(rc, kCountTolerance, 0.5, false, value, panels)) {
+  if (counter.lineRule(rc, {kCountTolerance, 0.5, false, kMaxPanels}, value, panels)) {
     result.expected = std::max(value, 0.0);
     // The split exact sampling starts from (it refines it until its tetrahedra give N): half the rule's
     // Simpson panels per axis, 2 to kMaxSubdivision.

@@ -53,9 +53,11 @@ struct CountDensity {
 // A cell summary's integrals (cell_summary.h) by the line rule, for the cells whose scalar range holds a
 // feature of tau, where no polynomial of tau is accurate: T = integral of tau |det J| and D = integral of
 // tau |det J| (x - centre) over the parametric cube, exact along each line for the table's tau (one walk
-// for the four weights, line_integral.h), Simpson's rule across. The panels are doubled as the count's
-// line rule does until two levels agree within `relative` of T (D: of `radius` T, radius >= |x - centre|
-// over the cell); the errors are twice those differences plus the piecewise quartics' share (the same
+// for the four weights, line_integral.h), or for the exact tau where a line comes near an opaque end
+// (the table is within its tolerance, 1e-4, of that), Simpson's rule across. The panels are doubled as
+// the count's line rule does until two levels agree within `relative` of T (D: of `radius` T,
+// radius >= |x - centre| over the cell); the errors are twice those differences plus the piecewise
+// quartics' share, 2e-4, which also holds the table's tolerance where lines take the exact tau (the same
 // convergence test as the count's, with the same margin: not a proof). False where the finest grid
 // does not settle them. No cap: T is of tau itself.
 struct LineMoments {

@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <type_traits>
 
 #include <glm/vec4.hpp>
 
@@ -34,7 +35,8 @@ struct CubicWeight {
 // own evaluation may round differently), for the closed form at an opaque end (below).
 template <class W>
 concept PolynomialWeight = requires(const W& w) {
-  { w.coefficients()[3] };
+  requires std::tuple_size_v<std::remove_cvref_t<decltype(w.coefficients())>>
+  == 4;
 };
 
 namespace detail {
@@ -73,7 +75,7 @@ bool opaqueEndLine(const OpticalDepthTable::Segment& g, double s0, double s1, do
   double power = t0;  // t0^(i + 1)
   for (int i = 0; i < 4; ++i) {
     const double n = i + 1;
-    const double integral = (1.0 - power) / n;                                // of t^i
+    const double integral = (1.0 - power) / n;                                         // of t^i
     const double log_integral = 1.0 / (n * n) + power * (log_t0 / n - 1.0 / (n * n));  // of -t^i ln t
     sum += (depth_far * integral + log_integral) * q[size_t(i)];
     power *= t0;
@@ -151,6 +153,34 @@ auto tableLine(const OpticalDepthTable& tau, double s0, double s1, double h, con
   return total;
 }
 
+// The cubic through a weight's values at the 4 Chebyshev points of [0, h], for the closed form at an
+// opaque end with a weight that is no polynomial (the view's own 1/(A dt) at each point of a line cut
+// into parts along which the depth changes by at most a quarter: for z^-3 there the integral is within
+// 1.1e-4 of the exact one, measured in line_integral_test, against the pieces' kPiecesRelative).
+template <class W>
+CubicWeight interpolatingCubic(const W& w, double h) {
+  constexpr double kNodes[4] = {0.96193976625564337, 0.69134171618254489, 0.30865828381745511,
+                                0.038060233744356631};  // (1 + cos((2i + 1) pi / 8)) / 2
+  double u[4], f[4];
+  for (int i = 0; i < 4; ++i) {
+    u[i] = h * kNodes[i];
+    f[i] = w(u[i]);
+  }
+  // Lagrange's basis polynomials expanded into monomials of u.
+  std::array<double, 4> p = {0, 0, 0, 0};
+  for (int i = 0; i < 4; ++i) {
+    double c[4] = {1, 0, 0, 0}, scale = f[i];  // the product of (u - u_j) over j != i
+    for (int j = 0; j < 4; ++j) {
+      if (j == i) continue;
+      for (int k = 3; k >= 1; --k) c[k] = c[k - 1] - u[j] * c[k];
+      c[0] = -u[j] * c[0];
+      scale /= u[i] - u[j];
+    }
+    for (int k = 0; k < 4; ++k) p[size_t(k)] += scale * c[k];
+  }
+  return CubicWeight{p};
+}
+
 // The piecewise quartics: false where a piece makes no claim or their error bound (the largest piece
 // error times the integral of w) exceeds kPiecesRelative of the value (of several weights: of the
 // first's, which bounds the others' errors relative to it if |w_i| <= R w_0).
@@ -197,9 +227,9 @@ bool piecesLine(const TauPieces& pieces, double s0, double s1, double h, const W
 // across more, on a piece reaching alpha = 1 with a PolynomialWeight, in closed form where the line
 // comes near the opaque end (opaqueEndLine: exact for the exact tau); else from tau's piecewise quartics
 // where their error bound is within kPiecesRelative of the value (then the bound against the exact tau,
-// which the table approximates within its tolerance), else the table. Each piece is integrated on its own with positive weights, so a narrow spike keeps its
-// relative precision. A weight may return several values (a glm::dvec4, the first >= 0): their integrals
-// at once.
+// which the table approximates within its tolerance), else the table. Each piece is integrated on its own
+// with positive weights, so a narrow spike keeps its relative precision. A weight may return several values
+// (a glm::dvec4, the first >= 0): their integrals at once.
 template <class Weight>
 auto lineIntegral(const OpticalDepthTable& tau, double s0, double s1, double h, const Weight& w,
                   double cap = INFINITY) {
@@ -208,9 +238,13 @@ auto lineIntegral(const OpticalDepthTable& tau, double s0, double s1, double h, 
   if (cap < INFINITY && tau.maxOver(lo, hi) > cap) return detail::tableLine(tau, s0, s1, h, w, cap);
   decltype(w(0.0)) value(0);
   if (hi > lo && tau.upper(hi) - tau.upper(lo) > kWalkKnots) {
-    if constexpr (PolynomialWeight<Weight>) {
-      const OpticalDepthTable::Segment* piece = tau.pieceOver(lo, hi);
-      if (piece && !piece->analytic && detail::opaqueEndLine(*piece, s0, s1, h, w, value)) return value;
+    const OpticalDepthTable::Segment* piece = tau.pieceOver(lo, hi);
+    if (piece && !piece->analytic) {
+      if constexpr (PolynomialWeight<Weight>) {
+        if (detail::opaqueEndLine(*piece, s0, s1, h, w, value)) return value;
+      } else if constexpr (std::is_same_v<decltype(w(0.0)), double>) {
+        if (detail::opaqueEndLine(*piece, s0, s1, h, detail::interpolatingCubic(w, h), value)) return value;
+      }
     }
     if (detail::piecesLine(tau.pieces(), s0, s1, h, w, value)) return value;
   }

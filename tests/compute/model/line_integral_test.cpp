@@ -152,6 +152,7 @@ TEST_CASE("a line reaching where alpha = 1 integrates the exact tau there in clo
                                    {{{0.0, 0.0}, {0.6, 0.2}, {1.0, 1.0}}, 0.6, 0.2, 1.0}};
   CellRandom rng(12, 4, 0);
   int closed = 0, walked = 0;
+  double worst_smooth = 0;
   for (const Ramp& r : ramps) {
     const OpticalDepthTable tau(test::makeTf(r.pts));
     const double width = std::abs(r.sb - r.sa), k = (1.0 - r.aa) / width;
@@ -178,7 +179,11 @@ TEST_CASE("a line reaching where alpha = 1 integrates the exact tau there in clo
       // The reference, on the line as given: d = (s_b - s0) - s1 u (rising; falling the negatives).
       const double e_0 = sign * (r.sb - s0), e_d = -sign * s1, e_h = e_0 + e_d * h;
       const double far = std::max(e_0, e_h), near = std::max(std::min(e_0, e_h), 0.0);
-      double exact = 0;
+      // A weight that is no polynomial, like the view's z^-3 along a part of a line whose depth changes
+      // by a quarter: the closed form takes its interpolating cubic, within the pieces' bound
+      // kPiecesRelative (which lineIntegral claims for such weights; measured: 1.1e-4 at most).
+      const auto smooth = [&](double u) { return w(u) / std::pow(1.0 + 0.25 * u / h, 3); };
+      double exact = 0, smooth_exact = 0;
       for (int m = 0; m < 60; ++m) {
         const double hi = far * std::ldexp(1.0, -m), lo = std::max(far * std::ldexp(1.0, -m - 1), near);
         if (!(hi > lo)) break;
@@ -186,7 +191,9 @@ TEST_CASE("a line reaching where alpha = 1 integrates the exact tau there in clo
         for (int part = 0; part < 16; ++part)
           for (int q = 0; q < 4; ++q) {
             const double u = ua + step * (part + kGauss4.x[q]);
-            exact += std::abs(step) * kGauss4.w[q] * -std::log(k * (e_0 + e_d * u)) * w(u);
+            const double tau_u = -std::log(k * (e_0 + e_d * u));
+            exact += std::abs(step) * kGauss4.w[q] * tau_u * w(u);
+            smooth_exact += std::abs(step) * kGauss4.w[q] * tau_u * smooth(u);
           }
       }
       const double value = lineIntegral(tau, s0, s1, h, w);
@@ -194,36 +201,44 @@ TEST_CASE("a line reaching where alpha = 1 integrates the exact tau there in clo
                    << " against " << exact);
       if (d_near <= 0.25 * d_far) {
         ++closed;
-        CHECK(std::abs(value - exact) <= 1e-11 * exact);
+        CHECK(std::abs(value - exact) <= 1e-13 * exact);
+        const double smooth_value = lineIntegral(tau, s0, s1, h, smooth);
+        worst_smooth = std::max(worst_smooth, std::abs(smooth_value - smooth_exact) / smooth_exact);
+        CHECK(std::abs(smooth_value - smooth_exact) <= kPiecesRelative * smooth_exact);
       } else {
         ++walked;
         CHECK(std::abs(value - exact) <= piece->relative_error * exact + 1e-15);
       }
-      // Four weights at once, each a cubic (positive first): the same values for the first, and the
-      // others against the same rule.
+      // Four weights at once, as the summary's moments: a quadratic det J, and det J times a linear
+      // function (cubics, positive first). Each against the same line with its own CubicWeight.
       struct Moments {
-        CubicWeight det;
+        std::array<double, 3> det;  // quadratic
         double a, b;
         glm::dvec4 operator()(double u) const {
-          const double j = det(u);
+          const double j = det[0] + u * (det[1] + u * det[2]);
           return glm::dvec4(j, j * (a + b * u), j * a, j * b * u);
         }
         std::array<glm::dvec4, 4> coefficients() const {
-          const auto& p = det.p;
+          const auto& p = det;
           return {glm::dvec4(p[0], p[0] * a, p[0] * a, 0.0),
                   glm::dvec4(p[1], p[1] * a + p[0] * b, p[1] * a, p[0] * b),
                   glm::dvec4(p[2], p[2] * a + p[1] * b, p[2] * a, p[1] * b),
-                  glm::dvec4(p[3], p[3] * a + p[2] * b, p[3] * a, p[2] * b)};
+                  glm::dvec4(0.0, p[2] * b, 0.0, p[2] * b)};
         }
       };
       static_assert(PolynomialWeight<Moments>);
-      const Moments mw{w, 0.3, -0.7};
+      const Moments mw{{g0 * e0, g1 * e0 + g0 * e1, g2 * e0}, 0.3, -0.7};
       const glm::dvec4 four = lineIntegral(tau, s0, s1, h, mw);
-      CHECK(std::abs(four.x - value) <= 1e-14 * value);
-      CHECK(std::abs(four.z - 0.3 * value) <= 1e-14 * value);
-      CHECK(std::abs(four.y - four.z - four.w) <= 1e-12 * value);  // linear in the weight
+      const double det_only =
+          lineIntegral(tau, s0, s1, h, CubicWeight{{mw.det[0], mw.det[1], mw.det[2], 0.0}});
+      const double det_u = lineIntegral(tau, s0, s1, h, CubicWeight{{0.0, mw.det[0], mw.det[1], mw.det[2]}});
+      CHECK(std::abs(four.x - det_only) <= 1e-13 * det_only);
+      CHECK(std::abs(four.z - 0.3 * det_only) <= 1e-13 * det_only);
+      CHECK(std::abs(four.w - -0.7 * det_u) <= 1e-13 * std::abs(det_u) + 1e-15);
+      CHECK(std::abs(four.y - four.z - four.w) <= 1e-13 * det_only + 1e-15);  // linear in the weight
     }
   }
+  INFO("the largest relative error with the weight that is no polynomial: " << worst_smooth);  // 1.1e-4
   CHECK(closed > 600);
   CHECK(walked > 150);
 }
