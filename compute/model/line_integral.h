@@ -35,8 +35,7 @@ struct CubicWeight {
 // own evaluation may round differently), for the closed form at an opaque end (below).
 template <class W>
 concept PolynomialWeight = requires(const W& w) {
-  requires std::tuple_size_v<std::remove_cvref_t<decltype(w.coefficients())>>
-  == 4;
+  requires(std::tuple_size_v<std::remove_cvref_t<decltype(w.coefficients())>> == 4);
 };
 
 namespace detail {

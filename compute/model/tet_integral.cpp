@@ -167,10 +167,7 @@ void forEachPiece(const double a[4], const PiecewiseLinear& g, double cap, Fn&& 
   };
   auto segmentTo = [&](double s, double v) {
     if (s > prev_s && prev_v >= cap && v >= cap) {
-      if (!(run_s1 == prev_s)) {
-        endRun();
-        run_s0 = prev_s;
-      }
+      if (run_s1 == -INFINITY) run_s0 = prev_s;  // a run is open until a piece below the cap ends it
       run_s1 = s;
     } else if (s > prev_s) {
       endRun();
