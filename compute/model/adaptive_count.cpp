@@ -600,37 +600,49 @@ CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, con
     result.line_rule = true;
     return result;
   }
-  // Sub-cubes still across the feature, and the integral of the others so far.
-  thread_local std::vector<Box> across, next;
-  across.assign(1, root);
-  double settled = 0, previous = counter.tetSplit(root, rc);
+  // Sub-cubes still across the feature, each with its split's integral, and the integral of the
+  // others so far. A depth's error is measured sub-cube by sub-cube: the sum over the open sub-cubes of
+  // |their children's integral - their own|. The change of the total alone let the sub-cubes' errors
+  // cancel (the total of depths 1 and 2 agreed by chance on cells with a spike's surface inside: up to
+  // 5 times the tolerance off, 1 in 35 of such cells).
+  struct Open {
+    Box box;
+    double split;
+  };
+  thread_local std::vector<Open> across, next;
+  across.assign(1, {root, counter.tetSplit(root, rc)});
+  double settled = 0;
   size_t evaluated = 0;
   for (int depth = 1;; ++depth) {
     next.clear();
-    double split = 0;
-    for (const Box& b : across) {
-      const double h = 0.5 * b.h;
+    double split = 0, change = 0;
+    for (const Open& open : across) {
+      const double h = 0.5 * open.box.h;
+      double children = 0;
       for (const auto& o : kCorner) {
-        const Box child{b.p0 + h * glm::dvec3(o[0], o[1], o[2]), h};
+        const Box child{open.box.p0 + h * glm::dvec3(o[0], o[1], o[2]), h};
         const Corners c = counter.corners(child);
         // A polynomial of tau, else lines (on a face where tau is singular, lines across it are exact).
         if (counter.smooth(child, c, value) || counter.subLineRule(child, c, value)) {
           settled += value;
+          children += value;
         } else {
-          split += counter.tetSplit(child, c);
-          next.push_back(child);
+          const double v = counter.tetSplit(child, c);
+          split += v;
+          children += v;
+          next.push_back({child, v});
         }
       }
+      change += std::abs(children - open.split);
     }
     evaluated += 8 * across.size();
     const double n = settled + split;
-    const bool agreed = depth >= 2 && std::abs(n - previous) <= countTolerance(std::max(n, 0.0));
+    const bool agreed = depth >= 2 && change <= countTolerance(std::max(n, 0.0));
     if (agreed || next.empty() || depth == kMaxDepth || evaluated + 8 * next.size() > kMaxSubCubes) {
       result.expected = std::max(n, 0.0);
       result.subdivision = std::min(1 << depth, kMaxSubdivision);
       return result;
     }
-    previous = n;
     across.swap(next);
   }
 }

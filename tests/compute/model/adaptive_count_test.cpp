@@ -444,3 +444,89 @@ TEST_CASE(
   }
   CHECK(octants >= kCells / 4);
 }
+
+TEST_CASE("the octants' depths agree sub-cube by sub-cube, so that their errors cannot cancel") {
+  // Strongly distorted hexahedra (nodes moved by up to 0.4 of the edge) with steep fields clamped to
+  // [0, 1], under a narrow spike: its surfaces cross the cell, the line rule gives up and the octants
+  // refine the sub-cubes across them. Stopping where the total of two depths agreed let those
+  // sub-cubes' errors cancel: on 1 000 such cells 5 of 174 counted by the octants were 2.3 to 5.3
+  // times the tolerance off, having stopped at depth 2 (cells 0-3 below are four of them). The
+  // reference and the check as in the tests above (the table's tau, which the count integrates).
+  // Cells 4 and on: random ones of the same kind.
+  constexpr int kRandom = 40;
+  const OpticalDepthTable tau(test::makeTf({{0.0, 0.0}, {0.45, 0.0}, {0.5, 0.8}, {0.55, 0.0}, {1.0, 0.0}}));
+  const std::vector<std::vector<glm::dvec3>> fixed_x = {
+      {{0.13764641027768709, -0.29099350473650326, -0.26924289073320468},
+       {1.1368391437134331, -0.28495314207305844, 0.023414744051597138},
+       {1.0275772695045564, 0.94981020819371365, -0.0625965473079865},
+       {0.26667125314054402, 0.72495324916610615, -0.046646482849819738},
+       {0.28347545691213732, 0.21879648383405759, 0.66432020531075597},
+       {0.65928323274512435, -0.11667671649934777, 0.64354591083695301},
+       {0.96066123650240498, 1.184780199690239, 1.1253795703598812},
+       {0.20556379197385788, 1.2498768980524355, 0.81952328121740892}},
+      {{0.38845374466601035, -0.1360409747556573, 0.36334368049246701},
+       {0.86318308418331258, -0.35487158934747032, 0.37233730145862681},
+       {0.90438469576144453, 0.89281648940513159, 0.1436826027525476},
+       {-0.20935911418254288, 1.208650535470742, 0.31843715293069463},
+       {0.29739395730448281, 0.29670170996032441, 0.73419237409564519},
+       {0.6674193069099843, 0.062031917642311023, 1.2117415250953405},
+       {0.60466685144797583, 1.1322326101948825, 0.76427079793045649},
+       {0.13515423272608365, 1.1967117156501188, 1.0318920099249087}},
+      {{0.0074184858156761463, -0.25867353589463571, -0.32303552192236462},
+       {0.61979544526280628, -0.26532101545504672, -0.022714504000490889},
+       {0.92761212274028015, 0.82201497506252186, -0.32874697398939534},
+       {0.26455335003755609, 1.0930690299066455, 0.29269942397257415},
+       {-0.1103343341915367, 0.29594257042772237, 1.1462065019051315},
+       {1.3164290751737195, 0.21203301341813649, 1.1497322519166755},
+       {0.94295576206938247, 1.1771500604444125, 0.93408382345997998},
+       {-0.16516169066520547, 1.0233683747824578, 1.3059019749660268}},
+      {{-0.21985583607087866, -0.16420345234792189, 0.074348993787177256},
+       {0.86121342214756769, 0.11081937309940555, 0.30054750225804744},
+       {1.2237765377064633, 1.1498326885209058, -0.25231618393749422},
+       {0.12868656393661793, 1.3752377284956612, -0.17934895306166601},
+       {0.33618810919228781, -0.1512251859971559, 0.93065972469745484},
+       {0.83890313030224983, 0.24397811672215619, 0.85722550832697952},
+       {1.1000279786662654, 0.82664367738821576, 0.82081859637607113},
+       {0.06159110000779533, 1.0460906296903505, 0.96056686648906653}}};
+  const std::vector<std::vector<double>> fixed_s = {
+      {0.76176107391137793, 0.22835327428568319, 1, 1, 0, 0, 0, 0.99887084755241562},
+      {1, 1, 1, 0.20751769595474651, 0.42952318080181834, 0.42420117997694817, 0, 0},
+      {0, 1, 0, 0, 0.57353789039218583, 1, 0.97025599477283897, 0},
+      {0.14523285808460046, 0.22264154896391314, 0.36919748222284798, 0, 1, 1, 1, 0.0096082559109859078}};
+  CellRandom rng(23, 9, 0);
+  int octants = 0;
+  for (int t = 0; t < int(fixed_x.size()) + kRandom; ++t) {
+    std::vector<glm::dvec3> x(8);
+    std::vector<double> s(8);
+    if (t < int(fixed_x.size())) {
+      x = fixed_x[size_t(t)];
+      s = fixed_s[size_t(t)];
+    } else {
+      const glm::dvec3 trend(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5);
+      const double kCube[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                                  {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+      for (size_t i = 0; i < 8; ++i) {
+        const glm::dvec3 c(kCube[i][0], kCube[i][1], kCube[i][2]);
+        const glm::dvec3 jitter(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5);
+        x[i] = c + 0.8 * jitter;
+        s[i] = std::clamp(0.5 + 3.0 * glm::dot(trend, c - glm::dvec3(0.5)) + (rng.uniform() - 0.5), 0.0, 1.0);
+      }
+      if (!geom::isValid(CellType::Hexahedron, x)) continue;
+    }
+    CountDensity density;
+    density.uniform = {500.0, INFINITY};
+    const CellCount count =
+        adaptiveCount(CellShape{CellType::Hexahedron, x, s, glm::dvec3(0)}, tau, density, INFINITY);
+    if (t < int(fixed_x.size())) CHECK_FALSE(count.line_rule);  // what the case is about
+    if (count.line_rule) continue;
+    ++octants;
+    const auto table = [&](double v) { return tau(v); };
+    const double r40 = midpoint(x, s, table, INFINITY, 500.0, 40),
+                 r80 = midpoint(x, s, table, INFINITY, 500.0, 80);
+    const double ref = (4 * r80 - r40) / 3, ref_error = std::abs(r80 - r40);
+    INFO("cell " << t << ": count " << count.expected << " at subdivision " << count.subdivision
+                 << ", reference " << ref << " +- " << ref_error);
+    CHECK(std::abs(count.expected - ref) <= 2 * countTolerance(ref) + ref_error);
+  }
+  CHECK(octants >= int(fixed_x.size()) + kRandom / 10);
+}
