@@ -530,3 +530,83 @@ TEST_CASE("the octants' depths agree sub-cube by sub-cube, so that their errors 
   }
   CHECK(octants >= int(fixed_x.size()) + kRandom / 10);
 }
+
+TEST_CASE("sub-cubes where tau is above the cap count the clamp's rho_max, in perspective and orthographic") {
+  // Random distorted hexahedra under a ramp to alpha = 1 with their nodes near the opaque end (s 0.7
+  // to 1, tau 1.2 to 40), seen in perspective with the cap (eq. 7) at tau 1.4 to 1.5 over them, and
+  // orthographically with the cap at half their largest tau: where tau reaches the cap the density is
+  // rho_max, whatever tau does. Sub-cubes above the cap are integrated so (rho_max |det J|); the others as
+  // before. The reference: the midpoint rule at m = 40 and 80 of min(tau, cap) / (A dt) |det J| with each
+  // point's own density, extrapolated, its error the change; the check as in the tests above. Cells wholly
+  // above the cap (every node opaque) are one such sub-cube: N within 1e-6 of rho_max's integral at the first
+  // depth (before, the octants' tetrahedra refined them to the budget, the tolerance's accuracy at best).
+  constexpr int kCells = 24;
+  const OpticalDepthTable tau(test::makeTf({{0.0, 0.0}, {1.0, 1.0}}));
+  const View view = perspectiveView();
+  // cap = L k dt / |d|: about 1.4 at the cells' distance (1.8 to 2 from the eye; k = 1000 / (2 tan 15
+  // degrees)).
+  const ViewDensity perspective(view, 1, 0.0015);
+  CellRandom rng(24, 1, 0);
+  int wholly = 0, checked = 0;
+  for (int t = 0; t < kCells; ++t) {
+    const bool in_perspective = t % 2 == 0;
+    const bool opaque = t % 6 < 2;  // every node at the opaque end
+    std::vector<glm::dvec3> x(8);
+    std::vector<double> s(8);
+    const double kCube[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                                {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+    const double size = 0.1;
+    const glm::dvec3 at(0.3 + 0.3 * rng.uniform(), 0.3 + 0.3 * rng.uniform(), 0.2 * rng.uniform());
+    for (size_t i = 0; i < 8; ++i) {
+      const glm::dvec3 c(kCube[i][0], kCube[i][1], kCube[i][2]);
+      const glm::dvec3 jitter(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5);
+      x[i] = size * (c + 0.4 * jitter);
+      const double v = 1.0 - 0.3 * rng.uniform();
+      s[i] = opaque ? 1.0 : v;
+    }
+    if (!geom::isValid(CellType::Hexahedron, x)) continue;
+    CountDensity density;
+    double cap_lo;
+    double ortho_cap = 0;
+    if (in_perspective) {
+      density.view = &perspective;
+      density.origin = at;
+      std::array<glm::dvec3, 8> corners;
+      for (size_t i = 0; i < 8; ++i) corners[i] = at + x[i];
+      cap_lo = perspective.over(corners).cap_lo;
+    } else {
+      ortho_cap = 0.5 * tau.maxOver(*std::min_element(s.begin(), s.end()), 1.0);
+      density.uniform = {5e4, 5e4 * ortho_cap};
+      cap_lo = ortho_cap;
+    }
+    const CellCount count =
+        adaptiveCount(CellShape{CellType::Hexahedron, x, s, glm::dvec3(0)}, tau, density, cap_lo);
+    auto reference = [&](int m) {
+      double sum = 0;
+      for (int a = 0; a < m; ++a)
+        for (int b = 0; b < m; ++b)
+          for (int k = 0; k < m; ++k) {
+            const glm::dvec3 p((a + 0.5) / m, (b + 0.5) / m, (k + 0.5) / m);
+            const double j = std::abs(glm::determinant(geom::jacobian(CellType::Hexahedron, x, p)));
+            const PointDensity d = density.at(geom::toPhysical(CellType::Hexahedron, x, p));
+            sum += d(tau(geom::interpolate(CellType::Hexahedron, s, p))) * j;
+          }
+      return sum / (double(m) * m * m);
+    };
+    const double r40 = reference(40), r80 = reference(80);
+    const double ref = (4 * r80 - r40) / 3, ref_error = std::abs(r80 - r40);
+    INFO("cell " << t << (in_perspective ? " (perspective)" : " (orthographic)")
+                 << (opaque ? " (opaque)" : "") << ": count " << count.expected << " at subdivision "
+                 << count.subdivision << ", reference " << ref << " +- " << ref_error << ", the cap from "
+                 << cap_lo);
+    REQUIRE(ref > 1.0);
+    CHECK(std::abs(count.expected - ref) <= 2 * countTolerance(ref) + ref_error);
+    ++checked;
+    if (!opaque) continue;
+    ++wholly;
+    CHECK(count.subdivision == 1);
+    CHECK(std::abs(count.expected - ref) <= 1e-6 * ref + ref_error);
+  }
+  CHECK(checked >= kCells * 3 / 4);
+  CHECK(wholly >= kCells / 4);
+}
