@@ -124,6 +124,10 @@ target_compile_definitions(projection_probe PRIVATE TESSERA_SOURCE_DIR="${PROJEC
 target_compile_options(projection_probe PRIVATE -g)  # instruction counts by source line
 add_executable(pbvr_bench bench/pbvr_bench.cpp)
 target_link_libraries(pbvr_bench PRIVATE tessera_cli tessera_warnings)
+# The full count of hexahedra against midpoint references on random distorted cells (not a test).
+add_executable(count_accuracy bench/count_accuracy.cpp)
+target_link_libraries(count_accuracy PRIVATE tessera_compute tessera_warnings)
+target_include_directories(count_accuracy PRIVATE ${PROJECT_SOURCE_DIR})
 # The bare-loop limit of generation and of projection + depth test on one core (not a test).
 add_executable(bare_loop bench/bare_loop.cpp)
 target_link_libraries(bare_loop PRIVATE tessera_common tessera_warnings)

@@ -17,7 +17,9 @@
 // inside one analytic piece of tau, below the cap, is integrated with a polynomial P of tau
 // (tau_polynomial.h) by a tensor Gauss rule that is exact for P(s) det J (degree 2 per axis with 3
 // points, degree 4 with 4), each such sub-cube within 2e-4 of its share (or 1e-3 particles over the
-// whole cell), proven; with the view's density at each Gauss point in perspective. Else, where the
+// whole cell), proven; with the view's density at each Gauss point in perspective. A sub-cube where tau
+// is at or above the cap all over it has the clamp's density rho_max there (eq. 7), whatever tau does:
+// its integral is that of rho_max |det J| (a cell wholly above the cap is one such sub-cube). Else, where the
 // line integrals across one of its axes are smooth, by the line rule on the sub-cube as a hexahedron of
 // its own, within a quarter of its share of the count's tolerance: this settles the sub-cubes on a
 // face where alpha reaches 1 (tau's log singularity there is exact along lines across the face, and no
