@@ -29,9 +29,9 @@
 // at each centroid), and the depths are refined until two agree within the count's tolerance, sub-cube
 // by sub-cube (the sum of |children - parent| over the refined sub-cubes, so that their errors cannot
 // cancel; from depth 2: depths 0 and 1 agreed by chance on random distorted cells, up to 10 times the
-// tolerance off), or until the sub-cubes evaluated reach what depths 1 to 4 with none settled cost. The feature's
-// sub-cubes shrink in number as 4^d instead of 8^d (a feature surface inside the cell; on an edge or a
-// corner of tau's singularity as 2^d or 1), and their share of the error with their volume, so the count
+// tolerance off), or until the sub-cubes evaluated reach what depths 1 to 4 with none settled cost. The
+// feature's sub-cubes shrink in number as 4^d instead of 8^d (a feature surface inside the cell; on an edge
+// or a corner of tau's singularity as 2^d or 1), and their share of the error with their volume, so the count
 // settles at a coarser depth than the uniform split at a fraction of its tetrahedra.
 #pragma once
 
