@@ -91,7 +91,7 @@ class Counter {
         for (int i = 0; i < gathered.n; ++i) corners[size_t(i)] = density.origin + cell.nodes[size_t(i)];
         b = density.view->over(std::span<const glm::dvec3>(corners.data(), size_t(gathered.n)));
       }
-      depth_ok_ = b.depth_hi <= kGaussDepthRatio * b.depth_lo;
+      depth_ok_ = gaussDepthOk(b, density.view->nearDistance());
       depth_lo_ = b.depth_lo;
       depth_hi_ = b.depth_hi;
     }
@@ -119,7 +119,7 @@ class Counter {
       std::array<glm::dvec3, 8> abs;
       for (size_t k = 0; k < 8; ++k) abs[k] = density_.origin + c.x[k];
       const DensityBounds db = density_.view->over(abs);
-      if (!(db.depth_hi <= kGaussDepthRatio * db.depth_lo)) return false;
+      if (!gaussDepthOk(db, density_.view->nearDistance())) return false;
     }
     const double h3 = b.h * b.h * b.h;
     const double absolute = kAbsoluteShare * h3;  // the parametric cube has volume 1
@@ -163,7 +163,8 @@ class Counter {
   // clamp's rho_max (eq. 7) whatever tau does, so the integral is that of rho_max |det J|. Exact where
   // rho_max is one constant (orthographic: det J by the 2-point rule); in perspective with rho_max ~
   // z^-3 at each point of the 3-point rule (exact for det J times a cubic per axis), where the depth
-  // changes by at most kGaussDepthRatio across the sub-cube: there within 1e-5 of it (6.4e-6 for a
+  // changes by at most kGaussDepthRatio across the sub-cube and all of it is beyond the near plane
+  // (gaussDepthOk): there within 1e-5 of it (6.4e-6 for a
   // quadratic det J along one axis at the full ratio, 3e-7 at 1.1).
   bool aboveCap(const Box& b, const Corners& c, double& value) const {
     const double tau_lo = tau_.minOver(c.lo, c.hi);
@@ -177,7 +178,7 @@ class Counter {
     std::array<glm::dvec3, 8> abs;
     for (size_t k = 0; k < 8; ++k) abs[k] = density_.origin + c.x[k];
     const DensityBounds db = density_.view->over(abs);
-    if (!(tau_lo >= db.cap_hi && db.depth_hi <= kGaussDepthRatio * db.depth_lo)) return false;
+    if (!(tau_lo >= db.cap_hi && gaussDepthOk(db, density_.view->nearDistance()))) return false;
     double sum = 0;
     for (int i = 0; i < kGauss3.n; ++i)
       for (int j = 0; j < kGauss3.n; ++j)
@@ -620,7 +621,7 @@ CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, con
   const Corners rc = counter.corners(root);
   CellCount result;
   double value = 0;
-  if (counter.smooth(root, rc, value) || counter.aboveCap(root, rc, value)) {
+  if (counter.smooth(root, rc, value)) {
     result.expected = std::max(value, 0.0);
     result.subdivision = 1;
     return result;

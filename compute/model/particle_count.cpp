@@ -148,7 +148,7 @@ CellCount countWith(const CellShape& cell, const CellMoments& m, const OpticalDe
   }
   result.clamp_ratio = tau_max / b.cap_lo;
   const bool never_clamped = tau_max <= b.cap_lo;
-  if (!refined && b.depth_hi <= kGaussDepthRatio * b.depth_lo) {
+  if (!refined && gaussDepthOk(b, density.view->nearDistance())) {
     // Small depth range: the volume rule integrates the smooth perspective factors (z^-2, z^-3)
     // against the polynomial field and Jacobian to well within tolerance.
     auto rule = [&](auto&& f) {

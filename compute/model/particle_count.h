@@ -58,6 +58,13 @@ inline double countTolerance(double n) {
 // Perspective cells whose far corner is at most this much deeper than the near one use the volume
 // rule for the perspective weight (2-point Gauss per axis of z^-2: error below 2e-4 of the count).
 inline constexpr double kGaussDepthRatio = 1.25;
+// True where the volume rules may take the perspective weights over a set with these bounds: its
+// depths within kGaussDepthRatio of each other and all beyond the near plane `near` (in front of it a
+// point is seen as on it, so the weights have a kink there: the 3-point rule on such sub-cubes was up
+// to 2 % off rho_max's integral).
+inline bool gaussDepthOk(const DensityBounds& b, double near) {
+  return b.depth_lo > near && b.depth_hi <= kGaussDepthRatio * b.depth_lo;
+}
 
 // A cell as the count sees it: nodes relative to `origin` (the first node), values at the nodes.
 struct CellShape {

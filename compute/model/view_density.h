@@ -81,6 +81,7 @@ class ViewDensity {
   // Orthographic: the density is the same function of tau everywhere (`at` of any point).
   bool uniform() const { return orthographic_; }
   int level() const { return level_; }
+  double nearDistance() const { return near_; }
   double dt() const { return dt_; }
 
  private:

@@ -14,6 +14,7 @@
 #include "common/model/camera.h"
 #include "compute/model/cell_geometry.h"
 #include "compute/model/cell_summary.h"
+#include "compute/model/particle_count.h"
 #include "compute/model/tau_pieces.h"
 #include "compute/model/tet_integral.h"
 #include "tests/support/test_tf.h"
@@ -538,8 +539,10 @@ TEST_CASE("sub-cubes where tau is above the cap count the clamp's rho_max, in pe
   // rho_max, whatever tau does. Sub-cubes above the cap are integrated so (rho_max |det J|); the others as
   // before. The reference: the midpoint rule at m = 40 and 80 of min(tau, cap) / (A dt) |det J| with each
   // point's own density, extrapolated, its error the change; the check as in the tests above. Cells wholly
-  // above the cap (every node opaque) are one such sub-cube: N within 1e-6 of rho_max's integral at the first
-  // depth (before, the octants' tetrahedra refined them to the budget, the tolerance's accuracy at best).
+  // above the cap (every node opaque; a frame's count settles those before the octants, particle_count.h, but
+  // here they isolate the sub-cubes' rule): in perspective all 8 octants of the first depth are above it, N
+  // within 1e-6 of rho_max's integral (before, the octants' tetrahedra stopped at depth 2, at the tolerance's
+  // accuracy); orthographically the line rule with its constant cap, as precise.
   constexpr int kCells = 24;
   const OpticalDepthTable tau(test::makeTf({{0.0, 0.0}, {1.0, 1.0}}));
   const View view = perspectiveView();
@@ -604,9 +607,82 @@ TEST_CASE("sub-cubes where tau is above the cap count the clamp's rho_max, in pe
     ++checked;
     if (!opaque) continue;
     ++wholly;
-    CHECK(count.subdivision == 1);
+    if (in_perspective) CHECK(count.subdivision == 2);
     CHECK(std::abs(count.expected - ref) <= 1e-6 * ref + ref_error);
   }
   CHECK(checked >= kCells * 3 / 4);
   CHECK(wholly >= kCells / 4);
+}
+
+TEST_CASE("counts of hexahedra reaching the near plane, where the perspective weights have a kink") {
+  // Hexahedra a frame does not split near the eye (depth range within kDepthRatio over their bounding
+  // ball) whose depths span 0.7 to 1.25 times the near plane's: in front of it a point is seen as on
+  // it, so rho_max and 1/(A dt) have a kink there, which the volume rules (the cell's, and the octants'
+  // polynomial and above-the-cap sub-cubes) took as smooth: up to 15 times the count's tolerance off,
+  // both for cells wholly above the cap and below it. Under a ramp to alpha 1, the cap (eq. 7) about 1
+  // at the near plane. The reference and the check as in the tests above (m = 40 and 80).
+  const OpticalDepthTable tau(test::makeTf({{0.0, 0.0}, {1.0, 1.0}}));
+  const View view = perspectiveView();
+  const double near = view.nearDistance(), k = 1.0 / view.pixelLength(1.0);
+  const ViewDensity density_of_view(view, 1, near / k);
+  CellRandom rng(25, 4, 0);
+  const double kCube[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                              {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+  int checked = 0;
+  for (int t = 0; t < 40 && checked < 8; ++t) {
+    const bool opaque = t % 2 == 0;
+    std::vector<glm::dvec3> x(8);
+    std::vector<double> s(8);
+    for (size_t i = 0; i < 8; ++i) {
+      const glm::dvec3 c(kCube[i][0], kCube[i][1], kCube[i][2]);
+      x[i] = c + 0.3 * glm::dvec3(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5);
+      s[i] = opaque ? 1.0 : 1.0 - 0.5 * rng.uniform();
+    }
+    if (!geom::isValid(CellType::Hexahedron, x)) continue;
+    // Scaled to span depths 0.7 to 1.25 near (the view looks down -z from z = 2: depth = 2 - z).
+    double z_lo = INFINITY, z_hi = -INFINITY;
+    for (const glm::dvec3& p : x) {
+      z_lo = std::min(z_lo, p.z);
+      z_hi = std::max(z_hi, p.z);
+    }
+    const double scale = 0.55 * near / (z_hi - z_lo);
+    const glm::dvec3 origin(0.5, 0.5, 2.0 - 0.7 * near - scale * z_hi);
+    glm::dvec3 centre(0);
+    for (glm::dvec3& p : x) {
+      p = scale * (p - glm::dvec3(0.5, 0.5, 0.0));
+      centre += p / 8.0;
+    }
+    double radius = 0;
+    for (const glm::dvec3& p : x) radius = std::max(radius, glm::length(p - centre));
+    const double depth = view.depthOf(origin + centre);
+    if (depth + radius > 2.0 * std::max(depth - radius, near)) continue;  // the frame splits it
+    std::array<glm::dvec3, 8> corners;
+    for (size_t i = 0; i < 8; ++i) corners[i] = origin + x[i];
+    const DensityBounds bounds = density_of_view.over(corners);
+    REQUIRE(bounds.depth_lo == near);  // the cell reaches the near plane
+    const CellShape shape{CellType::Hexahedron, x, s, origin};
+    const CellCount count = countParticles(shape, cellMoments(shape), tau, density_of_view, bounds);
+    CountDensity density;
+    density.view = &density_of_view;
+    density.origin = origin;
+    auto reference = [&](int m) {
+      double sum = 0;
+      for (int a = 0; a < m; ++a)
+        for (int b = 0; b < m; ++b)
+          for (int c = 0; c < m; ++c) {
+            const glm::dvec3 p((a + 0.5) / m, (b + 0.5) / m, (c + 0.5) / m);
+            const double j = std::abs(glm::determinant(geom::jacobian(CellType::Hexahedron, x, p)));
+            const PointDensity d = density.at(geom::toPhysical(CellType::Hexahedron, x, p));
+            sum += d(tau(geom::interpolate(CellType::Hexahedron, s, p))) * j;
+          }
+      return sum / (double(m) * m * m);
+    };
+    const double r40 = reference(40), r80 = reference(80);
+    const double ref = (4 * r80 - r40) / 3, ref_error = std::abs(r80 - r40);
+    INFO("cell " << t << (opaque ? " (opaque)" : "") << ": count " << count.expected << ", reference " << ref
+                 << " +- " << ref_error);
+    CHECK(std::abs(count.expected - ref) <= 2 * countTolerance(ref) + ref_error);
+    ++checked;
+  }
+  CHECK(checked >= 6);
 }
