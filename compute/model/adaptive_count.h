@@ -19,10 +19,10 @@
 // points, degree 4 with 4), each such sub-cube within 2e-4 of its share (or 1e-3 particles over the
 // whole cell), proven; with the view's density at each Gauss point in perspective. A sub-cube where tau
 // is at or above the cap all over it has the clamp's density rho_max there (eq. 7), whatever tau does:
-// its integral is that of rho_max |det J| (a cell wholly above the cap is one such sub-cube). Else, where the
-// line integrals across one of its axes are smooth, by the line rule on the sub-cube as a hexahedron of
-// its own, within a quarter of its share of the count's tolerance: this settles the sub-cubes on a
-// face where alpha reaches 1 (tau's log singularity there is exact along lines across the face, and no
+// its integral is that of rho_max |det J| (a cell wholly above it is settled before, particle_count.h). Else,
+// where the line integrals across one of its axes are smooth, by the line rule on the sub-cube as a
+// hexahedron of its own, within a quarter of its share of the count's tolerance: this settles the sub-cubes
+// on a face where alpha reaches 1 (tau's log singularity there is exact along lines across the face, and no
 // polynomial holds), which at a fixed depth limit had left the count up to 9 times the tolerance high.
 // Only sub-cubes across the feature are split further; at each depth they are integrated as the uniform split
 // does (6 straight tetrahedra with linear fields, tetMean exact for the piecewise-linear table, the density
