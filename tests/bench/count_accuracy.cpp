@@ -29,27 +29,10 @@
 #include "compute/model/cell_geometry.h"
 #include "compute/model/particle_count.h"
 #include "compute/model/view_density.h"
+#include "tests/support/count_reference.h"
 #include "tests/support/test_tf.h"
 
 using namespace tessera;
-
-namespace {
-
-double midpoint(const std::vector<glm::dvec3>& x, const std::vector<double>& s, const OpticalDepthTable& tau,
-                const CountDensity& density, int m) {
-  double sum = 0;
-  for (int a = 0; a < m; ++a)
-    for (int b = 0; b < m; ++b)
-      for (int c = 0; c < m; ++c) {
-        const glm::dvec3 p((a + 0.5) / m, (b + 0.5) / m, (c + 0.5) / m);
-        const double j = std::abs(glm::determinant(geom::jacobian(CellType::Hexahedron, x, p)));
-        const PointDensity d = density.at(geom::toPhysical(CellType::Hexahedron, x, p));
-        sum += d(tau(geom::interpolate(CellType::Hexahedron, s, p))) * j;
-      }
-  return sum / (double(m) * m * m);
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   bool near = false;
@@ -117,7 +100,8 @@ int main(int argc, char** argv) {
           adaptiveCount(CellShape{CellType::Hexahedron, x, s, glm::dvec3(0)}, tau, density, INFINITY);
       seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (count.line_rule || count.subdivision <= 1) continue;  // only the octants' counts
-      const double r40 = midpoint(x, s, tau, density, 40), r80 = midpoint(x, s, tau, density, 80);
+      const double r40 = test::midpointCount(x, s, tau, density, 40),
+                   r80 = test::midpointCount(x, s, tau, density, 80);
       const double ref = opaque ? 2 * r80 - r40 : (4 * r80 - r40) / 3, error = std::abs(r80 - r40);
       if (!(ref > 1)) continue;
       ++octants;

@@ -17,6 +17,7 @@
 #include "compute/model/particle_count.h"
 #include "compute/model/tau_pieces.h"
 #include "compute/model/tet_integral.h"
+#include "tests/support/count_reference.h"
 #include "tests/support/test_tf.h"
 
 using namespace tessera;
@@ -584,19 +585,8 @@ TEST_CASE("sub-cubes where tau is above the cap count the clamp's rho_max, in pe
     }
     const CellCount count =
         adaptiveCount(CellShape{CellType::Hexahedron, x, s, glm::dvec3(0)}, tau, density, cap_lo);
-    auto reference = [&](int m) {
-      double sum = 0;
-      for (int a = 0; a < m; ++a)
-        for (int b = 0; b < m; ++b)
-          for (int k = 0; k < m; ++k) {
-            const glm::dvec3 p((a + 0.5) / m, (b + 0.5) / m, (k + 0.5) / m);
-            const double j = std::abs(glm::determinant(geom::jacobian(CellType::Hexahedron, x, p)));
-            const PointDensity d = density.at(geom::toPhysical(CellType::Hexahedron, x, p));
-            sum += d(tau(geom::interpolate(CellType::Hexahedron, s, p))) * j;
-          }
-      return sum / (double(m) * m * m);
-    };
-    const double r40 = reference(40), r80 = reference(80);
+    const double r40 = test::midpointCount(x, s, tau, density, 40),
+                 r80 = test::midpointCount(x, s, tau, density, 80);
     const double ref = (4 * r80 - r40) / 3, ref_error = std::abs(r80 - r40);
     INFO("cell " << t << (in_perspective ? " (perspective)" : " (orthographic)")
                  << (opaque ? " (opaque)" : "") << ": count " << count.expected << " at subdivision "
@@ -665,19 +655,8 @@ TEST_CASE("counts of hexahedra reaching the near plane, where the perspective we
     CountDensity density;
     density.view = &density_of_view;
     density.origin = origin;
-    auto reference = [&](int m) {
-      double sum = 0;
-      for (int a = 0; a < m; ++a)
-        for (int b = 0; b < m; ++b)
-          for (int c = 0; c < m; ++c) {
-            const glm::dvec3 p((a + 0.5) / m, (b + 0.5) / m, (c + 0.5) / m);
-            const double j = std::abs(glm::determinant(geom::jacobian(CellType::Hexahedron, x, p)));
-            const PointDensity d = density.at(geom::toPhysical(CellType::Hexahedron, x, p));
-            sum += d(tau(geom::interpolate(CellType::Hexahedron, s, p))) * j;
-          }
-      return sum / (double(m) * m * m);
-    };
-    const double r40 = reference(40), r80 = reference(80);
+    const double r40 = test::midpointCount(x, s, tau, density, 40),
+                 r80 = test::midpointCount(x, s, tau, density, 80);
     const double ref = (4 * r80 - r40) / 3, ref_error = std::abs(r80 - r40);
     INFO("cell " << t << (opaque ? " (opaque)" : "") << ": count " << count.expected << ", reference " << ref
                  << " +- " << ref_error);
