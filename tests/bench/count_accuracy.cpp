@@ -4,17 +4,21 @@
 // tolerance plus the reference's own error, the worst miss in tolerances, and the time of all counts.
 // A benchmark, not a test (adaptive_count_test holds small versions of it that assert).
 //
-// Usage: count_accuracy [cells] [jitter] [trend] [noise] [--near]
+// Usage: count_accuracy [cells] [jitter] [trend] [noise] [--near] [--cap C]
 //   cells  random hexahedra per transfer function (default 1000)
 //   jitter each node moved by up to jitter / 2 of the edge per axis (default 0.5)
 //   trend  the field's linear trend across the cell (default 1.2) ...
 //   noise  ... plus a random value per node of up to noise / 2 (default 0.3), clamped to [0, 1]
 //   --near in perspective, cells 0.4 across at up to 0.8 of their distance (else orthographic)
+//   --cap  the hard-core clamp's cap (eq. 7) at tau = C (perspective: at 1.75 from the eye, the
+//          cells' distance; its own lower bound over each cell is the count's cap_lo); default none
 // The "opaque" TF's cells are instead at the opaque end of a ramp to alpha = 1 (each node there with
 // probability 1/2, else up to 0.15 below it); its reference is extrapolated as O(1/m) (tau's log
 // singularity on faces), the others' as O(1/m^2). The references: the midpoint rule at m = 40 and 80 of
 // the table's tau, the view's density at each point.
+#include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -36,10 +40,13 @@ using namespace tessera;
 
 int main(int argc, char** argv) {
   bool near = false;
+  double cap = INFINITY;
   std::vector<double> numbers;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--near") == 0)
       near = true;
+    else if (std::strcmp(argv[i], "--cap") == 0 && i + 1 < argc)
+      cap = std::atof(argv[++i]);
     else
       numbers.push_back(std::atof(argv[i]));
   }
@@ -60,10 +67,12 @@ int main(int argc, char** argv) {
   scene.extend(glm::dvec3(0, 0, -1));
   scene.extend(glm::dvec3(1, 1, 1));
   const View view(cam, 1000, 1000, scene);
-  const ViewDensity perspective(view, 4, 0.1);
+  // cap = L k dt / |d| (view_density.h): dt chosen for the cap asked at |d| = 1.75.
+  const double k = 1.0 / view.pixelLength(1.0);
+  const ViewDensity perspective(view, 4, std::isfinite(cap) ? cap * 1.75 / (4 * k) : 0.1);
   constexpr double kInv = 500.0;
-  std::printf("%d cells per TF, jitter %g, trend %g, noise %g, %s\n", cells, jitter, trend_scale, noise,
-              near ? "perspective, near" : "orthographic");
+  std::printf("%d cells per TF, jitter %g, trend %g, noise %g, %s, cap %g\n", cells, jitter, trend_scale,
+              noise, near ? "perspective, near" : "orthographic", cap);
   for (const auto& [name, pts] : tfs) {
     const OpticalDepthTable tau(test::makeTf(pts));
     const bool opaque = name == "opaque";
@@ -89,15 +98,19 @@ int main(int argc, char** argv) {
       }
       if (!geom::isValid(CellType::Hexahedron, x)) continue;
       CountDensity density;
-      density.uniform = {kInv, INFINITY};
+      density.uniform = {kInv, kInv * cap};
+      double cap_lo = cap;
       if (near) {
         density.view = &perspective;
         density.origin =
             glm::dvec3(0.1 + 0.4 * rng.uniform(), 0.1 + 0.4 * rng.uniform(), 0.5 * rng.uniform());
+        std::array<glm::dvec3, 8> corners;
+        for (size_t i = 0; i < 8; ++i) corners[i] = density.origin + x[i];
+        cap_lo = perspective.over(corners).cap_lo;
       }
       const auto t0 = std::chrono::steady_clock::now();
       const CellCount count =
-          adaptiveCount(CellShape{CellType::Hexahedron, x, s, glm::dvec3(0)}, tau, density, INFINITY);
+          adaptiveCount(CellShape{CellType::Hexahedron, x, s, glm::dvec3(0)}, tau, density, cap_lo);
       seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (count.line_rule || count.subdivision <= 1) continue;  // only the octants' counts
       const double r40 = test::midpointCount(x, s, tau, density, 40),
