@@ -161,18 +161,18 @@ class Counter {
 
   // The sub-cube's integral where tau is at or above the cap all over it: the density there is the
   // clamp's rho_max (eq. 7) whatever tau does, so the integral is that of rho_max |det J|. Exact where
-  // rho_max is one constant (orthographic: det J by the 2-point rule); in perspective with rho_max ~
-  // z^-3 at each point of the 3-point rule (exact for det J times a cubic per axis), where the depth
-  // changes by at most kGaussDepthRatio across the sub-cube and all of it is beyond the near plane
-  // (gaussDepthOk): there within 1e-5 of it (6.4e-6 for a
-  // quadratic det J along one axis at the full ratio, 3e-7 at 1.1).
+  // rho_max is one constant (orthographic: the volume); in perspective with rho_max ~ z^-3 at each
+  // point of the 3-point rule (exact for det J times a cubic per axis), where the depth changes by at
+  // most kGaussDepthRatio across the sub-cube and all of it is beyond the near plane (gaussDepthOk):
+  // there within 1e-5 of it (6.4e-6 for a quadratic det J along one axis at the full ratio, 3e-7 at
+  // 1.1).
   bool aboveCap(const Box& b, const Corners& c, double& value) const {
     const double tau_lo = tau_.minOver(c.lo, c.hi);
     if (!(tau_lo >= cap_lo_)) return false;  // below the cap somewhere (cap_lo_ bounds it over the cell)
     if (density_.constant()) {
       const PointDensity d = density_.at(glm::dvec3(0));
       if (!(tau_lo >= d.cap())) return false;
-      value = d.rho_max * subVolume(b, kGauss2);
+      value = d.rho_max * subVolume(b);
       return true;
     }
     std::array<glm::dvec3, 8> abs;
@@ -206,16 +206,16 @@ class Counter {
       sum += v * d.inv_area_dt * cappedTetMean(tau_, s, d.cap());
     }
     if (!(tet_volume > 0)) return 0.0;
-    return sum * (subVolume(b, kGauss2) / tet_volume);
+    return sum * (subVolume(b) / tet_volume);
   }
   // The sub-cube's volume: the 2-point rule integrates det J (degree 2 per axis) exactly.
-  double subVolume(const Box& b, const GaussRule& rule) const {
+  double subVolume(const Box& b) const {
     double volume = 0;
-    for (int i = 0; i < rule.n; ++i)
-      for (int j = 0; j < rule.n; ++j)
-        for (int k = 0; k < rule.n; ++k) {
-          const glm::dvec3 p = b.p0 + b.h * glm::dvec3(rule.x[i], rule.x[j], rule.x[k]);
-          volume += rule.w[i] * rule.w[j] * rule.w[k] * std::abs(map_.jacobian(p));
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j)
+        for (int k = 0; k < 2; ++k) {
+          const glm::dvec3 p = b.p0 + b.h * glm::dvec3(kGauss2.x[i], kGauss2.x[j], kGauss2.x[k]);
+          volume += 0.125 * std::abs(map_.jacobian(p));
         }
     return volume * b.h * b.h * b.h;
   }
@@ -657,7 +657,8 @@ CellCount adaptiveCount(const CellShape& cell, const OpticalDepthTable& tau, con
       for (const auto& o : kCorner) {
         const Box child{open.box.p0 + h * glm::dvec3(o[0], o[1], o[2]), h};
         const Corners c = counter.corners(child);
-        // A polynomial of tau, else lines (on a face where tau is singular, lines across it are exact).
+        // A polynomial of tau, the cap's rho_max, else lines (on a face where tau is singular, lines
+        // across it are exact).
         if (counter.smooth(child, c, value) || counter.aboveCap(child, c, value) ||
             counter.subLineRule(child, c, value)) {
           settled += value;
