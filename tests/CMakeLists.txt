@@ -65,7 +65,8 @@ tessera_test(view_density_test compute/model/view_density_test.cpp LIBS tessera_
 tessera_test(tet_integral_test compute/model/tet_integral_test.cpp LIBS tessera_compute)
 tessera_test(poisson_test compute/model/poisson_test.cpp LIBS tessera_compute)
 tessera_test(particle_count_test compute/model/particle_count_test.cpp LIBS tessera_compute)
-tessera_test(adaptive_count_test compute/model/adaptive_count_test.cpp LIBS tessera_compute)
+# Midpoint references of random cells: about 10 s here, over 120 s under the sanitizers.
+tessera_test(adaptive_count_test compute/model/adaptive_count_test.cpp LIBS tessera_compute TIMEOUT 300)
 tessera_test(line_integral_test compute/model/line_integral_test.cpp LIBS tessera_compute)
 # Brute-force reference quadrature of many cells: about 80 s alone under the sanitizers.
 tessera_test(cell_summary_test compute/model/cell_summary_test.cpp LIBS tessera_compute TIMEOUT 300)
