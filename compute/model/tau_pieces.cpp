@@ -21,14 +21,21 @@ TauPieces::TauPieces(std::span<const OpticalDepthTable::Segment> segments) {
   for (const OpticalDepthTable::Segment& seg : segments) {
     if (!(seg.s1 > seg.s0)) continue;  // a step's zero-width piece
     if (!seg.analytic) {
-      pieces_.push_back({seg.s0, seg.s1, TauPolynomial{}, INFINITY});
+      // Alpha reaches 1 at an end: tau is analytic on [open0, open1], the rest has no claim.
+      if (!(seg.open0 <= seg.open1)) {
+        addUnclaimed(seg, seg.s0, seg.s1);
+        continue;
+      }
+      if (seg.open0 > seg.s0) addUnclaimed(seg, seg.s0, seg.open0);
+      if (seg.open1 > seg.open0) addSegment(seg, seg.open0, seg.open1, 0);
+      if (seg.open1 < seg.s1) addUnclaimed(seg, seg.open1, seg.s1);
       continue;
     }
     if (!std::isfinite(seg.s0) || !std::isfinite(seg.s1) || seg.alpha0 == seg.alpha1) {
       // Constant: exact.
       TauPolynomial p;
       p.c[0] = OpticalDepthTable::exactTau(seg, std::isfinite(seg.s0) ? seg.s0 : seg.s1);
-      pieces_.push_back({seg.s0, seg.s1, p, 0.0});
+      pieces_.push_back({seg.s0, seg.s1, p, 0.0, p.c[0], p.c[0], seg});
       continue;
     }
     addSegment(seg, seg.s0, seg.s1, 0);
@@ -37,9 +44,11 @@ TauPieces::TauPieces(std::span<const OpticalDepthTable::Segment> segments) {
 
 void TauPieces::addSegment(const OpticalDepthTable::Segment& seg, double lo, double hi, int depth) {
   const TauPolynomial p = fitTau(seg, lo, hi, TauPolynomial::kMaxDegree);
-  const double tau_hi = std::max(OpticalDepthTable::exactTau(seg, lo), OpticalDepthTable::exactTau(seg, hi));
+  const double tau0 = OpticalDepthTable::exactTau(seg, lo), tau1 = OpticalDepthTable::exactTau(seg, hi);
+  const double tau_hi = std::max(tau0, tau1);
   if (p.cheb_error <= kRelativeError * tau_hi || depth >= kMaxDepth) {
-    pieces_.push_back({lo, hi, p, p.cheb_error <= kRelativeError * tau_hi ? p.cheb_error : INFINITY});
+    pieces_.push_back({lo, hi, p, p.cheb_error <= kRelativeError * tau_hi ? p.cheb_error : INFINITY,
+                       std::min(tau0, tau1), tau_hi, seg});
     return;
   }
   const double mid = 0.5 * (lo + hi);
@@ -47,7 +56,12 @@ void TauPieces::addSegment(const OpticalDepthTable::Segment& seg, double lo, dou
   addSegment(seg, mid, hi, depth + 1);
 }
 
-TauPieces::Mean TauPieces::tetMean(const double values[4]) const {
+void TauPieces::addUnclaimed(const OpticalDepthTable::Segment& seg, double lo, double hi) {
+  const double tau_lo = OpticalDepthTable::exactTau(seg, seg.alpha0 < seg.alpha1 ? lo : hi);
+  pieces_.push_back({lo, hi, TauPolynomial{}, INFINITY, tau_lo, OpticalDepthTable::kOpaqueDepth, seg});
+}
+
+TauPieces::Mean TauPieces::tetMean(const double values[4], double cap) const {
   double a[4] = {values[0], values[1], values[2], values[3]};
   std::sort(a, a + 4);
   // The first piece reaching a[0] (pieces are sorted and contiguous).
@@ -56,19 +70,16 @@ TauPieces::Mean TauPieces::tetMean(const double values[4]) const {
   Mean m;
   if (it == pieces_.end()) return {0.0, INFINITY};
   if (!(a[3] > a[0])) {
-    m.value = it->p(a[0]);
+    if (it->tau_lo >= cap) return {cap, 0.0};
+    m.value = std::min(it->p(a[0]), cap);
     m.error = it->error;
     return m;
   }
-  // Intervals between the pieces' ends and the inner vertex values a1, a2: on each, one polynomial
-  // and one quadratic of the level density.
+  // Intervals between the pieces' ends, the inner vertex values a1, a2 and the cap's crossing: on each,
+  // one polynomial (or the cap) and one quadratic of the level density.
   const LevelQuadratics f = levelQuadratics(a);
-  double s = a[0];
   int part = 0;  // the level density's interval: [a[part], a[part + 1]]
-  for (; it != pieces_.end() && s < a[3]; ++it) {
-    if (!(it->error < INFINITY)) return {0.0, INFINITY};
-    m.error = std::max(m.error, it->error);
-    const double end = std::min(it->s1, a[3]);
+  auto integrate = [&](double s, double end, auto&& value) {
     while (s < end) {
       while (part < 2 && !(s < a[part + 1])) ++part;
       const double e = std::min(end, a[part + 1]);
@@ -77,13 +88,45 @@ TauPieces::Mean TauPieces::tetMean(const double values[4]) const {
       for (int q = 0; q < 4; ++q) {
         // 4 points: exact for the degree-6 product of a quartic and the quadratic level density.
         const double t = s + w * kGauss4.x[q];
-        sum += kGauss4.w[q] * it->p(t) * f.at(part, t - a[part]);
+        sum += kGauss4.w[q] * value(t) * f.at(part, t - a[part]);
       }
       m.value += w * sum;
       s = e;
     }
+  };
+  auto capped = [cap](double) { return cap; };
+  for (double s = a[0]; it != pieces_.end() && s < a[3]; ++it) {
+    const double end = std::min(it->s1, a[3]);
+    if (!(end > s)) continue;  // a piece ending where the range starts
+    if (it->tau_lo >= cap) {   // at or above the cap throughout: exact
+      integrate(s, end, capped);
+      s = end;
+      continue;
+    }
+    if (!(it->error < INFINITY)) return {0.0, INFINITY};
+    m.error = std::max(m.error, it->error);
+    const Piece& piece = *it;
+    auto polynomial = [&piece](double t) { return piece.p(t); };
+    if (it->tau_hi <= cap) {
+      integrate(s, end, polynomial);
+    } else {
+      // Crossed inside: tau = cap where alpha = 1 - e^-cap (alpha is linear on the segment).
+      const OpticalDepthTable::Segment& g = it->segment;
+      const double alpha_cap = -std::expm1(-cap);
+      const double sc =
+          std::clamp(g.s0 + (alpha_cap - g.alpha0) / (g.alpha1 - g.alpha0) * (g.s1 - g.s0), s, end);
+      if (g.alpha1 > g.alpha0) {
+        integrate(s, sc, polynomial);
+        integrate(sc, end, capped);
+      } else {
+        integrate(s, sc, capped);
+        integrate(sc, end, polynomial);
+      }
+    }
+    s = end;
   }
-  // The mean of P is within the largest piece error of the mean of tau (the density integrates to 1).
+  // The mean of P is within the largest piece error of the mean of tau (the density integrates to 1),
+  // and min(., cap) does not increase the difference.
   m.value = std::max(m.value, 0.0);
   return m;
 }
@@ -100,8 +143,8 @@ double cappedTetMean(const OpticalDepthTable& tau, const double values[4], doubl
   const double lo = std::min({values[0], values[1], values[2], values[3]});
   const double hi = std::max({values[0], values[1], values[2], values[3]});
   // With few knots inside, the walk is as cheap as the pieces.
-  if (hi > lo && tau.upper(hi) - tau.upper(lo) > kWalkKnots && tau.maxOver(lo, hi) <= cap) {
-    const TauPieces::Mean m = tau.pieces().tetMean(values);
+  if (hi > lo && tau.upper(hi) - tau.upper(lo) > kWalkKnots) {
+    const TauPieces::Mean m = tau.pieces().tetMean(values, cap);
     if (m.error <= relative * m.value) return m.value;
   }
   return tetMean(values, PiecewiseLinear{tau.knots(), tau.values()}, cap);

@@ -10,6 +10,7 @@
 // polynomial integrals, each exact with 4 Gauss points, and a bound on its error.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <span>
 #include <vector>
@@ -34,30 +35,40 @@ class TauPieces {
   explicit TauPieces(std::span<const OpticalDepthTable::Segment> segments);
 
   struct Mean {
-    double value = 0;  // E[P(s)] over the tetrahedron
-    double error = 0;  // >= |E[P(s)] - E[tau(s)]| (tau the exact optical depth); infinite: no claim
+    double value = 0;  // E[min(P(s), cap)] over the tetrahedron
+    double error = 0;  // >= |that - E[min(tau(s), cap)]| (tau the exact optical depth); infinite: no claim
   };
-  // E[tau(s)] for s linear on a tetrahedron with vertex values `values` (any order), uncapped. No
-  // claim (error infinite) where the range reaches a piece that is not analytic (alpha = 1).
-  Mean tetMean(const double values[4]) const;
+  // E[min(tau(s), cap)] for s linear on a tetrahedron with vertex values `values` (any order). tau is
+  // monotone on each piece of the transfer function, so the cap is crossed at most once in a piece, where
+  // alpha = 1 - e^-cap: below it the polynomial, above it the cap, exactly. No claim (error infinite)
+  // where the range reaches, below the cap, a piece without one (where alpha reaches 1).
+  Mean tetMean(const double values[4], double cap = INFINITY) const;
   size_t size() const { return pieces_.size(); }
 
   struct Piece {
     double s0, s1;  // [s0, s1]; the first and last reach -inf and +inf
     TauPolynomial p;
     double error;  // >= |P - tau| on the piece; infinite: no claim
+    // The exact tau's least and largest values on the piece (tau_hi = kOpaqueDepth on a piece without
+    // a claim reaching alpha = 1), and the piece of the transfer function it is part of (where alpha
+    // is linear and tau monotone).
+    double tau_lo, tau_hi;
+    OpticalDepthTable::Segment segment;
   };
   // The pieces that overlap [lo, hi] (lo <= hi), in increasing s (line_integral.h walks them).
   std::span<const Piece> over(double lo, double hi) const;
 
  private:
   void addSegment(const OpticalDepthTable::Segment& seg, double lo, double hi, int depth);
+  // A piece on [lo, hi] of segment `seg` without a claim (where alpha reaches 1): tau is at least its
+  // value at the end where alpha is smaller.
+  void addUnclaimed(const OpticalDepthTable::Segment& seg, double lo, double hi);
   std::vector<Piece> pieces_;
 };
 
 // E[min(tau(s), cap)] over a tetrahedron with vertex values `values`: from the table's pieces where
-// tau stays below the cap and their error is within `relative` of the result, else exactly for the
-// table (tetMean's walk of its knots).
+// the range holds more than kWalkKnots knots and their error is within `relative` of the result, else
+// exactly for the table (tetMean's walk of its knots).
 double cappedTetMean(const OpticalDepthTable& tau, const double values[4], double cap,
                      double relative = kPiecesRelative);
 

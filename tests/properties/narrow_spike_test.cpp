@@ -1,8 +1,8 @@
 // Transfer-function spikes much narrower than a cell's scalar range (issue 7): the bounded rejection
 // loop used to give up particles silently (0.4 % at a half-width of 1e-3 of the cell's range, 20 % at
 // 3e-4, 55 % at 1e-4, 73 % at 3e-5). Such cells are now sampled exactly (level, then a point on the
-// level's slice), so no particle is given up, the count is the exact integral and the image is the
-// reference's.
+// level's slice), so no particle is given up, the count is the integral (within the table's tolerance) and
+// the image is the reference's.
 #include <cmath>
 #include <vector>
 
@@ -10,6 +10,7 @@
 
 #include "common/model/camera.h"
 #include "compute/model/optical_depth_table.h"
+#include "compute/model/tau_pieces.h"
 #include "compute/reference/reference_raycaster.h"
 #include "tests/support/box_mesh.h"
 #include "tests/support/face_on_camera.h"
@@ -79,7 +80,12 @@ TEST_CASE(
             in_spike = in_spike && std::abs(p.scalar - kCentre) <= w * (1 + 1e-9);
             scalar_sum += p.scalar;
           });
-        if (r == 0) CHECK(stats.expected_particles == Approx(expected).epsilon(1e-9));
+        // The table's integral: every cell type counts by tetrahedra here, and those across more than
+        // a few knots take tau's pieces with the cap, within 1e-5 of the exact tau (TauPieces), which
+        // the table is within its tolerance of.
+        if (r == 0)
+          CHECK(stats.expected_particles ==
+                Approx(expected).epsilon(OpticalDepthTable::kDefaultTolerance + TauPieces::kRelativeError));
         all.add(stats);
       }
       INFO((split == test::BrickSplit::Tetra        ? "tetrahedra"

@@ -158,11 +158,67 @@ TEST_CASE("cappedTetMean uses the pieces only where they are accurate enough, el
   const double wide[4] = {0.40, 0.47, 0.52, 0.60};  // many knots inside
   const double walk = tetMean(wide, g, INFINITY);
   CHECK(cappedTetMean(tau, wide, INFINITY) == Approx(walk).epsilon(2e-4));
-  // Below the cap's reach the pieces are not used: the walk is exact with the cap too.
-  CHECK(cappedTetMean(tau, wide, 0.3) == tetMean(wide, g, 0.3));
+  // The cap crossed inside the spike's two pieces: the pieces below it, the cap above.
+  CHECK(cappedTetMean(tau, wide, 0.3) != tetMean(wide, g, 0.3));
+  CHECK(cappedTetMean(tau, wide, 0.3) == Approx(tetMean(wide, g, 0.3)).epsilon(2e-4));
   // A range at zero opacity: the walk (the pieces' relative bound cannot hold at zero).
   const double clear[4] = {0.1, 0.2, 0.3, 0.4};
   CHECK(cappedTetMean(tau, clear, INFINITY) == 0.0);
+}
+
+TEST_CASE("capped tetrahedral means from the pieces are within their bound, on ramps to full opacity too") {
+  // The pieces with a cap against the table's walk with the same cap: |pieces - walk| <= the pieces'
+  // bound + the table's tolerance x walk (min(., cap) changes neither difference). Random tetrahedra
+  // of every width across a spike, a ramp to alpha = 1 (its analytic part now has pieces, the sliver
+  // at the opaque end none) and a ramp down from alpha = 1, under caps from 0.05 to beyond the
+  // opaque depth. Ranges at or above the cap where alpha reaches 1 are claimed exactly.
+  for (const auto& pts : std::vector<std::vector<TfOpacityPoint>>{
+           {{0.0, 0.0}, {0.45, 0.0}, {0.5, 0.8}, {0.55, 0.0}, {1.0, 0.0}},
+           {{0.0, 0.0}, {0.3, 0.0}, {1.0, 1.0}},
+           {{0.0, 1.0}, {0.6, 0.2}, {1.0, 0.0}}}) {
+    const OpticalDepthTable tau(test::makeTf(pts));
+    const TauPieces& pieces = tau.pieces();
+    const PiecewiseLinear g{tau.knots(), tau.values()};
+    INFO("table knots " << tau.knots().size() << ", pieces " << pieces.size());
+    CellRandom rng(11, 2, 0);
+    int claimed = 0, crossed = 0, opaque_end = 0;
+    for (int t = 0; t < 20000; ++t) {
+      const double centre = 1.2 * rng.uniform() - 0.1, width = std::pow(10.0, -4.0 * rng.uniform());
+      const double cap = std::pow(10.0, 3.0 * rng.uniform() - 1.3);  // 0.05 to 50
+      double v[4];
+      for (double& x : v) x = centre + width * (rng.uniform() - 0.5);
+      const TauPieces::Mean m = pieces.tetMean(v, cap);
+      if (!(m.error < INFINITY)) continue;
+      ++claimed;
+      const double lo = *std::min_element(v, v + 4), hi = *std::max_element(v, v + 4);
+      if (tau.minOver(lo, hi) < cap && tau.maxOver(lo, hi) > cap) ++crossed;
+      if (hi > 0.99999 && pts.back().alpha == 1.0) ++opaque_end;
+      const double walk = tetMean(v, g, cap);
+      INFO("values " << v[0] << " " << v[1] << " " << v[2] << " " << v[3] << ", cap " << cap);
+      CHECK(std::abs(m.value - walk) <=
+            m.error + 1.0001 * OpticalDepthTable::kDefaultTolerance * walk + 1e-15);
+    }
+    CHECK(claimed > 15000);
+    CHECK(crossed > 300);
+    if (pts.back().alpha == 1.0) CHECK(opaque_end > 10);
+    // Inside the sliver without a claim: claimed only where the cap is at most tau there.
+    int slivers = 0;
+    for (const OpticalDepthTable::Segment& seg : tau.segments()) {
+      if (seg.analytic || !(seg.open0 <= seg.open1)) continue;
+      const bool rising = seg.alpha1 > seg.alpha0;
+      const double lo = rising ? seg.open1 : seg.s0, hi = rising ? seg.s1 : seg.open0;
+      if (!(hi > lo)) continue;
+      const double tau_lo = OpticalDepthTable::exactTau(seg, rising ? lo : hi);
+      ++slivers;
+      const double v[4] = {lo, lo + 0.3 * (hi - lo), lo + 0.6 * (hi - lo), hi};
+      const TauPieces::Mean below = pieces.tetMean(v, 0.999 * tau_lo);
+      CHECK(below.error == 0.0);
+      CHECK(below.value ==
+            Approx(0.999 * tau_lo).epsilon(1e-6));  // rounding: the range is 1e-9 wide near s = 1
+      CHECK(!(pieces.tetMean(v, 0.5 * (tau_lo + OpticalDepthTable::kOpaqueDepth)).error < INFINITY));
+    }
+    CHECK(slivers == (pts.back().alpha == 1.0 || pts.front().alpha == 1.0 ? 1 : 0));
+  }
 }
 
 TEST_CASE("counts of random distorted hexahedra across transfer-function points meet the count's tolerance") {
