@@ -104,25 +104,22 @@ TauPieces::Mean TauPieces::tetMean(const double values[4], double cap) const {
       continue;
     }
     if (!(it->error < INFINITY)) return {0.0, INFINITY};
-    m.error = std::max(m.error, it->error);
     const Piece& piece = *it;
     auto polynomial = [&piece](double t) { return piece.p(t); };
-    if (it->tau_hi <= cap) {
-      integrate(s, end, polynomial);
-    } else {
+    // The part below the cap, [below0, below1]: its polynomial's error counts (the rest is exact).
+    double below0 = s, below1 = end;
+    if (it->tau_hi > cap) {
       // Crossed inside: tau = cap where alpha = 1 - e^-cap (alpha is linear on the segment).
       const OpticalDepthTable::Segment& g = it->segment;
       const double alpha_cap = -std::expm1(-cap);
       const double sc =
           std::clamp(g.s0 + (alpha_cap - g.alpha0) / (g.alpha1 - g.alpha0) * (g.s1 - g.s0), s, end);
-      if (g.alpha1 > g.alpha0) {
-        integrate(s, sc, polynomial);
-        integrate(sc, end, capped);
-      } else {
-        integrate(s, sc, capped);
-        integrate(sc, end, polynomial);
-      }
+      (g.alpha1 > g.alpha0 ? below1 : below0) = sc;
     }
+    if (below1 > below0) m.error = std::max(m.error, it->error);
+    integrate(s, below0, capped);
+    integrate(below0, below1, polynomial);
+    integrate(below1, end, capped);
     s = end;
   }
   // The mean of P is within the largest piece error of the mean of tau (the density integrates to 1),

@@ -41,7 +41,8 @@ class TauPieces {
   // E[min(tau(s), cap)] for s linear on a tetrahedron with vertex values `values` (any order). tau is
   // monotone on each piece of the transfer function, so the cap is crossed at most once in a piece, where
   // alpha = 1 - e^-cap: below it the polynomial, above it the cap, exactly. No claim (error infinite)
-  // where the range reaches, below the cap, a piece without one (where alpha reaches 1).
+  // where the range reaches, below the cap, a piece without one (where alpha reaches 1). A NaN cap
+  // fails every comparison and is no cap, as in the table's walk.
   Mean tetMean(const double values[4], double cap = INFINITY) const;
   size_t size() const { return pieces_.size(); }
 

@@ -14,6 +14,7 @@
 #include "common/model/camera.h"
 #include "compute/model/cell_geometry.h"
 #include "compute/model/cell_summary.h"
+#include "compute/model/gauss_rules.h"
 #include "compute/model/particle_count.h"
 #include "compute/model/tau_pieces.h"
 #include "compute/model/tet_integral.h"
@@ -219,6 +220,83 @@ TEST_CASE("capped tetrahedral means from the pieces are within their bound, on r
     }
     CHECK(slivers == (pts.back().alpha == 1.0 || pts.front().alpha == 1.0 ? 1 : 0));
   }
+}
+
+namespace {
+
+// E[min(tau(s), cap)] for the exact tau of the opacity points, over a tetrahedron with vertex values
+// `a` (ascending): the level density times min(tau, cap), integrated between the vertex values, the
+// points and the cap's crossings (where the integrand is smooth) by adaptive 4-point Gauss rules,
+// halving until the halves agree within 1e-15 of the cap.
+double cappedMeanReference(const std::vector<TfOpacityPoint>& pts, const double a[4], double cap) {
+  std::vector<double> breaks(a, a + 4);
+  for (size_t i = 0; i < pts.size(); ++i) {
+    breaks.push_back(pts[i].s);
+    if (i + 1 < pts.size() && pts[i + 1].alpha != pts[i].alpha) {
+      const double t = (-std::expm1(-cap) - pts[i].alpha) / (pts[i + 1].alpha - pts[i].alpha);
+      if (t > 0 && t < 1) breaks.push_back(pts[i].s + t * (pts[i + 1].s - pts[i].s));
+    }
+  }
+  std::sort(breaks.begin(), breaks.end());
+  auto f = [&](double s) { return std::min(test::exactTau(pts, s), cap) * levelDensity(a, s); };
+  auto gauss = [&](double lo, double hi) {
+    double sum = 0;
+    for (int q = 0; q < 4; ++q) sum += kGauss4.w[q] * f(lo + (hi - lo) * kGauss4.x[q]);
+    return (hi - lo) * sum;
+  };
+  auto adaptive = [&](auto&& self, double lo, double hi, double whole, int depth) -> double {
+    const double mid = 0.5 * (lo + hi), left = gauss(lo, mid), right = gauss(mid, hi);
+    if (depth >= 40 || std::abs(left + right - whole) <= 1e-15 * cap) return left + right;
+    return self(self, lo, mid, left, depth + 1) + self(self, mid, hi, right, depth + 1);
+  };
+  double sum = 0;
+  for (size_t i = 0; i + 1 < breaks.size(); ++i) {
+    const double lo = std::max(breaks[i], a[0]), hi = std::min(breaks[i + 1], a[3]);
+    if (hi > lo) sum += adaptive(adaptive, lo, hi, gauss(lo, hi), 0);
+  }
+  return sum;
+}
+
+}  // namespace
+
+TEST_CASE("capped tetrahedral means from the pieces are within their claim of the exact tau's") {
+  // Against the exact tau (not the table): |pieces - reference| <= the claimed error + rounding, for
+  // random tetrahedra 1e-4 to 1 wide across a spike, a ramp to alpha = 1 and a ramp down from it, with
+  // caps from 0.05 to 5 (where the cap is crossed, the crossing is where alpha = 1 - e^-cap). A NaN
+  // cap is no cap, as for the walk; a range whose polynomial part is empty claims no error.
+  CellRandom rng(13, 3, 0);
+  int checked = 0;
+  for (const auto& pts : std::vector<std::vector<TfOpacityPoint>>{
+           {{0.0, 0.0}, {0.45, 0.0}, {0.5, 0.8}, {0.55, 0.0}, {1.0, 0.0}},
+           {{0.0, 0.0}, {0.3, 0.0}, {1.0, 1.0}},
+           {{0.0, 1.0}, {0.6, 0.2}, {1.0, 0.0}}}) {
+    const OpticalDepthTable tau(test::makeTf(pts));
+    const TauPieces& pieces = tau.pieces();
+    for (int t = 0; t < 300; ++t) {
+      const double centre = rng.uniform(), width = std::pow(10.0, -4.0 * rng.uniform());
+      const double cap = std::pow(10.0, 2.0 * rng.uniform() - 1.3);  // 0.05 to 5
+      double a[4];
+      for (double& x : a) x = centre + width * (rng.uniform() - 0.5);
+      std::sort(a, a + 4);
+      const TauPieces::Mean m = pieces.tetMean(a, cap);
+      if (!(m.error < INFINITY)) continue;
+      ++checked;
+      const double reference = cappedMeanReference(pts, a, cap);
+      INFO("values " << a[0] << " " << a[1] << " " << a[2] << " " << a[3] << ", cap " << cap << ": "
+                     << m.value << " against " << reference << ", claimed error " << m.error);
+      CHECK(std::abs(m.value - reference) <= m.error + 1e-10 * reference);
+      const TauPieces::Mean uncapped = pieces.tetMean(a), nan_cap = pieces.tetMean(a, NAN);
+      CHECK(nan_cap.value == uncapped.value);
+      CHECK(nan_cap.error == uncapped.error);
+    }
+  }
+  CHECK(checked > 700);
+  // The spike's two pieces wholly above a tiny cap: the cap, exactly.
+  const OpticalDepthTable spike(test::makeTf({{0.0, 0.0}, {0.45, 0.0}, {0.5, 0.8}, {0.55, 0.0}, {1.0, 0.0}}));
+  const double inside[4] = {0.46, 0.47, 0.52, 0.54};
+  const TauPieces::Mean m = spike.pieces().tetMean(inside, 1e-6);
+  CHECK(m.error == 0.0);
+  CHECK(m.value == Approx(1e-6).epsilon(1e-12));
 }
 
 TEST_CASE("counts of random distorted hexahedra across transfer-function points meet the count's tolerance") {

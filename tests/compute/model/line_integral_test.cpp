@@ -141,7 +141,8 @@ TEST_CASE("a line reaching where alpha = 1 integrates the exact tau there in clo
   // each of 60 geometric intervals towards the end (d from d_far 2^-m to d_far 2^-(m+1)); the rest,
   // below d_far 2^-60, holds less than 1e-16 of the integral. Lines within a quarter of their far end's
   // distance take the closed form: against this reference to 1e-11 (deterministic; rounding of the
-  // log's terms); the others the table, within its tolerance of it.
+  // log's terms); the others tau's pieces on the ramp's analytic part (within 1e-5 of the exact tau)
+  // or, reaching the sliver at the opaque end, the table: within the table's tolerance of it.
   struct Ramp {
     std::vector<TfOpacityPoint> pts;
     double sa, aa, sb;  // the piece from (sa, aa) to (sb, 1) or, with sb < sa, from (sb, 1) to (sa, aa)
