@@ -94,18 +94,27 @@ TauPieces::Mean TauPieces::tetMean(const double values[4], double cap) const {
       s = e;
     }
   };
-  auto capped = [cap](double) { return cap; };
-  for (double s = a[0]; it != pieces_.end() && s < a[3]; ++it) {
+  // Consecutive parts at or above the cap are integrated as one (a ramp to alpha = 1 grades its pieces
+  // towards the opaque end, all of them above a cap there): `run` is where the open one starts.
+  double run = NAN;
+  auto flushRun = [&](double to) {
+    if (!std::isnan(run)) integrate(run, to, [cap](double) { return cap; });
+    run = NAN;
+  };
+  auto atCap = [&](double from, double to) {
+    if (to > from && std::isnan(run)) run = from;
+  };
+  double s = a[0];
+  for (; it != pieces_.end() && s < a[3]; ++it) {
     const double end = std::min(it->s1, a[3]);
     if (!(end > s)) continue;  // a piece ending where the range starts
     if (it->tau_lo >= cap) {   // at or above the cap throughout: exact
-      integrate(s, end, capped);
+      atCap(s, end);
       s = end;
       continue;
     }
     if (!(it->error < INFINITY)) return {0.0, INFINITY};
     const Piece& piece = *it;
-    auto polynomial = [&piece](double t) { return piece.p(t); };
     // The part below the cap, [below0, below1]: its polynomial's error counts (the rest is exact).
     double below0 = s, below1 = end;
     if (it->tau_hi > cap) {
@@ -116,12 +125,16 @@ TauPieces::Mean TauPieces::tetMean(const double values[4], double cap) const {
           std::clamp(g.s0 + (alpha_cap - g.alpha0) / (g.alpha1 - g.alpha0) * (g.s1 - g.s0), s, end);
       (g.alpha1 > g.alpha0 ? below1 : below0) = sc;
     }
-    if (below1 > below0) m.error = std::max(m.error, it->error);
-    integrate(s, below0, capped);
-    integrate(below0, below1, polynomial);
-    integrate(below1, end, capped);
+    atCap(s, below0);
+    if (below1 > below0) {
+      flushRun(below0);
+      m.error = std::max(m.error, it->error);
+      integrate(below0, below1, [&piece](double t) { return piece.p(t); });
+    }
+    atCap(below1, end);
     s = end;
   }
+  flushRun(s);
   // The mean of P is within the largest piece error of the mean of tau (the density integrates to 1),
   // and min(., cap) does not increase the difference.
   m.value = std::max(m.value, 0.0);
