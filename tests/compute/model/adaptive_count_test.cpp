@@ -738,6 +738,56 @@ TEST_CASE("sub-cubes where tau is above the cap count the clamp's rho_max, in pe
   CHECK(wholly >= kCells / 4);
 }
 
+TEST_CASE("sub-cubes count the cap's rho_max only where tau is above the cap's largest value over them") {
+  // Hexahedra 0.3 across at 1.7 to 2.3 from the eye, so the cap (eq. 7, proportional to 1 / |d|) varies
+  // by some 15 % across each, with tau at the nodes inside the middle of the cap's range over the cell
+  // (a narrower band than the cap's): the cap surface crosses the cell, and sub-cubes whose tau is above
+  // the cap's least value but not its largest must not count rho_max (they are above the cap only in
+  // part). Against the midpoint reference, as above.
+  constexpr int kCells = 12;
+  const OpticalDepthTable tau(test::makeTf({{0.0, 0.0}, {1.0, 1.0}}));
+  const View view = perspectiveView();
+  const ViewDensity perspective(view, 1, 0.0015);
+  CellRandom rng(25, 1, 0);
+  int checked = 0;
+  for (int t = 0; t < kCells; ++t) {
+    const double kCube[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                                {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+    std::vector<glm::dvec3> x(8);
+    for (size_t i = 0; i < 8; ++i) {
+      const glm::dvec3 c(kCube[i][0], kCube[i][1], kCube[i][2]);
+      const glm::dvec3 jitter(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5);
+      x[i] = 0.3 * (c + 0.3 * jitter);
+    }
+    if (!geom::isValid(CellType::Hexahedron, x)) continue;
+    const glm::dvec3 at(0.3 + 0.1 * rng.uniform(), 0.3 + 0.1 * rng.uniform(), -0.1 + 0.1 * rng.uniform());
+    std::array<glm::dvec3, 8> corners;
+    for (size_t i = 0; i < 8; ++i) corners[i] = at + x[i];
+    const DensityBounds db = perspective.over(corners);
+    REQUIRE(db.cap_hi > 1.1 * db.cap_lo);
+    std::vector<double> s(8);
+    for (double& v : s) {
+      const double tau_node = db.cap_lo + (0.3 + 0.4 * rng.uniform()) * (db.cap_hi - db.cap_lo);
+      v = -std::expm1(-tau_node);  // the ramp's alpha = s
+    }
+    CountDensity density;
+    density.view = &perspective;
+    density.origin = at;
+    const CellCount count =
+        adaptiveCount(CellShape{CellType::Hexahedron, x, s, glm::dvec3(0)}, tau, density, db.cap_lo);
+    const double r40 = test::midpointCount(x, s, tau, density, 40),
+                 r80 = test::midpointCount(x, s, tau, density, 80);
+    const double ref = (4 * r80 - r40) / 3, ref_error = std::abs(r80 - r40);
+    INFO("cell " << t << ": count " << count.expected << " at subdivision " << count.subdivision
+                 << ", reference " << ref << " +- " << ref_error << ", the cap " << db.cap_lo << " to "
+                 << db.cap_hi);
+    REQUIRE(ref > 1.0);
+    CHECK(std::abs(count.expected - ref) <= 2 * countTolerance(ref) + ref_error);
+    ++checked;
+  }
+  CHECK(checked >= kCells * 3 / 4);
+}
+
 TEST_CASE("counts of hexahedra reaching the near plane, where the perspective weights have a kink") {
   // Hexahedra a frame does not split near the eye (depth range within kDepthRatio over their bounding
   // ball) whose depths span 0.7 to 1.25 times the near plane's: in front of it a point is seen as on
