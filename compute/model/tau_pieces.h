@@ -4,10 +4,11 @@
 // The optical-depth table (optical_depth_table.h) is piecewise linear, so its knots crowd where tau
 // curves (295 for a 10 %-wide opacity spike): a tetrahedron whose scalar range spans the spike walks
 // every knot inside (tetMean). On each analytic piece of the transfer function (alpha linear, tau =
-// -ln(1 - alpha) smooth) tau is cut instead into intervals on which its degree-4 Chebyshev interpolant
-// (tau_polynomial.h) is within kRelativeError of tau; on a tetrahedron's range a few such intervals
-// and the level density's three quadratic pieces (tet_integral.h) give E[tau(s)] as a sum of
-// polynomial integrals, each exact with 4 Gauss points, and a bound on its error.
+// -ln(1 - alpha) smooth; on a piece rising to alpha = 1, its part below the sliver at the opaque end)
+// tau is cut instead into intervals on which its degree-4 Chebyshev interpolant (tau_polynomial.h) is
+// within kRelativeError of tau; on a tetrahedron's range a few such intervals and the level density's
+// three quadratic pieces (tet_integral.h) give E[min(tau(s), cap)] as a sum of polynomial integrals
+// and the cap's share, each exact with 4 Gauss points, and a bound on its error.
 #pragma once
 
 #include <cmath>
