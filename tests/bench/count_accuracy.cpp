@@ -59,14 +59,7 @@ int main(int argc, char** argv) {
       {"spike", {{0.0, 0.0}, {0.45, 0.0}, {0.5, 0.8}, {0.55, 0.0}, {1.0, 0.0}}},
       {"zigzag", {{0, 0.1}, {0.2, 0.6}, {0.4, 0.05}, {0.6, 0.7}, {0.8, 0.2}, {1, 0.5}}},
       {"opaque", {{0, 0}, {1, 1}}}};
-  Camera cam;
-  cam.eye = {0.5, 0.5, 2.0};
-  cam.center = {0.5, 0.5, 0.0};
-  cam.up = {0, 1, 0};
-  Bounds scene;
-  scene.extend(glm::dvec3(0, 0, -1));
-  scene.extend(glm::dvec3(1, 1, 1));
-  const View view(cam, 1000, 1000, scene);
+  const View view = test::perspectiveView();
   // cap = L k dt / |d| (view_density.h): dt chosen for the cap asked at |d| = 1.75.
   const double k = 1.0 / view.pixelLength(1.0);
   const ViewDensity perspective(view, 4, std::isfinite(cap) ? cap * 1.75 / (4 * k) : 0.1);

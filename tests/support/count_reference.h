@@ -9,11 +9,25 @@
 
 #include <glm/glm.hpp>
 
+#include "common/model/camera.h"
 #include "compute/model/adaptive_count.h"
 #include "compute/model/cell_geometry.h"
 #include "compute/model/optical_depth_table.h"
 
 namespace tessera::test {
+
+// The perspective view of the random-cell tests and benchmarks: the eye 2 above the unit square's
+// centre, looking down, 1000 x 1000 pixels.
+inline View perspectiveView() {
+  Camera cam;
+  cam.eye = {0.5, 0.5, 2.0};
+  cam.center = {0.5, 0.5, 0.0};
+  cam.up = {0, 1, 0};
+  Bounds scene;
+  scene.extend(glm::dvec3(0, 0, -1));
+  scene.extend(glm::dvec3(1, 1, 1));
+  return View(cam, 1000, 1000, scene);
+}
 
 inline double midpointCount(std::span<const glm::dvec3> x, std::span<const double> s,
                             const OpticalDepthTable& tau, const CountDensity& density, int m) {

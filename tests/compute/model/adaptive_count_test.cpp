@@ -56,17 +56,13 @@ double midpoint(std::span<const glm::dvec3> x, std::span<const double> s, Tau&& 
   return sum / (double(m) * m * m) * inv;
 }
 
-// The perspective view of the random-cell tests: the eye 2 above the unit square's centre, looking down,
-// 1000 x 1000 pixels.
-View perspectiveView() {
-  Camera cam;
-  cam.eye = {0.5, 0.5, 2.0};
-  cam.center = {0.5, 0.5, 0.0};
-  cam.up = {0, 1, 0};
-  Bounds scene;
-  scene.extend(glm::dvec3(0, 0, -1));
-  scene.extend(glm::dvec3(1, 1, 1));
-  return View(cam, 1000, 1000, scene);
+// Corner i of a cube of edge `size` at the origin, moved by up to jitter / 2 of the edge per axis.
+glm::dvec3 jitteredCorner(size_t i, double size, double jitter, CellRandom& rng) {
+  static constexpr double kCube[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                                         {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+  const glm::dvec3 c(kCube[i][0], kCube[i][1], kCube[i][2]);
+  const glm::dvec3 offset(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5);
+  return size * (c + jitter * offset);
 }
 
 // The exact tau of a piecewise-linear opacity.
@@ -322,7 +318,7 @@ TEST_CASE("counts of random distorted hexahedra across transfer-function points 
       {{0.0, 0.02}, {0.3, 0.6}, {0.62, 0.1}, {1.0, 0.9}},
       {{0.0, 0.1}, {0.5, 0.1}, {0.5, 0.6}, {1.0, 0.2}},  // a step
   };
-  const View view = perspectiveView();
+  const View view = test::perspectiveView();
   const ViewDensity perspective(view, 4, 0.1);
   CellRandom rng(21, 3, 0);
   // Per kind (orthographic, far, near, capped): counts checked and those by the line rule; and N from
@@ -451,7 +447,7 @@ TEST_CASE("N from a summary in perspective takes the view's weight to first orde
   // the cells' range (the line rule); the summary's `subdivision` says which it took.
   const std::vector<std::vector<TfOpacityPoint>> tfs = {{{0.0, 0.0}, {1.0, 0.4}},
                                                         {{0.0, 0.0}, {0.5, 0.1}, {1.0, 0.9}}};
-  const View view = perspectiveView();
+  const View view = test::perspectiveView();
   const ViewDensity perspective(view, 4, 0.1);
   CellRandom rng(23, 5, 0);
   int checked = 0, cells = 0, first_order = 0;
@@ -680,7 +676,7 @@ TEST_CASE("sub-cubes where tau is above the cap count the clamp's rho_max, in pe
   // accuracy); orthographically the line rule with its constant cap, as precise.
   constexpr int kCells = 24;
   const OpticalDepthTable tau(test::makeTf({{0.0, 0.0}, {1.0, 1.0}}));
-  const View view = perspectiveView();
+  const View view = test::perspectiveView();
   // cap = L k dt / |d|: about 1.4 at the cells' distance (1.8 to 2 from the eye; k = 1000 / (2 tan 15
   // degrees)).
   const ViewDensity perspective(view, 1, 0.0015);
@@ -691,14 +687,9 @@ TEST_CASE("sub-cubes where tau is above the cap count the clamp's rho_max, in pe
     const bool opaque = t % 6 < 2;  // every node at the opaque end
     std::vector<glm::dvec3> x(8);
     std::vector<double> s(8);
-    const double kCube[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
-                                {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
-    const double size = 0.1;
     const glm::dvec3 at(0.3 + 0.3 * rng.uniform(), 0.3 + 0.3 * rng.uniform(), 0.2 * rng.uniform());
     for (size_t i = 0; i < 8; ++i) {
-      const glm::dvec3 c(kCube[i][0], kCube[i][1], kCube[i][2]);
-      const glm::dvec3 jitter(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5);
-      x[i] = size * (c + 0.4 * jitter);
+      x[i] = jitteredCorner(i, 0.1, 0.4, rng);
       const double v = 1.0 - 0.3 * rng.uniform();
       s[i] = opaque ? 1.0 : v;
     }
@@ -746,19 +737,13 @@ TEST_CASE("sub-cubes count the cap's rho_max only where tau is above the cap's l
   // part). Against the midpoint reference, as above.
   constexpr int kCells = 12;
   const OpticalDepthTable tau(test::makeTf({{0.0, 0.0}, {1.0, 1.0}}));
-  const View view = perspectiveView();
+  const View view = test::perspectiveView();
   const ViewDensity perspective(view, 1, 0.0015);
   CellRandom rng(25, 1, 0);
   int checked = 0;
   for (int t = 0; t < kCells; ++t) {
-    const double kCube[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
-                                {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
     std::vector<glm::dvec3> x(8);
-    for (size_t i = 0; i < 8; ++i) {
-      const glm::dvec3 c(kCube[i][0], kCube[i][1], kCube[i][2]);
-      const glm::dvec3 jitter(rng.uniform() - 0.5, rng.uniform() - 0.5, rng.uniform() - 0.5);
-      x[i] = 0.3 * (c + 0.3 * jitter);
-    }
+    for (size_t i = 0; i < 8; ++i) x[i] = jitteredCorner(i, 0.3, 0.3, rng);
     if (!geom::isValid(CellType::Hexahedron, x)) continue;
     const glm::dvec3 at(0.3 + 0.1 * rng.uniform(), 0.3 + 0.1 * rng.uniform(), -0.1 + 0.1 * rng.uniform());
     std::array<glm::dvec3, 8> corners;
@@ -796,7 +781,7 @@ TEST_CASE("counts of hexahedra reaching the near plane, where the perspective we
   // both for cells wholly above the cap and below it. Under a ramp to alpha 1, the cap (eq. 7) about 1
   // at the near plane. The reference and the check as in the tests above (m = 40 and 80).
   const OpticalDepthTable tau(test::makeTf({{0.0, 0.0}, {1.0, 1.0}}));
-  const View view = perspectiveView();
+  const View view = test::perspectiveView();
   const double near = view.nearDistance(), k = 1.0 / view.pixelLength(1.0);
   const ViewDensity density_of_view(view, 1, near / k);
   CellRandom rng(25, 4, 0);
